@@ -1,0 +1,55 @@
+# demshell: bonded-DEM shell styles for LAMMPS, built as a plugin (demshellplugin.so).
+#
+# Two ways to find LAMMPS:
+#   DEMSHELL_LAMMPS=wheel  (default) headers and liblammps.so of the PyPI wheel
+#                          `lammps` in the Python environment, with the MPICH of the
+#                          PyPI package `mpich`; the wheel's own CMake config is broken,
+#                          so an imported target is made here (cmake/LammpsWheel.cmake).
+#   DEMSHELL_LAMMPS=source a LAMMPS source tree or install built with any MPI (e.g. Open MPI
+#                          on a cluster): set LAMMPS_SOURCE_DIR (the tree's src/) or
+#                          LAMMPS_DIR (install prefix with lib/cmake/LAMMPS), and the MPI
+#                          is found with FindMPI (MPI_CXX_COMPILER / MPI_HOME to choose one).
+cmake_minimum_required(VERSION 3.20)
+project(demshell VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(DEMSHELL_LAMMPS "wheel" CACHE STRING "Where LAMMPS comes from: wheel or source")
+set_property(CACHE DEMSHELL_LAMMPS PROPERTY STRINGS wheel source)
+set(DEMSHELL_LAMMPS_VERSION "22 Jul 2025" CACHE STRING
+    "LAMMPS version string recorded in the plugin info (must match the LAMMPS it is loaded into)")
+option(DEMSHELL_NATIVE "Optimise for the build machine (-march=native)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+if(DEMSHELL_LAMMPS STREQUAL "wheel")
+  include(LammpsWheel)
+elseif(DEMSHELL_LAMMPS STREQUAL "source")
+  include(LammpsSource)
+else()
+  message(FATAL_ERROR "DEMSHELL_LAMMPS='${DEMSHELL_LAMMPS}': expected 'wheel' or 'source'")
+endif()
+
+add_library(demshellplugin MODULE
+  src/demshell_plugin.cpp
+  src/bond_dem_shell.cpp)
+target_include_directories(demshellplugin PRIVATE src)
+target_link_libraries(demshellplugin PRIVATE demshell::lammps)
+target_compile_definitions(demshellplugin PRIVATE
+  DEMSHELL_LAMMPS_VERSION="${DEMSHELL_LAMMPS_VERSION}" LAMMPS_SMALLBIG)
+target_compile_options(demshellplugin PRIVATE -Wall -Wextra -Wno-unused-parameter)
+if(DEMSHELL_NATIVE)
+  target_compile_options(demshellplugin PRIVATE -march=native)
+endif()
+# LAMMPS' plugin loader looks for files named *plugin.so
+set_target_properties(demshellplugin PROPERTIES PREFIX "" SUFFIX ".so")
+
+if(SKBUILD)
+  install(TARGETS demshellplugin LIBRARY DESTINATION demshell/plugins)
+else()
+  install(TARGETS demshellplugin LIBRARY DESTINATION lib/demshell)
+endif()

@@ -1,0 +1,40 @@
+# demshell: two commands set everything up on a fresh clone.
+#   make demo   venv + dependencies + plugin, then the main benchmark job
+#   make test   venv + dependencies + plugin, then the test suite
+VENV    ?= .venv
+PYTHON  ?= python3
+PY      := $(VENV)/bin/python
+PIP     := $(PY) -m pip
+INSTALLED := $(VENV)/.demshell-installed
+SOURCES := $(wildcard src/*.cpp src/*.h python/demshell/*.py) CMakeLists.txt $(wildcard cmake/*.cmake) pyproject.toml
+
+.PHONY: all venv install test test-all demo clean
+
+all: install
+
+$(VENV)/.deps: requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+	$(PIP) install --quiet -r requirements.txt
+	touch $@
+
+venv: $(VENV)/.deps
+
+# build the plugin with CMake through scikit-build-core and install the package
+$(INSTALLED): $(VENV)/.deps $(SOURCES)
+	$(PIP) install --quiet --no-build-isolation --no-deps .
+	touch $@
+
+install: $(INSTALLED)
+
+test: install
+	$(PY) -m pytest -ra
+
+test-all: install
+	$(PY) -m pytest -ra -m ""
+
+demo: install
+	$(PY) examples/cantilever_plate/run.py
+
+clean:
+	rm -rf build results $(VENV)

@@ -1,0 +1,518 @@
+"""Generate bonded-DEM thin-shell models and write them as LAMMPS input.
+
+A shell is a single layer of particles on a grid; neighbouring particles are
+joined by bonds that carry the membrane and bending stiffness of the strip of
+shell they represent (``bond_style dem/shell``).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "ALUMINIUM_A2024_T4",
+    "ALUMINIUM_A6063_T6",
+    "Material",
+    "ShellModel",
+    "plate",
+    "write_data",
+    "write_deck",
+]
+
+# Group lines are split with ``&`` continuations after this many IDs/ranges to
+# keep large decks readable.
+_GROUP_ITEMS_PER_LINE = 20
+
+
+def _fmt(x: float) -> str:
+    """Shortest text that reads back to exactly the same double."""
+    return repr(float(x))
+
+
+def _positive_finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    x = float(value)
+    if not (math.isfinite(x) and x > 0.0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return x
+
+
+def _integer(name: str, value: object, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_positive_array(name: str, values: np.ndarray) -> None:
+    bad = ~(np.isfinite(values) & (values > 0.0))
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ValueError(f"{name} must be finite and > 0, got {float(values[k])!r} at index {k}")
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic shell material.
+
+    Parameters
+    ----------
+    E : float
+        Young's modulus (Pa), > 0.
+    nu : float
+        Poisson ratio, in the open interval (-1, 0.5).
+    rho : float
+        Density (kg/m^3), > 0.
+    """
+
+    E: float
+    nu: float
+    rho: float
+
+    def __post_init__(self) -> None:
+        _positive_finite("E", self.E)
+        _positive_finite("rho", self.rho)
+        if isinstance(self.nu, bool) or not isinstance(self.nu, numbers.Real):
+            raise ValueError(f"nu must be a real number, got {self.nu!r}")
+        if not -1.0 < float(self.nu) < 0.5:
+            raise ValueError(f"nu must be in the open interval (-1, 0.5), got {self.nu!r}")
+
+
+ALUMINIUM_A6063_T6 = Material(E=69.7e9, nu=0.3, rho=2690.0)
+ALUMINIUM_A2024_T4 = Material(E=70.3e9, nu=0.345, rho=2700.0)
+
+
+@dataclass(eq=False)
+class ShellModel:
+    """A shell discretised as bonded nodes.
+
+    Parameters
+    ----------
+    positions : numpy.ndarray
+        (N, 3) node coordinates (m).
+    normals : numpy.ndarray
+        (N, 3) unit shell normals.
+    areas : numpy.ndarray
+        (N,) tributary shell area of each node (m^2).
+    bonds : numpy.ndarray
+        (M, 2) 0-based node indices of each bond, first index < second.
+    bond_widths : numpy.ndarray
+        (M,) section width of the shell strip each bond represents (m).
+    thickness : float
+        Shell thickness (m).
+    material : Material
+        Shell material.
+    groups : dict of str to numpy.ndarray
+        Named sets of 0-based node indices.
+    diameter : float, optional
+        Contact diameter of every node (m); defaults to the shortest bond.
+    description : str, optional
+        One-line description written into the generated files.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    areas: np.ndarray
+    bonds: np.ndarray
+    bond_widths: np.ndarray
+    thickness: float
+    material: Material
+    groups: dict[str, np.ndarray] = field(default_factory=dict)
+    diameter: float | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        self.positions = np.asarray(self.positions, dtype=float)
+        self.normals = np.asarray(self.normals, dtype=float)
+        self.areas = np.asarray(self.areas, dtype=float)
+        self.bonds = np.asarray(self.bonds, dtype=np.int64)
+        if self.bonds.size == 0:
+            self.bonds = self.bonds.reshape(0, 2)
+        self.bond_widths = np.asarray(self.bond_widths, dtype=float)
+        if self.positions.ndim != 2 or self.positions.shape[1] != 3 or self.positions.shape[0] == 0:
+            raise ValueError(f"positions must have shape (N, 3) with N >= 1, got {self.positions.shape}")
+        n = self.positions.shape[0]
+        if not np.all(np.isfinite(self.positions)):
+            raise ValueError("positions must be finite")
+        if self.normals.shape != (n, 3):
+            raise ValueError(f"normals must have shape ({n}, 3), got {self.normals.shape}")
+        if not np.allclose(np.linalg.norm(self.normals, axis=1), 1.0, rtol=0.0, atol=1e-9):
+            raise ValueError("normals must be unit vectors")
+        if self.areas.shape != (n,):
+            raise ValueError(f"areas must have shape ({n},), got {self.areas.shape}")
+        _check_positive_array("areas", self.areas)
+        if self.bonds.ndim != 2 or self.bonds.shape[1] != 2:
+            raise ValueError(f"bonds must have shape (M, 2), got {self.bonds.shape}")
+        m = self.bonds.shape[0]
+        if m and not (np.all(self.bonds[:, 0] < self.bonds[:, 1])
+                      and self.bonds.min() >= 0 and self.bonds.max() < n):
+            raise ValueError(f"bonds must be pairs (i, j) with 0 <= i < j < {n}")
+        if self.bond_widths.shape != (m,):
+            raise ValueError(f"bond_widths must have shape ({m},), got {self.bond_widths.shape}")
+        _check_positive_array("bond_widths", self.bond_widths)
+        self.thickness = _positive_finite("thickness", self.thickness)
+        if not isinstance(self.material, Material):
+            raise ValueError(f"material must be a Material, got {self.material!r}")
+        groups = {}
+        for name, ids in self.groups.items():
+            ids = np.asarray(ids, dtype=np.int64).ravel()
+            if ids.size and (ids.min() < 0 or ids.max() >= n):
+                raise ValueError(f"group {name!r} holds indices outside 0..{n - 1}")
+            groups[name] = ids
+        self.groups = groups
+        if self.diameter is None:
+            if m == 0:
+                raise ValueError("diameter must be given for a model without bonds")
+            self.diameter = float(self.bond_lengths.min())
+        self.diameter = _positive_finite("diameter", self.diameter)
+
+    @property
+    def masses(self) -> np.ndarray:
+        """(N,) mass of the shell tile carried by each node (kg)."""
+        return self.material.rho * self.areas * self.thickness
+
+    @property
+    def bond_lengths(self) -> np.ndarray:
+        """(M,) rest length of each bond (m)."""
+        return np.linalg.norm(self.positions[self.bonds[:, 1]] - self.positions[self.bonds[:, 0]], axis=1)
+
+
+def plate(
+    *,
+    nx: int,
+    ny: int,
+    dx: float,
+    dy: float | None = None,
+    thickness: float,
+    material: Material,
+    origin: Sequence[float] = (0.0, 0.0, 0.0),
+) -> ShellModel:
+    """Rectangular flat plate in the x-y plane.
+
+    Node (i, j) sits at ``origin + (i*dx, j*dy, 0)`` and has index
+    ``j*nx + i`` (x fastest). Neighbours along x and y are bonded.
+
+    Parameters
+    ----------
+    nx : int
+        Nodes along x, >= 2.
+    ny : int
+        Nodes along y, >= 1. ``ny == 1`` gives a strip of one row.
+    dx : float
+        Node spacing along x (m).
+    dy : float, optional
+        Node spacing along y (m), defaults to `dx`. For a strip
+        (``ny == 1``) it is the strip width and must be given.
+    thickness : float
+        Shell thickness (m).
+    material : Material
+        Shell material.
+    origin : sequence of 3 float, optional
+        Position of node (0, 0).
+
+    Returns
+    -------
+    ShellModel
+        The plate, with groups ``clamped``/``left`` (column 0),
+        ``loaded``/``right`` (column nx-1), ``bottom`` (row 0), ``top``
+        (row ny-1), ``all`` and, for ``ny > 1``, ``corners`` ordered
+        (0,0), (nx-1,0), (nx-1,ny-1), (0,ny-1).
+
+    Raises
+    ------
+    ValueError
+        If a size or spacing is out of range.
+    """
+    nx = _integer("nx", nx, 2)
+    ny = _integer("ny", ny, 1)
+    dx = _positive_finite("dx", dx)
+    if dy is None:
+        if ny == 1:
+            raise ValueError("dy (the strip width) must be given when ny == 1")
+        dy = dx
+    dy = _positive_finite("dy", dy)
+    thickness = _positive_finite("thickness", thickness)
+    origin_arr = np.asarray(origin, dtype=float)
+    if origin_arr.shape != (3,) or not np.all(np.isfinite(origin_arr)):
+        raise ValueError(f"origin must be 3 finite numbers, got {origin!r}")
+
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+    i, j = i.ravel(), j.ravel()  # x fastest: index = j*nx + i
+    positions = np.column_stack([origin_arr[0] + i * dx, origin_arr[1] + j * dy,
+                                 np.full(i.size, origin_arr[2])])
+    normals = np.tile([0.0, 0.0, 1.0], (i.size, 1))
+
+    # Edge nodes own half a cell along that direction; a single-row strip has
+    # its full width dy in y.
+    wx = _edge_weights(nx)
+    wy = np.ones(1) if ny == 1 else _edge_weights(ny)
+    areas = dx * dy * wx[i] * wy[j]
+
+    index = np.arange(nx * ny).reshape(ny, nx)
+    x_links = np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()])
+    x_widths = np.repeat(dy * wy, nx - 1)
+    y_links = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
+    y_widths = np.tile(dx * wx, ny - 1)
+
+    groups = {
+        "clamped": index[:, 0].copy(),
+        "loaded": index[:, -1].copy(),
+        "left": index[:, 0].copy(),
+        "right": index[:, -1].copy(),
+        "bottom": index[0, :].copy(),
+        "top": index[-1, :].copy(),
+        "all": index.ravel().copy(),
+    }
+    if ny > 1:
+        groups["corners"] = np.array([index[0, 0], index[0, -1], index[-1, -1], index[-1, 0]])
+
+    return ShellModel(
+        positions=positions,
+        normals=normals,
+        areas=areas,
+        bonds=np.vstack([x_links, y_links]),
+        bond_widths=np.concatenate([x_widths, y_widths]),
+        thickness=thickness,
+        material=material,
+        groups=groups,
+        diameter=min(dx, dy) if ny > 1 else dx,
+        description=f"plate nx={nx} ny={ny} dx={_fmt(dx)} dy={_fmt(dy)} thickness={_fmt(thickness)}",
+    )
+
+
+def _edge_weights(n: int) -> np.ndarray:
+    w = np.ones(n)
+    w[[0, -1]] = 0.5
+    return w
+
+
+def _bond_type_table(widths: np.ndarray, tolerance: float) -> tuple[np.ndarray, list[tuple[int, float]]]:
+    """Assign one bond type per distinct width, numbered by increasing width.
+
+    Widths within `tolerance` (relative) of the smallest width of a type join
+    that type; comparing against the type's first width, not the previous
+    one, stops slowly drifting widths from chaining into one type.
+    """
+    order = np.argsort(widths, kind="stable")
+    types = np.empty(widths.size, dtype=np.int64)
+    table: list[tuple[int, float]] = []
+    for k in order:
+        w = float(widths[k])
+        if not table or w - table[-1][1] > tolerance * w:
+            table.append((len(table) + 1, w))
+        types[k] = table[-1][0]
+    return types, table
+
+
+def write_data(model: ShellModel, path: str | Path, *, bond_type_tolerance: float = 1e-9) -> dict:
+    """Write `model` as a LAMMPS data file for ``atom_style bpm/sphere``.
+
+    Besides the Atoms and Bonds sections the file has a ``Normals`` section
+    for ``fix ID all property/atom d2_normal 3 ghost yes`` read with
+    ``read_data FILE fix ID NULL Normals``.
+
+    Parameters
+    ----------
+    model : ShellModel
+        Model to write.
+    path : str or pathlib.Path
+        Output file.
+    bond_type_tolerance : float, optional
+        Relative tolerance under which bond widths share a bond type.
+
+    Returns
+    -------
+    dict
+        ``bond_types``: list of (type, width) by increasing width,
+        ``natoms`` and ``nbonds``.
+
+    Raises
+    ------
+    ValueError
+        If `bond_type_tolerance` is negative or not finite.
+    """
+    if not (math.isfinite(bond_type_tolerance) and bond_type_tolerance >= 0.0):
+        raise ValueError(f"bond_type_tolerance must be finite and >= 0, got {bond_type_tolerance!r}")
+    types, table = _bond_type_table(model.bond_widths, bond_type_tolerance)
+    natoms, nbonds = model.positions.shape[0], model.bonds.shape[0]
+    sections = [
+        _data_header(model, natoms, nbonds, len(table)),
+        _atoms_section(model),
+        _bonds_section(model, types),
+        _normals_section(model),
+    ]
+    Path(path).write_text("\n".join(sections))
+    return {"bond_types": table, "natoms": natoms, "nbonds": nbonds}
+
+
+def _data_header(model: ShellModel, natoms: int, nbonds: int, nbond_types: int) -> str:
+    # Padding leaves room for the shell to deflect and gives a non-zero z
+    # extent to a flat plate.
+    pad = 2.0 * model.diameter + model.thickness
+    lo = model.positions.min(axis=0) - pad
+    hi = model.positions.max(axis=0) + pad
+    lines = [
+        f"LAMMPS data file: demshell {model.description}".rstrip(),
+        "",
+        f"{natoms} atoms",
+        f"{nbonds} bonds",
+        "1 atom types",
+        f"{nbond_types} bond types",
+        "",
+    ]
+    lines += [f"{_fmt(lo[k])} {_fmt(hi[k])} {a}lo {a}hi" for k, a in enumerate("xyz")]
+    return "\n".join(lines) + "\n"
+
+
+def _atoms_section(model: ShellModel) -> str:
+    # LAMMPS sets the mass to density*(pi/6)*d^3, so the density column is
+    # chosen to give each particle the mass of its shell tile.
+    d = model.diameter
+    densities = model.masses / (math.pi / 6.0 * d**3)
+    lines = ["Atoms # bpm/sphere", ""]
+    lines += [
+        f"{k + 1} 1 1 {_fmt(d)} {_fmt(rho)} {_fmt(x)} {_fmt(y)} {_fmt(z)}"
+        for k, (rho, (x, y, z)) in enumerate(zip(densities, model.positions))
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _bonds_section(model: ShellModel, types: np.ndarray) -> str:
+    lines = ["Bonds", ""]
+    lines += [f"{k + 1} {t} {a + 1} {b + 1}" for k, (t, (a, b)) in enumerate(zip(types, model.bonds))]
+    return "\n".join(lines) + "\n"
+
+
+def _normals_section(model: ShellModel) -> str:
+    lines = ["Normals", ""]
+    lines += [f"{k + 1} {_fmt(a)} {_fmt(b)} {_fmt(c)}" for k, (a, b, c) in enumerate(model.normals)]
+    return "\n".join(lines) + "\n"
+
+
+def write_deck(
+    model: ShellModel,
+    path: str | Path,
+    *,
+    data_file: str | Path,
+    bond_types: Iterable[tuple[int, float]],
+    run_block: str = "",
+    header: str = "",
+) -> None:
+    """Write a LAMMPS input deck that reads `model` and defines its bonds.
+
+    The deck ends after the group definitions, `header` and `run_block`, so
+    a run section can be appended.
+
+    Parameters
+    ----------
+    model : ShellModel
+        Model the data file was written from.
+    path : str or pathlib.Path
+        Output file.
+    data_file : str or pathlib.Path
+        Data file path as LAMMPS should open it (relative to its working
+        directory).
+    bond_types : iterable of (int, float)
+        (type, width) pairs, as returned in ``write_data(...)["bond_types"]``.
+    run_block : str, optional
+        Commands appended at the end of the deck.
+    header : str, optional
+        Commands inserted after the group definitions, before `run_block`.
+
+    Raises
+    ------
+    ValueError
+        If a group name is not a valid LAMMPS group ID or a group is empty.
+    """
+    parts = [
+        _setup_block(model, data_file),
+        _bond_block(model, bond_types),
+        _group_block(model),
+    ]
+    parts += [_ensure_newline(text) for text in (header, run_block) if text]
+    Path(path).write_text("\n".join(parts))
+
+
+def _ensure_newline(text: str) -> str:
+    return text if text.endswith("\n") else text + "\n"
+
+
+def _setup_block(model: ShellModel, data_file: str | Path) -> str:
+    # Ghost atoms must reach the far end of every bond, with margin for
+    # stretching; LAMMPS has no pair cutoff here to size the ghost shell.
+    cutoff = 3.0 * float(model.bond_lengths.max(initial=model.diameter))
+    data = str(data_file)
+    if any(c.isspace() for c in data):
+        data = f'"{data}"'
+    return "\n".join([
+        f"# demshell deck: {model.description}".rstrip(),
+        "units           si",
+        "dimension       3",
+        "boundary        s s s",
+        "atom_style      bpm/sphere",
+        "newton          on off",
+        f"comm_modify     vel yes cutoff {_fmt(cutoff)}",
+        f"neighbor        {_fmt(0.5 * model.diameter)} bin",
+        "neigh_modify    every 1 delay 0 check yes",
+        "fix             normals all property/atom d2_normal 3 ghost yes",
+        f"read_data       {data} fix normals NULL Normals",
+    ]) + "\n"
+
+
+def _bond_block(model: ShellModel, bond_types: Iterable[tuple[int, float]]) -> str:
+    m = model.material
+    lines = ["bond_style      dem/shell"]
+    lines += [
+        f"bond_coeff      {int(t)} {_fmt(m.E)} {_fmt(m.nu)} {_fmt(model.thickness)} {_fmt(w)}"
+        for t, w in bond_types
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _group_block(model: ShellModel) -> str:
+    lines = []
+    for name, ids in model.groups.items():
+        if name == "all":
+            continue  # LAMMPS predefines group all
+        if not name or not all(c.isalnum() or c == "_" for c in name):
+            raise ValueError(f"group name {name!r} must be non-empty letters, digits or underscores")
+        if ids.size == 0:
+            raise ValueError(f"group {name!r} is empty; LAMMPS cannot define an empty id group")
+        tokens = _id_ranges(ids + 1)
+        chunks = [" ".join(tokens[k:k + _GROUP_ITEMS_PER_LINE])
+                  for k in range(0, len(tokens), _GROUP_ITEMS_PER_LINE)]
+        lines.append(f"group           {name} id " + " &\n    ".join(chunks))
+    return "\n".join(lines) + "\n" if lines else ""
+
+
+def _id_ranges(ids: np.ndarray) -> list[str]:
+    """Compress atom IDs into LAMMPS ``A:B`` / ``A:B:C`` range tokens.
+
+    Runs of three or more equally spaced IDs become one token (strided runs
+    cover the plate's columns); other IDs stay single.
+    """
+    ids = np.unique(ids)
+    tokens = []
+    k = 0
+    while k < ids.size:
+        end = k  # index of the last ID of the run starting at k
+        if k + 1 < ids.size:
+            step = ids[k + 1] - ids[k]
+            end = k + 1
+            while end + 1 < ids.size and ids[end + 1] - ids[end] == step:
+                end += 1
+        if end - k >= 2:
+            tokens.append(f"{ids[k]}:{ids[end]}" if step == 1 else f"{ids[k]}:{ids[end]}:{step}")
+            k = end + 1
+        else:
+            tokens.append(str(ids[k]))
+            k += 1
+    return tokens

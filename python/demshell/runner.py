@@ -1,0 +1,226 @@
+"""Run LAMMPS decks and read their logs."""
+
+from __future__ import annotations
+
+import numbers
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+# ``np`` is the MPI rank count in run_lammps, so numpy keeps its full name.
+import numpy
+
+__all__ = ["LammpsError", "parse_thermo", "run_lammps", "timing_breakdown", "venv_bin"]
+
+_ERROR_LINE = re.compile(r"^\s*ERROR\b.*$", re.MULTILINE)
+
+
+class LammpsError(RuntimeError):
+    """A LAMMPS run failed or reported an ERROR.
+
+    Attributes
+    ----------
+    returncode : int
+        Exit status of the process.
+    stdout, stderr : str
+        Captured output.
+    error_line : str
+        The LAMMPS ``ERROR ...`` line(s), newline separated; empty if LAMMPS
+        printed none.
+    """
+
+    def __init__(self, message: str, *, returncode: int, stdout: str, stderr: str, error_line: str) -> None:
+        super().__init__(message)
+        self.returncode = returncode
+        self.stdout = stdout
+        self.stderr = stderr
+        self.error_line = error_line
+
+
+def venv_bin() -> Path:
+    """Directory holding the current interpreter's scripts (``lmp``, ``mpirun``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``Path(sys.executable).parent``.
+    """
+    return Path(sys.executable).parent
+
+
+def _format_value(value: object) -> str:
+    # Floats must reach LAMMPS unrounded.
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None) -> list[str]:
+    cmd = [str(venv_bin() / "lmp"), "-in", str(deck)]
+    for name, value in variables.items():
+        if not name or any(c.isspace() for c in name):
+            raise ValueError(f"LAMMPS variable name must be non-empty without whitespace, got {name!r}")
+        cmd += ["-var", name, _format_value(value)]
+    if log is not None:
+        cmd += ["-log", str(log)]
+    if np > 1:
+        cmd = [str(venv_bin() / "mpirun"), "-np", str(int(np)), *cmd]
+    return cmd
+
+
+def run_lammps(
+    deck: Path,
+    *,
+    np: int = 1,
+    cwd: str | Path | None = None,
+    variables: dict[str, object] | None = None,
+    log: Path | None = None,
+    timeout: float | None = None,
+    check: bool = True,
+) -> subprocess.CompletedProcess:
+    """Run ``lmp -in deck`` from the current virtual environment.
+
+    Parameters
+    ----------
+    deck : pathlib.Path
+        Input deck, relative to `cwd` if not absolute.
+    np : int, optional
+        MPI ranks; above 1 the run goes through ``mpirun -np``.
+    cwd : str or pathlib.Path, optional
+        Working directory of the run.
+    variables : dict of str to object, optional
+        Passed as ``-var name value``; floats at full precision.
+    log : pathlib.Path, optional
+        LAMMPS log file (``-log``); LAMMPS' default ``log.lammps`` if None.
+    timeout : float, optional
+        Seconds before the run is killed.
+    check : bool, optional
+        Raise `LammpsError` on a nonzero exit status or an ``ERROR`` line.
+
+    Returns
+    -------
+    subprocess.CompletedProcess
+        With text `stdout` and `stderr`.
+
+    Raises
+    ------
+    LammpsError
+        If `check` and the run failed.
+    ValueError
+        If `np` is not a positive integer or a variable name is invalid.
+    FileNotFoundError
+        If ``lmp`` (or ``mpirun``) is not in `venv_bin`.
+    subprocess.TimeoutExpired
+        If the run exceeds `timeout`.
+    """
+    if isinstance(np, bool) or not isinstance(np, numbers.Integral) or np < 1:
+        raise ValueError(f"np must be an integer >= 1, got {np!r}")
+    cmd = _command(Path(deck), np, variables or {}, log)
+    for exe in [venv_bin() / "lmp"] + ([venv_bin() / "mpirun"] if np > 1 else []):
+        if not exe.is_file():
+            raise FileNotFoundError(f"{exe} not found; is LAMMPS installed in this environment?")
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, check=False)
+    if check:
+        _check(proc, deck)
+    return proc
+
+
+def _check(proc: subprocess.CompletedProcess, deck: Path) -> None:
+    # LAMMPS may exit 0 after an ERROR (e.g. via a python or plugin path), so
+    # both the status and the output decide.
+    lines = _ERROR_LINE.findall(proc.stdout) + _ERROR_LINE.findall(proc.stderr)
+    error_line = "\n".join(dict.fromkeys(line.strip() for line in lines))  # ranks repeat errors
+    if proc.returncode == 0 and not error_line:
+        return
+    detail = error_line or _tail(proc.stderr or proc.stdout)
+    raise LammpsError(
+        f"LAMMPS run of {deck} failed (exit status {proc.returncode}):\n{detail}",
+        returncode=proc.returncode,
+        stdout=proc.stdout,
+        stderr=proc.stderr,
+        error_line=error_line,
+    )
+
+
+def _tail(text: str, lines: int = 10) -> str:
+    return "\n".join(text.strip().splitlines()[-lines:]) or "(no output)"
+
+
+def parse_thermo(log_text: str) -> list[dict[str, numpy.ndarray]]:
+    """Thermo output of every run in a LAMMPS log.
+
+    A block starts at a header line beginning with ``Step`` and ends at
+    ``Loop time``; lines in between that are not a full row of numbers (such
+    as warnings) are skipped. A final block cut off without ``Loop time``
+    (a crashed run) is kept.
+
+    Parameters
+    ----------
+    log_text : str
+        Log file or screen output.
+
+    Returns
+    -------
+    list of dict of str to numpy.ndarray
+        One dict per run mapping column name to float values.
+    """
+    runs: list[dict[str, numpy.ndarray]] = []
+    header: list[str] | None = None
+    rows: list[list[float]] = []
+    for line in log_text.splitlines():
+        fields = line.split()
+        if header is None:
+            if fields and fields[0] == "Step":
+                header, rows = fields, []
+            continue
+        if line.startswith("Loop time"):
+            runs.append(_columns(header, rows))
+            header = None
+            continue
+        if len(fields) == len(header):
+            try:
+                rows.append([float(f) for f in fields])
+            except ValueError:
+                pass  # a non-numeric line of the same width, e.g. a warning
+    if header is not None:
+        runs.append(_columns(header, rows))
+    return runs
+
+
+def _columns(header: list[str], rows: list[list[float]]) -> dict[str, numpy.ndarray]:
+    table = numpy.asarray(rows, dtype=float).reshape(len(rows), len(header))
+    return {name: table[:, k].copy() for k, name in enumerate(header)}
+
+
+def timing_breakdown(log_text: str) -> list[dict[str, float]]:
+    """Average section times from every "MPI task timing breakdown" table.
+
+    Parameters
+    ----------
+    log_text : str
+        Log file or screen output.
+
+    Returns
+    -------
+    list of dict of str to float
+        One dict per run mapping section (``Pair``, ``Bond``, ``Neigh``,
+        ``Comm``, ``Output``, ``Modify``, ``Other``, ...) to its average time
+        over MPI ranks (s).
+    """
+    tables: list[dict[str, float]] = []
+    current: dict[str, float] | None = None
+    for line in log_text.splitlines():
+        if line.startswith("MPI task timing breakdown"):
+            current = {}
+            tables.append(current)
+            continue
+        if current is None:
+            continue
+        parts = [p.strip() for p in line.split("|")]
+        if len(parts) < 3:
+            if not line.strip():
+                current = None  # the table ends at the first blank line
+            continue  # the dashed rule under the column titles
+        if parts[0] == "Section":
+            continue
+        current[parts[0]] = float(parts[2])
+    return tables

@@ -1,0 +1,549 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   bond_style dem/shell, see doc/bond_dem_shell.md and dem_shell_kernel.h.
+------------------------------------------------------------------------- */
+
+#include "bond_dem_shell.h"
+
+#include "atom.h"
+#include "citeme.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "fix.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neighbor.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace DEMShell;
+
+namespace {
+const char cite_dem_shell[] =
+    "bond_style dem/shell: doi not assigned\n\n"
+    "@Article{Goto2018,\n"
+    " author = {Goto, Y. and Arai, M. and Nagata, T.},\n"
+    " title = {A formulation for impact collapse analyses based on the distinct element\n"
+    "          method and its application},\n"
+    " institution = {Nagoya University},\n"
+    " year = {2018}\n"
+    "}\n\n";
+
+constexpr int NEXTRA = 10;
+constexpr char STORE_ID[] = "DEMSHELL_HISTORY";
+
+// rotary inertia that fix nve/bpm/sphere integrates with
+inline double sphere_inertia(double mass, double radius)
+{
+  return 0.4 * mass * radius * radius;
+}
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
+    Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
+    zeta(nullptr), section(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1),
+    id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
+    mapped_array(nullptr), mapped_nbondlist(-1)
+{
+  partial_flag = 1;
+  writedata = 1;
+  single_extra = NEXTRA;
+  svector = new double[NEXTRA];
+}
+
+/* ---------------------------------------------------------------------- */
+
+BondDEMShell::~BondDEMShell()
+{
+  delete[] svector;
+  if (allocated) {
+    memory->destroy(setflag);
+    memory->destroy(youngs);
+    memory->destroy(poisson);
+    memory->destroy(thickness);
+    memory->destroy(width);
+    memory->destroy(zeta);
+    memory->destroy(r0_max);
+    memory->sfree(section);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::allocate()
+{
+  allocated = 1;
+  const int np1 = atom->nbondtypes + 1;
+  memory->create(setflag, np1, "bond:setflag");
+  memory->create(youngs, np1, "bond:youngs");
+  memory->create(poisson, np1, "bond:poisson");
+  memory->create(thickness, np1, "bond:thickness");
+  memory->create(width, np1, "bond:width");
+  memory->create(zeta, np1, "bond:zeta");
+  memory->create(r0_max, np1, "bond:r0_max");
+  section = (Section *) memory->smalloc(np1 * sizeof(Section), "bond:section");
+  for (int i = 0; i < np1; i++) {
+    setflag[i] = 0;
+    r0_max[i] = 0.0;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   bond_style dem/shell [normals NAME]
+------------------------------------------------------------------------- */
+
+void BondDEMShell::settings(int narg, char **arg)
+{
+  int iarg = 0;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "normals") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_style dem/shell normals", error);
+      normal_name = arg[iarg + 1];
+      if (utils::strmatch(normal_name, "^d2_")) normal_name = normal_name.substr(3);
+      iarg += 2;
+    } else {
+      error->all(FLERR, "Unknown bond_style dem/shell keyword '{}': expected 'normals'",
+                 arg[iarg]);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   bond_coeff T E nu h width [damping zeta]
+------------------------------------------------------------------------- */
+
+void BondDEMShell::coeff(int narg, char **arg)
+{
+  if (narg < 5)
+    error->all(FLERR,
+               "bond_coeff dem/shell needs 'type E nu h width [damping zeta]', got {} "
+               "argument(s)",
+               narg);
+  if (!allocated) allocate();
+
+  int ilo, ihi;
+  utils::bounds(FLERR, arg[0], 1, atom->nbondtypes, ilo, ihi, error);
+
+  const double E = utils::numeric(FLERR, arg[1], false, lmp);
+  const double nu = utils::numeric(FLERR, arg[2], false, lmp);
+  const double h = utils::numeric(FLERR, arg[3], false, lmp);
+  const double db = utils::numeric(FLERR, arg[4], false, lmp);
+  double damping = 0.0;
+
+  if (!(E > 0.0) || !std::isfinite(E))
+    error->all(FLERR, "bond_coeff dem/shell: Young's modulus E = {} must be finite and > 0", E);
+  if (!(nu > -1.0 && nu < 0.5))
+    error->all(FLERR, "bond_coeff dem/shell: Poisson ratio nu = {} must lie in (-1, 0.5)", nu);
+  if (!(h > 0.0) || !std::isfinite(h))
+    error->all(FLERR, "bond_coeff dem/shell: thickness h = {} must be finite and > 0", h);
+  if (!(db > 0.0) || !std::isfinite(db))
+    error->all(FLERR, "bond_coeff dem/shell: section width = {} must be finite and > 0", db);
+
+  int iarg = 5;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "damping") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_coeff dem/shell damping", error);
+      damping = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(damping >= 0.0) || !std::isfinite(damping))
+        error->all(FLERR,
+                   "bond_coeff dem/shell: damping ratio = {} must be finite and >= 0 "
+                   "(fraction of critical damping)",
+                   damping);
+      iarg += 2;
+    } else {
+      error->all(FLERR, "Unknown bond_coeff dem/shell keyword '{}': expected 'damping'",
+                 arg[iarg]);
+    }
+  }
+
+  for (int i = ilo; i <= ihi; i++) {
+    youngs[i] = E;
+    poisson[i] = nu;
+    thickness[i] = h;
+    width[i] = db;
+    zeta[i] = damping;
+    update_section(i);
+    setflag[i] = 1;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   section constants of eqs. 2 and 4; in-plane bending of the link's own strip
+   (E h db^3/12) completes the lattice: parallel normal springs at spacing db
+   carry sum(db y_k^2) of the section, the strip term adds the missing db^3/12 each
+------------------------------------------------------------------------- */
+
+void BondDEMShell::update_section(int i)
+{
+  const double E = youngs[i], h = thickness[i], db = width[i];
+  const double G = E / (2.0 * (1.0 + poisson[i]));
+  Section &s = section[i];
+  s.EA = E * db * h;
+  s.GA2 = 2.0 * G * db * h;
+  s.GJ = G * db * h * h * h / 6.0;
+  s.EIb = E * db * h * h * h / 12.0;
+  s.EIi = E * h * db * db * db / 12.0;
+  s.zeta = zeta[i];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::init_style()
+{
+  if (!atom->quat_flag || !atom->omega_flag || !atom->torque_flag || !atom->rmass_flag ||
+      !atom->radius_flag)
+    error->all(FLERR,
+               "bond_style dem/shell requires atom_style bpm/sphere (per-atom quat, omega, "
+               "torque, radius, rmass); atom_style is {}",
+               atom->atom_style);
+  if (!comm->ghost_velocity)
+    error->all(FLERR,
+               "bond_style dem/shell requires 'comm_modify vel yes' so that ghost atoms carry "
+               "quaternions and spins");
+
+  int flag, cols, ghost;
+  normal_index = atom->find_custom_ghost(normal_name.c_str(), flag, cols, ghost);
+  if (normal_index < 0 || flag != 1 || cols != 3)
+    error->all(FLERR,
+               "bond_style dem/shell requires per-atom shell normals 'd2_{0} 3': define "
+               "'fix ID all property/atom d2_{0} 3 ghost yes' and read them with "
+               "'read_data FILE fix ID NULL Normals'",
+               normal_name);
+  if (!ghost)
+    error->all(FLERR,
+               "bond_style dem/shell: per-atom normals 'd2_{}' must be communicated to ghost "
+               "atoms: add 'ghost yes' to its fix property/atom",
+               normal_name);
+
+  if (atom->bond_per_atom < 1) error->all(FLERR, "bond_style dem/shell: the system has no bonds");
+
+  // per-bond history kept per atom and bond slot by fix property/atom, which carries it
+  // through migration, sorting and restart files
+  const int ncols = atom->bond_per_atom * nhistory;
+  if (!modify->get_fix_by_id(id_store))
+    modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
+                                utils::lowercase(id_store), ncols));
+  store_index = atom->find_custom(utils::lowercase(id_store).c_str(), flag, cols);
+  if (store_index < 0 || flag != 1 || cols != ncols)
+    error->all(FLERR,
+               "bond_style dem/shell: history store holds {} values per atom, expected {} "
+               "({} bonds per atom x {}); bonds per atom cannot change after the first run",
+               cols, ncols, atom->bond_per_atom, nhistory);
+
+  if (lmp->citeme) lmp->citeme->add(cite_dem_shell);
+  mapped_ncalls = -1;
+  estimate_r0_max();
+}
+
+/* ----------------------------------------------------------------------
+   largest bond length per type from the current geometry and captured references
+------------------------------------------------------------------------- */
+
+void BondDEMShell::estimate_r0_max()
+{
+  const int nbt = atom->nbondtypes;
+  std::vector<double> local(nbt + 1, 0.0), global(nbt + 1, 0.0);
+  double **x = atom->x;
+  for (int i = 0; i < atom->nlocal; i++) {
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      const int type = std::abs(atom->bond_type[i][m]);
+      if (type == 0 || type > nbt) continue;
+      const int j = atom->map(atom->bond_atom[i][m]);
+      if (j < 0) continue;
+      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      domain->minimum_image(FLERR, del[0], del[1], del[2]);
+      local[type] = std::max(local[type], norm3(del));
+    }
+  }
+  MPI_Allreduce(local.data(), global.data(), nbt + 1, MPI_DOUBLE, MPI_MAX, world);
+  for (int t = 1; t <= nbt; t++) r0_max[t] = std::max(r0_max[t], global[t]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double BondDEMShell::equilibrium_distance(int i)
+{
+  return r0_max ? r0_max[i] : 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double *BondDEMShell::find_slot(int i, tagint partner)
+{
+  const int num = atom->num_bond[i];
+  const tagint *partners = atom->bond_atom[i];
+  for (int m = 0; m < num; m++)
+    if (partners[m] == partner) return &atom->darray[store_index][i][m * nhistory];
+  return nullptr;
+}
+
+/* ----------------------------------------------------------------------
+   history of each bondlist entry; the twin is the partner's copy when both atoms are
+   local (newton_bond off stores a bond with both atoms), kept identical on every write
+------------------------------------------------------------------------- */
+
+void BondDEMShell::map_history()
+{
+  const int nbondlist = neighbor->nbondlist;
+  int **bondlist = neighbor->bondlist;
+  const int nlocal = atom->nlocal;
+  const tagint *tag = atom->tag;
+  hist.assign(nbondlist, nullptr);
+  hist_twin.assign(nbondlist, nullptr);
+
+  for (int n = 0; n < nbondlist; n++) {
+    if (bondlist[n][2] <= 0) continue;
+    const int i1 = bondlist[n][0], i2 = bondlist[n][1];
+    double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
+    double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
+    if (!h1) std::swap(h1, h2);
+    if (!h1)
+      error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
+                 tag[i1], tag[i2]);
+    hist[n] = h1;
+    hist_twin[n] = h2;
+  }
+  mapped_ncalls = neighbor->ncalls;
+  mapped_array = atom->darray[store_index];
+  mapped_nbondlist = nbondlist;
+}
+
+/* ----------------------------------------------------------------------
+   reference state of bond a-b (a = lower tag), captured once at first evaluation
+------------------------------------------------------------------------- */
+
+void BondDEMShell::capture_reference(int a, int b, double *ref, double *twin)
+{
+  double **x = atom->x;
+  double **normal = atom->darray[normal_index];
+  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  const double d0 = norm3(r);
+  if (!(d0 > 0.0))
+    error->one(FLERR, "bond_style dem/shell: bond between atoms {} and {} has zero length",
+               atom->tag[a], atom->tag[b]);
+  const double la = norm3(normal[a]), lb = norm3(normal[b]);
+  if (!(la > 0.0) || !(lb > 0.0))
+    error->one(FLERR,
+               "bond_style dem/shell: atom {} has no shell normal (d2_{} is zero); every "
+               "bonded atom needs a unit normal",
+               atom->tag[la > 0.0 ? b : a], normal_name);
+  const double na[3] = {normal[a][0] / la, normal[a][1] / la, normal[a][2] / la};
+  const double nb[3] = {normal[b][0] / lb, normal[b][1] / lb, normal[b][2] / lb};
+  double frame[4];
+  if (!reference_frame(r, na, nb, frame))
+    error->one(FLERR,
+               "bond_style dem/shell: bond between atoms {} and {}: normals ({} {} {}) and "
+               "({} {} {}) leave no shell normal orthogonal to the bond",
+               atom->tag[a], atom->tag[b], na[0], na[1], na[2], nb[0], nb[1], nb[2]);
+  make_reference(d0, frame, atom->quat[a], atom->quat[b], ref);
+  if (twin) std::memcpy(twin, ref, sizeof(double) * nhistory);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  if (neighbor->ncalls != mapped_ncalls || atom->darray[store_index] != mapped_array ||
+      neighbor->nbondlist != mapped_nbondlist)
+    map_history();
+
+  bool damp = false;
+  for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
+
+  const int newton = force->newton_bond;
+  if (damp) {
+    if (evflag) {
+      if (newton) eval<true, 1, 1>();
+      else eval<true, 1, 0>();
+    } else {
+      if (newton) eval<true, 0, 1>();
+      else eval<true, 0, 0>();
+    }
+  } else {
+    if (evflag) {
+      if (newton) eval<false, 1, 1>();
+      else eval<false, 1, 0>();
+    } else {
+      if (newton) eval<false, 0, 1>();
+      else eval<false, 0, 0>();
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <bool DAMP, int EVFLAG, int NEWTON_BOND> void BondDEMShell::eval()
+{
+  double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
+  double **v = atom->v, **omega = atom->omega;
+  const double *rmass = atom->rmass, *radius = atom->radius;
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  int **bondlist = neighbor->bondlist;
+  const int nbondlist = neighbor->nbondlist;
+
+  double fb[3], ta[3], tb[3];
+  Motion ma{}, mb{};
+
+  for (int n = 0; n < nbondlist; n++) {
+    const int type = bondlist[n][2];
+    if (type <= 0) continue;
+    int a = bondlist[n][0], b = bondlist[n][1];
+    // the same arithmetic on every rank, whatever the order in the bond list
+    if (tag[a] > tag[b]) std::swap(a, b);
+    double *ref = hist[n];
+    if (ref[REF_D0] == 0.0) capture_reference(a, b, ref, hist_twin[n]);
+
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    if (DAMP) {
+      ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
+      mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
+    }
+    const double ebond = bond_kernel<DAMP, false>(section[type], ref, r, quat[a], quat[b], &ma,
+                                                  &mb, fb, ta, tb, nullptr);
+
+    if (NEWTON_BOND || a < nlocal) {
+      f[a][0] -= fb[0];
+      f[a][1] -= fb[1];
+      f[a][2] -= fb[2];
+      torque[a][0] += ta[0];
+      torque[a][1] += ta[1];
+      torque[a][2] += ta[2];
+    }
+    if (NEWTON_BOND || b < nlocal) {
+      f[b][0] += fb[0];
+      f[b][1] += fb[1];
+      f[b][2] += fb[2];
+      torque[b][0] += tb[0];
+      torque[b][1] += tb[1];
+      torque[b][2] += tb[2];
+    }
+    if (EVFLAG)
+      ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   spring state of one bond; svector: strain, shear e2, shear e3, twist, bending,
+   in-plane bending, normal force, twist moment, bending moment, in-plane moment
+------------------------------------------------------------------------- */
+
+double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &fforce)
+{
+  fforce = 0.0;
+  for (int k = 0; k < NEXTRA; k++) svector[k] = 0.0;
+  if (type <= 0) return 0.0;
+
+  const int nlocal = atom->nlocal;
+  const tagint *tag = atom->tag;
+  double *ref = (i < nlocal) ? find_slot(i, tag[j]) : nullptr;
+  if (!ref && j < nlocal) ref = find_slot(j, tag[i]);
+  if (!ref || ref[REF_D0] == 0.0) return 0.0;
+
+  int a = i, b = j;
+  if (tag[a] > tag[b]) std::swap(a, b);
+  double **x = atom->x;
+  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  double fb[3], ta[3], tb[3];
+  BondState st;
+  const double ebond = bond_kernel<false, true>(section[type], ref, r, atom->quat[a],
+                                                atom->quat[b], nullptr, nullptr, fb, ta, tb, &st);
+  fforce = -st.fn / norm3(r);
+  svector[0] = st.stretch / ref[REF_D0];
+  svector[1] = st.shear[0];
+  svector[2] = st.shear[1];
+  svector[3] = st.rot[0];
+  svector[4] = st.rot[1];
+  svector[5] = st.rot[2];
+  svector[6] = st.fn;
+  svector[7] = st.moment[0];
+  svector[8] = st.moment[1];
+  svector[9] = st.moment[2];
+  return ebond;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::write_restart(FILE *fp)
+{
+  const int n = atom->nbondtypes;
+  fwrite(&youngs[1], sizeof(double), n, fp);
+  fwrite(&poisson[1], sizeof(double), n, fp);
+  fwrite(&thickness[1], sizeof(double), n, fp);
+  fwrite(&width[1], sizeof(double), n, fp);
+  fwrite(&zeta[1], sizeof(double), n, fp);
+  fwrite(&r0_max[1], sizeof(double), n, fp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::read_restart(FILE *fp)
+{
+  allocate();
+  const int n = atom->nbondtypes;
+  if (comm->me == 0) {
+    utils::sfread(FLERR, &youngs[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &poisson[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &thickness[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &width[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &zeta[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &r0_max[1], sizeof(double), n, fp, nullptr, error);
+  }
+  MPI_Bcast(&youngs[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&poisson[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&thickness[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&width[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&zeta[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&r0_max[1], n, MPI_DOUBLE, 0, world);
+  for (int i = 1; i <= n; i++) {
+    update_section(i);
+    setflag[i] = 1;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::write_restart_settings(FILE *fp)
+{
+  const int len = normal_name.size() + 1;
+  fwrite(&len, sizeof(int), 1, fp);
+  fwrite(normal_name.c_str(), sizeof(char), len, fp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::read_restart_settings(FILE *fp)
+{
+  int len = 0;
+  if (comm->me == 0) utils::sfread(FLERR, &len, sizeof(int), 1, fp, nullptr, error);
+  MPI_Bcast(&len, 1, MPI_INT, 0, world);
+  std::vector<char> buf(len);
+  if (comm->me == 0) utils::sfread(FLERR, buf.data(), sizeof(char), len, fp, nullptr, error);
+  MPI_Bcast(buf.data(), len, MPI_CHAR, 0, world);
+  normal_name = buf.data();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::write_data(FILE *fp)
+{
+  for (int i = 1; i <= atom->nbondtypes; i++)
+    utils::print(fp, "{} {:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}\n", i, youngs[i],
+               poisson[i], thickness[i], width[i], zeta[i]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double BondDEMShell::memory_usage()
+{
+  double bytes = Bond::memory_usage();
+  bytes += 2.0 * hist.capacity() * sizeof(double *);
+  return bytes;
+}

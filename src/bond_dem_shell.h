@@ -1,0 +1,64 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   bond_style dem/shell: one layer of particles carrying normal, shear, twist and
+   bending springs (Goto, Arai, Nagata), co-rotational with quaternions.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_BOND_DEM_SHELL_H
+#define LMP_BOND_DEM_SHELL_H
+
+#include "bond.h"
+#include "dem_shell_kernel.h"
+
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class BondDEMShell : public Bond {
+ public:
+  BondDEMShell(class LAMMPS *);
+  ~BondDEMShell() override;
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double equilibrium_distance(int) override;
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_restart_settings(FILE *) override;
+  void read_restart_settings(FILE *) override;
+  void write_data(FILE *) override;
+  double single(int, double, int, int, double &) override;
+  double memory_usage() override;
+
+ protected:
+  // per type input
+  double *youngs, *poisson, *thickness, *width, *zeta;
+  DEMShell::Section *section;
+  double *r0_max;    // per type, largest reference length seen (ghost cutoff)
+
+  std::string normal_name;    // fix property/atom d2_ array holding shell normals
+  int normal_index;
+  std::string id_store;       // fix property/atom holding the per-bond history
+  int store_index;
+  int nhistory;               // doubles per bond slot
+
+  // history of each bondlist entry: owner copy and, when both atoms are local, twin
+  std::vector<double *> hist, hist_twin;
+  bigint mapped_ncalls;
+  double **mapped_array;
+  int mapped_nbondlist;
+
+  void allocate();
+  void update_section(int);
+  void map_history();
+  double *find_slot(int, tagint);
+  void capture_reference(int, int, double *, double *);
+  void estimate_r0_max();
+  template <bool DAMP, int EVFLAG, int NEWTON_BOND> void eval();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

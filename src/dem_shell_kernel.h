@@ -1,0 +1,205 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   Stateless physics of one dem/shell bond (Goto, Arai, Nagata, eqs. 1-8):
+   co-rotational kinematics in the bond's mid frame, elastic springs, dashpots.
+
+   Frames. At bond creation the bond frame E0 = [e1 e2 e3] (e1 along the bond, e3 the
+   averaged shell normal made orthogonal to e1, e2 = e3 x e1) is stored in each
+   particle's body frame as p = conj(q0) * E0. The frame carried by particle a is then
+   Fa = qa * pa, by b Fb = qb * pb; the relative rotation Qr = conj(Fa) * Fb gives the
+   rotation vector theta (twist about e1, out-of-plane bending about e2, in-plane bending
+   about e3) and the mid frame Fm = Fa * sqrt(Qr). The bond vector in Fm gives stretch
+   and the two shear displacements. All of it is invariant under rigid motion.
+
+   Energy   U = kn/2 (|r|-d0)^2 + ks/2 (s2^2 + s3^2) + (kt th1^2 + kb th2^2 + ki th3^2)/2
+   Forces   -dU/dx exactly; shear moment r x F split equally between the particles, so
+            that every bond balances force and moment to round-off.
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_KERNEL_H
+#define DEMSHELL_KERNEL_H
+
+#include "dem_shell_math.h"
+
+namespace DEMShell {
+
+// Per bond type section constants; a bond's stiffness is constant / d0.
+struct Section {
+  double EA;      // E db h            -> kn = EA / d0                     (eq. 2)
+  double GA2;     // 2 G db h          -> ks = GA2 / d0                    (eq. 2)
+  double GJ;      // G db h^3 / 6      -> kt = GJ / d0                     (eq. 4)
+  double EIb;     // E db h^3 / 12     -> kb = EIb / d0, out of plane      (eq. 4)
+  double EIi;     // E h db^3 / 12     -> ki = EIi / d0, in-plane bending
+  double zeta;    // ratio of critical damping of each spring (eqs. 7-8), 0 = none
+};
+
+// Per-bond reference stored in the history: d0, then pa and pb (4 each).
+enum { REF_D0 = 0, REF_PA = 1, REF_PB = 5, NREF = 9 };
+
+// What a particle contributes to the dashpots.
+struct Motion {
+  const double *v, *omega;
+  double mass, inertia;
+};
+
+// Deformation measures and resultants of one bond, for single() and diagnostics.
+struct BondState {
+  double stretch;      // |r| - d0
+  double shear[2];     // transverse displacements along e2, e3 of the mid frame
+  double rot[3];       // twist, out-of-plane bending, in-plane bending (rad)
+  double fn;           // normal force, positive in tension
+  double moment[3];    // twist and bending moments in the mid frame
+};
+
+// Rigid bond frame from the current geometry; returns false when it is degenerate.
+inline bool reference_frame(const double *r, const double *na, const double *nb, double *frame_q)
+{
+  const double len = norm3(r);
+  if (!(len > 0.0)) return false;
+  double e1[3] = {r[0] / len, r[1] / len, r[2] / len};
+  double n[3] = {na[0] + nb[0], na[1] + nb[1], na[2] + nb[2]};
+  const double nn = dot3(n, e1);
+  double e3[3] = {n[0] - nn * e1[0], n[1] - nn * e1[1], n[2] - nn * e1[2]};
+  const double l3 = norm3(e3);
+  // the averaged normal must keep a component normal to the bond
+  if (!(l3 > 1.0e-6 * norm3(n))) return false;
+  e3[0] /= l3;
+  e3[1] /= l3;
+  e3[2] /= l3;
+  double e2[3];
+  cross3(e3, e1, e2);
+  frame_to_quat(e1, e2, e3, frame_q);
+  return true;
+}
+
+// Reference of a new bond: d0 and the bond frame in each particle's body frame.
+inline void make_reference(double d0, const double *frame_q, const double *qa, const double *qb,
+                           double *ref)
+{
+  ref[REF_D0] = d0;
+  qconjmul(qa, frame_q, ref + REF_PA);
+  qconjmul(qb, frame_q, ref + REF_PB);
+}
+
+/* Forces and torques of one bond on particles a and b (a = lower tag).
+   r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the energy.
+   DAMP adds the dashpots; STATE fills *state. */
+template <bool DAMP, bool STATE>
+inline double bond_kernel(const Section &sec, const double *ref, const double *r,
+                          const double *qa, const double *qb, const Motion *ma,
+                          const Motion *mb, double *fb, double *ta, double *tb,
+                          BondState *state)
+{
+  const double d0 = ref[REF_D0];
+  const double inv_d0 = 1.0 / d0;
+
+  double fa_q[4], fb_q[4], qr[4];
+  qmul(qa, ref + REF_PA, fa_q);
+  qmul(qb, ref + REF_PB, fb_q);
+  qconjmul(fa_q, fb_q, qr);
+  if (qr[0] < 0.0) {
+    qr[0] = -qr[0];
+    qr[1] = -qr[1];
+    qr[2] = -qr[2];
+    qr[3] = -qr[3];
+  }
+
+  // rotation vector; its components are the same in Fa and in the mid frame
+  double th[3];
+  quat_log(qr, th);
+
+  // half rotation sqrt(qr) = normalize(1 + qr), regular because qr[0] >= 0
+  double qh[4] = {1.0 + qr[0], qr[1], qr[2], qr[3]};
+  qnormalize(qh);
+  double fm_q[4];
+  qmul(fa_q, qh, fm_q);
+  double R[3][3];
+  quat_to_mat(fm_q, R);
+
+  // bond vector in the mid frame
+  const double rl1 = R[0][0] * r[0] + R[1][0] * r[1] + R[2][0] * r[2];
+  const double rl2 = R[0][1] * r[0] + R[1][1] * r[1] + R[2][1] * r[2];
+  const double rl3 = R[0][2] * r[0] + R[1][2] * r[1] + R[2][2] * r[2];
+  const double len = std::sqrt(rl1 * rl1 + rl2 * rl2 + rl3 * rl3);
+  const double stretch = len - d0;
+
+  const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
+  const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
+
+  // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
+  double fn = -kn * stretch;
+  double fl2 = -ks * rl2, fl3 = -ks * rl3;
+  double m1 = kt * th[0], m2 = kb * th[1], m3 = ki * th[2];
+  const double energy = 0.5 * (kn * stretch * stretch + ks * (rl2 * rl2 + rl3 * rl3) +
+                               kt * th[0] * th[0] + kb * th[1] * th[1] + ki * th[2] * th[2]);
+
+  // normal force acts along r, not along e1 of the mid frame
+  const double inv_len = 1.0 / len;
+  double fbv[3];
+  for (int k = 0; k < 3; ++k) fbv[k] = fn * r[k] * inv_len;
+
+  if (DAMP) {
+    const double mred = ma->mass * mb->mass / (ma->mass + mb->mass);
+    const double ired = ma->inertia * mb->inertia / (ma->inertia + mb->inertia);
+    const double two_zeta = 2.0 * sec.zeta;
+    double vrel[3], wavg[3], wrel[3];
+    for (int k = 0; k < 3; ++k) {
+      vrel[k] = mb->v[k] - ma->v[k];
+      wavg[k] = 0.5 * (ma->omega[k] + mb->omega[k]);
+      wrel[k] = mb->omega[k] - ma->omega[k];
+    }
+    // relative velocity less the part of a rigid rotation with the mean spin
+    double wxr[3];
+    cross3(wavg, r, wxr);
+    for (int k = 0; k < 3; ++k) vrel[k] -= wxr[k];
+    const double vn = (vrel[0] * r[0] + vrel[1] * r[1] + vrel[2] * r[2]) * inv_len;
+    const double v2 = R[0][1] * vrel[0] + R[1][1] * vrel[1] + R[2][1] * vrel[2];
+    const double v3 = R[0][2] * vrel[0] + R[1][2] * vrel[1] + R[2][2] * vrel[2];
+    const double w1 = R[0][0] * wrel[0] + R[1][0] * wrel[1] + R[2][0] * wrel[2];
+    const double w2 = R[0][1] * wrel[0] + R[1][1] * wrel[1] + R[2][1] * wrel[2];
+    const double w3 = R[0][2] * wrel[0] + R[1][2] * wrel[1] + R[2][2] * wrel[2];
+    const double cn = two_zeta * std::sqrt(kn * mred), cs = two_zeta * std::sqrt(ks * mred);
+    const double dn = cn * vn;
+    for (int k = 0; k < 3; ++k) fbv[k] -= dn * r[k] * inv_len;
+    fl2 -= cs * v2;
+    fl3 -= cs * v3;
+    m1 += two_zeta * std::sqrt(kt * ired) * w1;
+    m2 += two_zeta * std::sqrt(kb * ired) * w2;
+    m3 += two_zeta * std::sqrt(ki * ired) * w3;
+    fn -= dn;
+  }
+
+  // shear force and moment vector to the space frame
+  for (int k = 0; k < 3; ++k) {
+    fbv[k] += R[k][1] * fl2 + R[k][2] * fl3;
+    fb[k] = fbv[k];
+  }
+  double mom[3];
+  for (int k = 0; k < 3; ++k) mom[k] = R[k][0] * m1 + R[k][1] * m2 + R[k][2] * m3;
+
+  // moment balance: ta + tb + r x fb = 0, the shear couple shared equally
+  double rxf[3];
+  cross3(r, fbv, rxf);
+  for (int k = 0; k < 3; ++k) {
+    ta[k] = mom[k] - 0.5 * rxf[k];
+    tb[k] = -mom[k] - 0.5 * rxf[k];
+  }
+
+  if (STATE) {
+    state->stretch = stretch;
+    state->shear[0] = rl2;
+    state->shear[1] = rl3;
+    state->rot[0] = th[0];
+    state->rot[1] = th[1];
+    state->rot[2] = th[2];
+    state->fn = -fn;
+    state->moment[0] = m1;
+    state->moment[1] = m2;
+    state->moment[2] = m3;
+  }
+  return energy;
+}
+
+}    // namespace DEMShell
+
+#endif

@@ -1,0 +1,130 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   Small vector and unit-quaternion helpers (the wheel ships no math_extra.h).
+   Quaternions are (w, x, y, z) and rotate body vectors into the space frame.
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_MATH_H
+#define DEMSHELL_MATH_H
+
+#include <cmath>
+
+namespace DEMShell {
+
+inline double dot3(const double *a, const double *b)
+{
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+inline void cross3(const double *a, const double *b, double *c)
+{
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+inline double norm3(const double *a)
+{
+  return std::sqrt(dot3(a, a));
+}
+
+// c = a * b (Hamilton product)
+inline void qmul(const double *a, const double *b, double *c)
+{
+  c[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  c[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+  c[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+  c[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+// c = conj(a) * b
+inline void qconjmul(const double *a, const double *b, double *c)
+{
+  c[0] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+  c[1] = a[0] * b[1] - a[1] * b[0] - a[2] * b[3] + a[3] * b[2];
+  c[2] = a[0] * b[2] + a[1] * b[3] - a[2] * b[0] - a[3] * b[1];
+  c[3] = a[0] * b[3] - a[1] * b[2] + a[2] * b[1] - a[3] * b[0];
+}
+
+inline void qnormalize(double *q)
+{
+  const double inv = 1.0 / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  q[0] *= inv;
+  q[1] *= inv;
+  q[2] *= inv;
+  q[3] *= inv;
+}
+
+// rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
+inline void quat_to_mat(const double *q, double R[3][3])
+{
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  R[0][0] = w * w + x * x - y * y - z * z;
+  R[0][1] = 2.0 * (x * y - w * z);
+  R[0][2] = 2.0 * (x * z + w * y);
+  R[1][0] = 2.0 * (x * y + w * z);
+  R[1][1] = w * w - x * x + y * y - z * z;
+  R[1][2] = 2.0 * (y * z - w * x);
+  R[2][0] = 2.0 * (x * z - w * y);
+  R[2][1] = 2.0 * (y * z + w * x);
+  R[2][2] = w * w - x * x - y * y + z * z;
+}
+
+// unit quaternion of the orthonormal frame whose columns are e1, e2, e3 (Shepperd's method)
+inline void frame_to_quat(const double *e1, const double *e2, const double *e3, double *q)
+{
+  const double m00 = e1[0], m11 = e2[1], m22 = e3[2];
+  const double tr = m00 + m11 + m22;
+  if (tr >= m00 && tr >= m11 && tr >= m22) {
+    const double s = 2.0 * std::sqrt(1.0 + tr);
+    q[0] = 0.25 * s;
+    q[1] = (e2[2] - e3[1]) / s;
+    q[2] = (e3[0] - e1[2]) / s;
+    q[3] = (e1[1] - e2[0]) / s;
+  } else if (m00 >= m11 && m00 >= m22) {
+    const double s = 2.0 * std::sqrt(1.0 + m00 - m11 - m22);
+    q[0] = (e2[2] - e3[1]) / s;
+    q[1] = 0.25 * s;
+    q[2] = (e2[0] + e1[1]) / s;
+    q[3] = (e3[0] + e1[2]) / s;
+  } else if (m11 >= m22) {
+    const double s = 2.0 * std::sqrt(1.0 + m11 - m00 - m22);
+    q[0] = (e3[0] - e1[2]) / s;
+    q[1] = (e2[0] + e1[1]) / s;
+    q[2] = 0.25 * s;
+    q[3] = (e3[1] + e2[2]) / s;
+  } else {
+    const double s = 2.0 * std::sqrt(1.0 + m22 - m00 - m11);
+    q[0] = (e1[1] - e2[0]) / s;
+    q[1] = (e3[0] + e1[2]) / s;
+    q[2] = (e3[1] + e2[2]) / s;
+    q[3] = 0.25 * s;
+  }
+  qnormalize(q);
+}
+
+/* Rotation vector of a unit quaternion with w >= 0: theta = 2 atan2(|v|, w) v/|v|.
+   For small angles the series of atan(t)/t (t = |v|/w <= 0.05, error < 1e-17) is exact
+   to round-off and avoids atan2; acos(w) would lose half the digits there. */
+inline void quat_log(const double *q, double *theta)
+{
+  const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  const double w = q[0];
+  double factor;
+  if (s2 <= 0.0025 * w * w) {
+    const double t2 = s2 / (w * w);
+    const double series =
+        1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0))));
+    factor = 2.0 * series / w;
+  } else {
+    const double s = std::sqrt(s2);
+    factor = 2.0 * std::atan2(s, w) / s;
+  }
+  theta[0] = factor * q[1];
+  theta[1] = factor * q[2];
+  theta[2] = factor * q[3];
+}
+
+}    // namespace DEMShell
+
+#endif

@@ -1,0 +1,38 @@
+/* ----------------------------------------------------------------------
+   demshell: registers the project's styles with LAMMPS (plugin entry point).
+------------------------------------------------------------------------- */
+
+#include "lammpsplugin_api.h"
+
+#include "bond_dem_shell.h"
+#include "lammps.h"
+
+using namespace LAMMPS_NS;
+
+#ifndef DEMSHELL_LAMMPS_VERSION
+#error "DEMSHELL_LAMMPS_VERSION must name the LAMMPS version, e.g. \"22 Jul 2025\""
+#endif
+
+namespace {
+void *bond_dem_shell_creator(void *lmp)
+{
+  return new BondDEMShell(static_cast<LAMMPS *>(lmp));
+}
+
+const char AUTHOR[] = "demshell developers";
+}    // namespace
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  auto register_plugin = reinterpret_cast<lammpsplugin_regfunc>(regfunc);
+  lammpsplugin_t plugin{};
+  plugin.version = DEMSHELL_LAMMPS_VERSION;
+  plugin.author = AUTHOR;
+  plugin.handle = handle;
+
+  plugin.style = "bond";
+  plugin.name = "dem/shell";
+  plugin.info = "bonded-DEM thin shell bond: normal, shear, twist and bending springs";
+  plugin.creator.v1 = &bond_dem_shell_creator;
+  register_plugin(&plugin, lmp);
+}
