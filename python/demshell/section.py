@@ -1,0 +1,79 @@
+"""Spring constants of a ``dem/shell`` bond and the stable time step they allow.
+
+Mirrors ``Section`` in ``src/dem_shell_kernel.h`` (paper eqs. 2 and 4, plus the in-plane
+bending spring of the link's own strip); keep the two in step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .generate import ShellModel
+
+
+@dataclass(frozen=True)
+class BondStiffness:
+    """Spring constants of bonds of rest length ``d0`` (arrays broadcast)."""
+
+    normal: np.ndarray        # E db h / d0
+    shear: np.ndarray         # 2 G db h / d0
+    twist: np.ndarray         # G db h^3 / (6 d0)
+    bending: np.ndarray       # E db h^3 / (12 d0)
+    inplane: np.ndarray       # E h db^3 / (12 d0)
+
+
+def bond_stiffness(*, E: float, nu: float, thickness: float, width, d0) -> BondStiffness:
+    """Spring constants of ``dem/shell`` bonds.
+
+    Parameters
+    ----------
+    E, nu : float
+        Young's modulus (Pa) and Poisson ratio.
+    thickness : float
+        Shell thickness h (m).
+    width, d0 : array_like
+        Section width db and rest length of each bond (m).
+    """
+    width = np.asarray(width, dtype=float)
+    d0 = np.asarray(d0, dtype=float)
+    G = E / (2.0 * (1.0 + nu))
+    h = thickness
+    return BondStiffness(
+        normal=E * width * h / d0,
+        shear=2.0 * G * width * h / d0,
+        twist=G * width * h**3 / (6.0 * d0),
+        bending=E * width * h**3 / (12.0 * d0),
+        inplane=E * h * width**3 / (12.0 * d0),
+    )
+
+
+def critical_timestep(model: ShellModel) -> float:
+    """Upper bound of the highest angular frequency turned into a time step 2/omega_max.
+
+    Gershgorin's bound on each particle's row of the mass-scaled stiffness matrix
+    (translation: normal and shear springs; rotation: rotational springs plus the shear
+    spring's lever d0/2 and its coupling to translation), with the rotary inertia
+    0.4 m r^2 of ``fix nve/bpm/sphere`` and r = diameter / 2. The bound is an
+    over-estimate of omega_max, so the step is on the safe side.
+    """
+    m = model.material
+    k = bond_stiffness(E=m.E, nu=m.nu, thickness=model.thickness,
+                       width=model.bond_widths, d0=model.bond_lengths)
+    mass = model.masses
+    inertia = 0.1 * mass * model.diameter**2
+    d0 = model.bond_lengths
+    k_trans = np.maximum(k.normal, k.shear)
+    k_rot = np.maximum.reduce([k.twist, k.bending, k.inplane]) + k.shear * d0**2 / 4.0
+    k_coupling = k.shear * d0 / 2.0
+    row_t = np.zeros(len(mass))
+    row_r = np.zeros(len(mass))
+    for end, other in ((0, 1), (1, 0)):
+        i, j = model.bonds[:, end], model.bonds[:, other]
+        np.add.at(row_t, i, k_trans / mass[i] + k_trans / np.sqrt(mass[i] * mass[j])
+                  + 2.0 * k_coupling / np.sqrt(mass[i] * inertia[i]))
+        np.add.at(row_r, i, k_rot / inertia[i] + k_rot / np.sqrt(inertia[i] * inertia[j])
+                  + 2.0 * k_coupling / np.sqrt(inertia[i] * mass[i]))
+    omega_max = np.sqrt(max(row_t.max(), row_r.max()))
+    return float(2.0 / omega_max)

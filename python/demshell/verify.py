@@ -1,0 +1,292 @@
+"""Verification cases: ``dem/shell`` lattices against closed-form plate and beam theory.
+
+Each case generates a model, writes its data file and deck into ``workdir``, runs LAMMPS
+(``ranks`` MPI ranks) and returns a :class:`Comparison` of the measured figure with theory. The
+tests assert on these, and ``examples/cantilever_plate`` prints them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import theory
+from .generate import ALUMINIUM_A6063_T6, Material, ShellModel, plate, write_data, write_deck
+from .runner import parse_thermo, run_lammps
+from .section import critical_timestep
+
+__all__ = [
+    "Comparison",
+    "axial_wave_speed",
+    "cantilever_frequency",
+    "cantilever_static",
+    "plate_twist",
+    "write_case",
+]
+
+#: fraction of the estimated critical step used by the verification runs
+TIMESTEP_SAFETY = 0.5
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A measured figure beside its closed-form value."""
+
+    name: str
+    measured: float
+    theory: float
+    unit: str
+    details: dict = field(default_factory=dict)
+
+    @property
+    def rel_error(self) -> float:
+        """(measured - theory) / theory."""
+        return (self.measured - self.theory) / self.theory
+
+    def __str__(self) -> str:
+        return (f"{self.name}: measured {self.measured:.6g} {self.unit}, theory "
+                f"{self.theory:.6g} {self.unit}, error {100.0 * self.rel_error:+.3f} %")
+
+
+def write_case(model: ShellModel, workdir: Path, *, name: str, run_block: str) -> Path:
+    """Write ``name.data`` and ``name.in`` (model + run block) into `workdir`."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    info = write_data(model, workdir / f"{name}.data")
+    deck = workdir / f"{name}.in"
+    write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
+               run_block=run_block)
+    return deck
+
+
+def _strip_or_plate(*, nx, ny, length, width, thickness, material) -> ShellModel:
+    dx = length / (nx - 1)
+    dy = width if ny == 1 else width / (ny - 1)
+    return plate(nx=nx, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material)
+
+
+def _edge_load_groups(model: ShellModel, nx: int, ny: int) -> tuple[dict, float]:
+    """Loaded-edge nodes split by tributary width (edge rows carry half); returns the
+    groups and the sum of the weights."""
+    loaded = model.groups["loaded"]
+    if ny == 1:
+        return {"load_full": loaded}, 1.0
+    half = loaded[[0, -1]]
+    full = loaded[1:-1]
+    groups = {"load_half": half}
+    if full.size:
+        groups["load_full"] = full
+    return groups, float(ny - 1)
+
+
+def _cantilever_model(*, nx, ny, length, width, thickness, material):
+    model = _strip_or_plate(nx=nx, ny=ny, length=length, width=width, thickness=thickness,
+                            material=material)
+    groups, weight_sum = _edge_load_groups(model, nx, ny)
+    model.groups.update(groups)
+    inertia = theory.second_moment(width, thickness)
+    omega1 = theory.cantilever_frequency(mode=1, length=length, E=material.E, I=inertia,
+                                         rho=material.rho, area=width * thickness)
+    return model, weight_sum, inertia, omega1
+
+
+def _common_setup(dt: float, groups_integrated: str = "mobile") -> str:
+    return "\n".join([
+        "group           mobile subtract all clamped" if groups_integrated == "mobile" else "",
+        f"timestep        {dt!r}",
+        f"fix             integrate {groups_integrated} nve/bpm/sphere",
+        "compute         ekin all ke",
+        "compute         erot all erotate/sphere",
+        "compute         epot all pe",
+        "variable        etotal equal c_ekin+c_erot+c_epot",
+        "thermo_modify   format float %.17g",
+    ]) + "\n"
+
+
+def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float = 20e-3,
+                      width: float = 1e-3, thickness: float = 0.5e-3,
+                      material: Material = ALUMINIUM_A6063_T6, ranks: int = 1) -> Comparison:
+    """Tip deflection of a cantilever under an end load, solved by damped dynamics.
+
+    The load gives a deflection of 1e-4 L (linear range). Damping is mass-proportional
+    (``fix viscous``, critical for the first mode, so every mode decays as exp(-omega1 t))
+    plus the same rate on the spins, run for four first-mode periods. Theory: narrow beam
+    P L^3/(3 E I); the wide-plate value (1 - nu^2) times that is in ``details``.
+    """
+    model, weight_sum, inertia, omega1 = _cantilever_model(
+        nx=nx, ny=ny, length=length, width=width, thickness=thickness, material=material)
+    load = 1e-4 * length * 3.0 * material.E * inertia / length**3
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(4.0 * 2.0 * math.pi / omega1 / dt))
+    every = max(steps // 40, 1)
+    steps = every * 40
+    node_mass = float(model.masses[model.groups["loaded"]].max())
+    gamma = 2.0 * omega1 * node_mass
+    gamma_rot = gamma * 0.1 * model.diameter**2
+    p_node = load / weight_sum
+    run = _common_setup(dt) + "\n".join([
+        f"fix             load_h load_half addforce 0 0 {0.5 * p_node!r}" if ny > 1 else "",
+        f"fix             load_f load_full addforce 0 0 {p_node!r}" if "load_full" in model.groups else "",
+        f"fix             damp mobile viscous {gamma!r}",
+        f"fix             damp_rot mobile viscous/sphere {gamma_rot!r}",
+        "variable        tip equal xcm(loaded,z)",
+        "thermo_style    custom step v_tip ke",
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = write_case(model, workdir, name="cantilever_static", run_block=run)
+    result = run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "cantilever_static.log")
+    thermo = parse_thermo(result.stdout)[-1]
+    tip = thermo["v_tip"]
+    narrow = theory.cantilever_tip_deflection(load=load, length=length, E=material.E, I=inertia)
+    wide = theory.cantilever_tip_deflection(load=load, length=length, E=material.E, I=inertia,
+                                            nu=material.nu, wide=True)
+    return Comparison(
+        name=f"cantilever tip deflection ({nx}x{ny} nodes, L/b = {length / width:.3g})",
+        measured=float(tip[-1]), theory=narrow, unit="m",
+        details={"wide_theory": wide, "load": load, "timestep": dt, "steps": steps,
+                 "last_change": float(abs(tip[-1] - tip[-2]) / abs(tip[-1]))})
+
+
+def _crossing_period(t: np.ndarray, z: np.ndarray) -> float:
+    """Period from a least-squares line through the upward mean crossings."""
+    z = z - z.mean()
+    up = np.nonzero((z[:-1] < 0.0) & (z[1:] >= 0.0))[0]
+    if up.size < 3:
+        raise RuntimeError(f"only {up.size} upward crossings: the record is too short")
+    tc = t[up] - z[up] * (t[up + 1] - t[up]) / (z[up + 1] - z[up])
+    slope, _ = np.polyfit(np.arange(tc.size), tc, 1)
+    return float(slope)
+
+
+def _vibration_record(workdir: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    data = np.loadtxt(workdir / f"{name}.dat", comments="#")
+    return data[:, 1], data[:, 2]  # columns: step, time, value
+
+
+def cantilever_frequency(*, workdir: Path, nx: int = 21, length: float = 20e-3,
+                         width: float = 1e-3, thickness: float = 0.5e-3,
+                         material: Material = ALUMINIUM_A6063_T6, periods: float = 8.0,
+                         ranks: int = 1) -> Comparison:
+    """First bending frequency of a cantilever strip from an undamped free vibration.
+
+    Initial velocity in the static tip-load shape s^2 (3L - s) / (2 L^3) (mostly mode 1);
+    the period comes from the upward crossings of the tip motion. Theory: Euler-Bernoulli
+    omega1 = 1.87510^2 sqrt(E I / (rho A L^4)).
+    """
+    model, _, inertia, omega1 = _cantilever_model(
+        nx=nx, ny=1, length=length, width=width, thickness=thickness, material=material)
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(periods * 2.0 * math.pi / omega1 / dt))
+    sample = max(int(2.0 * math.pi / omega1 / dt / 200), 1)
+    v0 = 1e-4 * length * omega1
+    run = _common_setup(dt) + "\n".join([
+        f"variable        vz atom {v0!r}*x^2*(3*{length!r}-x)/(2*{length!r}^3)",
+        "velocity        mobile set 0 0 v_vz",
+        "variable        tip equal xcm(loaded,z)",
+        "variable        time equal time",
+        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file cantilever_frequency.dat format ' %.17g'",
+        "thermo_style    custom step v_tip v_etotal",
+        f"thermo          {max(steps // 20, 1)}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = write_case(model, workdir, name="cantilever_frequency", run_block=run)
+    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "cantilever_frequency.log")
+    t, z = _vibration_record(workdir, "cantilever_frequency")
+    omega = 2.0 * math.pi / _crossing_period(t, z)
+    return Comparison(name=f"cantilever first bending frequency ({nx} nodes)",
+                      measured=omega, theory=omega1, unit="rad/s",
+                      details={"timestep": dt, "steps": steps})
+
+
+def axial_wave_speed(*, workdir: Path, nx: int = 101, length: float = 100e-3,
+                     width: float = 1e-3, thickness: float = 0.5e-3,
+                     material: Material = ALUMINIUM_A6063_T6, periods: float = 6.0,
+                     ranks: int = 1) -> Comparison:
+    """Bar wave speed from the fundamental axial mode of a clamped-free strip.
+
+    The initial velocity sin(pi s / 2L) excites the quarter-wave mode, whose period is
+    4 L / c; c = 4 L / T is compared with sqrt(E / rho).
+    """
+    model = _strip_or_plate(nx=nx, ny=1, length=length, width=width, thickness=thickness,
+                            material=material)
+    c_theory = theory.bar_wave_speed(material.E, material.rho)
+    period = 4.0 * length / c_theory
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(periods * period / dt))
+    sample = max(int(period / dt / 200), 1)
+    v0 = 1e-5 * c_theory
+    run = _common_setup(dt) + "\n".join([
+        f"variable        vx atom {v0!r}*sin(PI*x/(2*{length!r}))",
+        "velocity        mobile set v_vx 0 0",
+        f"variable        tip equal xcm(loaded,x)-{length!r}",
+        "variable        time equal time",
+        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file axial_wave.dat format ' %.17g'",
+        "thermo_style    custom step v_tip v_etotal",
+        f"thermo          {max(steps // 20, 1)}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = write_case(model, workdir, name="axial_wave", run_block=run)
+    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "axial_wave.log")
+    t, u = _vibration_record(workdir, "axial_wave")
+    c = 4.0 * length / _crossing_period(t, u)
+    return Comparison(name=f"axial wave speed ({nx} nodes)", measured=c, theory=c_theory,
+                      unit="m/s", details={"timestep": dt, "steps": steps})
+
+
+def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
+                material: Material = ALUMINIUM_A6063_T6, ranks: int = 1) -> Comparison:
+    """Anticlastic twist of a free square plate under four corner loads.
+
+    Two opposite corners pushed up, two down, by P: plate theory gives w = kappa x y with
+    kappa = P / (2 D (1 - nu)) = 3 P / (G h^3). The measured kappa is 4 <|w_c - w_0|> / a^2
+    over the corners c and the centre node 0 (n odd).
+    """
+    if n % 2 == 0:
+        raise ValueError(f"n = {n} must be odd so that a node sits at the plate centre")
+    dx = side / (n - 1)
+    model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=material)
+    corners = model.groups["corners"]
+    centre = (n // 2) * n + n // 2
+    model.groups.update({"up": corners[[0, 2]], "down": corners[[1, 3]],
+                         "centre": np.array([centre])})
+    kappa_theory_per_load = theory.twist_curvature(load=1.0, E=material.E, nu=material.nu,
+                                                   h=thickness)
+    load = (4e-4 / side) / kappa_theory_per_load  # corner deflection 1e-4 a
+    G = theory.shear_modulus(material.E, material.nu)
+    # Rayleigh estimate of the twist mode with w = kappa x y
+    omega = math.sqrt(288.0 * G * thickness**3 / 6.0 / (material.rho * thickness * side**4))
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(8.0 * 2.0 * math.pi / omega / dt))
+    every = max(steps // 40, 1)
+    steps = every * 40
+    node_mass = float(model.masses.max())
+    gamma = 2.0 * omega * node_mass
+    gamma_rot = gamma * 0.1 * model.diameter**2
+    c = model.groups["corners"] + 1
+    run = "\n".join([
+        f"timestep        {dt!r}",
+        "fix             integrate all nve/bpm/sphere",
+        "thermo_modify   format float %.17g",
+        f"fix             push_up up addforce 0 0 {load!r}",
+        f"fix             push_down down addforce 0 0 {-load!r}",
+        f"fix             damp all viscous {gamma!r}",
+        f"fix             damp_rot all viscous/sphere {gamma_rot!r}",
+        f"variable        w0 equal z[{centre + 1}]",
+        *[f"variable        w{k + 1} equal z[{c[k]}]-v_w0" for k in range(4)],
+        "variable        kappa equal 4*(v_w1-v_w2+v_w3-v_w4)/4/" + f"{side!r}^2",
+        "thermo_style    custom step v_kappa v_w1 v_w2 v_w3 v_w4 ke",
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = write_case(model, workdir, name="plate_twist", run_block=run)
+    result = run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "plate_twist.log")
+    thermo = parse_thermo(result.stdout)[-1]
+    kappa = thermo["v_kappa"]
+    return Comparison(name=f"plate twist curvature ({n}x{n} nodes)", measured=float(kappa[-1]),
+                      theory=kappa_theory_per_load * load, unit="1/m",
+                      details={"load": load, "timestep": dt, "steps": steps,
+                               "last_change": float(abs(kappa[-1] - kappa[-2]) / abs(kappa[-1]))})
