@@ -1,0 +1,200 @@
+"""Objectivity, force/moment balance and energy consistency of dem/shell, in-process."""
+
+import math
+
+import numpy as np
+import pytest
+
+from demshell.generate import ALUMINIUM_A6063_T6, ShellModel
+from conftest import (axis_angle_quat, make_case, quat_mul, rotation_matrix, small_plate,
+                      stable_dt)
+
+
+def load(lmp_factory, deck):
+    lmp = lmp_factory()
+    lmp.file(str(deck))
+    return lmp
+
+
+def arrays(lmp):
+    """Views of x, quat and copies of f, torque, ordered by atom ID (serial run)."""
+    tag = lmp.numpy.extract_atom("id")
+    order = np.argsort(tag)
+    x = lmp.numpy.extract_atom("x")
+    q = lmp.numpy.extract_atom("quat")
+    f = np.array(lmp.numpy.extract_atom("f"))[order]
+    t = np.array(lmp.numpy.extract_atom("torque"))[order]
+    return order, x, q, f, t
+
+
+def perturb(lmp, rng, *, dx, dangle):
+    order, x, q, _, _ = arrays(lmp)
+    x[:] += rng.normal(scale=dx, size=x.shape)
+    small = np.array([axis_angle_quat(rng.normal(size=3), rng.normal(scale=dangle))
+                      for _ in range(len(q))])
+    q[:] = quat_mul(q, small)
+
+
+def rigid_motion(lmp, R, qR, shift):
+    _, x, q, _, _ = arrays(lmp)
+    centre = x.mean(axis=0)
+    x[:] = (x - centre) @ R.T + centre + shift
+    q[:] = quat_mul(np.broadcast_to(qR, q.shape), q)
+
+
+def snapshot(lmp):
+    _, x, q, _, _ = arrays(lmp)
+    return np.array(x), np.array(q)
+
+
+def restore(lmp, state):
+    _, x, q, _, _ = arrays(lmp)
+    x[:] = state[0]
+    q[:] = state[1]
+
+
+def forces(lmp):
+    lmp.command("run 0 post no")
+    _, _, _, f, t = arrays(lmp)
+    return f, t
+
+
+@pytest.fixture
+def random_plate(tmp_path, lammps_instance):
+    """A plate whose bonds are created with random (non-identity) quaternions."""
+    model = small_plate(nx=7, ny=5)
+    deck = make_case(tmp_path, model, run_block="set group all quat/random 4711\n"
+                                                 "fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    return lmp, model
+
+
+@pytest.mark.parametrize("angle", [0.7, math.pi - 1e-3, math.pi - 1e-9, 2.5])
+def test_rigid_rotation_gives_no_forces(random_plate, angle):
+    lmp, model = random_plate
+    rng = np.random.default_rng(int(angle * 1000))
+    reference = snapshot(lmp)
+    perturb(lmp, rng, dx=1e-6, dangle=1e-3)
+    f_loaded, t_loaded = forces(lmp)
+    scale_f = np.abs(f_loaded).max()
+    scale_t = np.abs(t_loaded).max()
+    assert scale_f > 0 and scale_t > 0
+
+    restore(lmp, reference)
+    axis = rng.normal(size=3)
+    rigid_motion(lmp, rotation_matrix(axis, angle), axis_angle_quat(axis, angle),
+                 shift=np.array([3e-3, -1e-3, 2e-3]))
+    f, t = forces(lmp)
+    assert np.abs(f).max() < 1e-10 * scale_f
+    assert np.abs(t).max() < 1e-10 * scale_t
+
+
+@pytest.mark.parametrize("angle", [1.1, math.pi - 1e-4])
+def test_forces_rotate_with_a_deformed_plate(random_plate, angle):
+    """Objectivity of a deformed state: rotating it rotates its forces and torques."""
+    lmp, _ = random_plate
+    rng = np.random.default_rng(7)
+    perturb(lmp, rng, dx=2e-6, dangle=2e-3)
+    f0, t0 = forces(lmp)
+    axis = rng.normal(size=3)
+    R = rotation_matrix(axis, angle)
+    rigid_motion(lmp, R, axis_angle_quat(axis, angle), shift=np.zeros(3))
+    f1, t1 = forces(lmp)
+    assert np.abs(f1 - f0 @ R.T).max() < 1e-10 * np.abs(f0).max()
+    assert np.abs(t1 - t0 @ R.T).max() < 1e-10 * np.abs(t0).max()
+
+
+def bond_pairs(n: int, rng) -> ShellModel:
+    """n separate two-atom bonds with random directions and tilted random normals."""
+    d = 1e-3
+    pos, normals, bonds = [], [], []
+    for k in range(n):
+        e = rng.normal(size=3)
+        e /= np.linalg.norm(e)
+        nrm = np.cross(e, rng.normal(size=3))
+        na = nrm / np.linalg.norm(nrm) + 0.2 * e
+        nb = nrm / np.linalg.norm(nrm) - 0.1 * e + 0.1 * rng.normal(size=3)
+        base = np.array([k * 10 * d, 0.0, 0.0])
+        pos += [base, base + d * e]
+        normals += [na / np.linalg.norm(na), nb / np.linalg.norm(nb)]
+        bonds.append((2 * k, 2 * k + 1))
+    return ShellModel(positions=np.array(pos), normals=np.array(normals),
+                      areas=np.full(2 * n, d * d), bonds=np.array(bonds),
+                      bond_widths=np.full(n, d), thickness=0.5e-3,
+                      material=ALUMINIUM_A6063_T6, diameter=d)
+
+
+def test_each_bond_balances_force_and_moment(tmp_path, lammps_instance):
+    rng = np.random.default_rng(11)
+    model = bond_pairs(40, rng)
+    deck = make_case(tmp_path, model, run_block="set group all quat/random 99\n"
+                                                "fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    perturb(lmp, rng, dx=5e-5, dangle=0.3)   # large deformations on purpose
+    f, t = forces(lmp)
+    _, x, _, _, _ = arrays(lmp)
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    x = np.array(x)[order]
+    for k in range(40):
+        a, b = 2 * k, 2 * k + 1
+        fscale = np.abs(f[a]).max()
+        assert fscale > 0
+        assert np.abs(f[a] + f[b]).max() < 1e-12 * fscale
+        moment = t[a] + t[b] + np.cross(x[a], f[a]) + np.cross(x[b], f[b])
+        mscale = np.abs(t[[a, b]]).max() + fscale * 1e-3
+        assert np.abs(moment).max() < 1e-10 * mscale
+
+
+def test_forces_are_the_energy_gradient(tmp_path, lammps_instance):
+    """fix numdiff: finite differences of the bond energy against the bond forces."""
+    model = small_plate(nx=5, ny=4)
+    deck = make_case(tmp_path, model, run_block="set group all quat/random 5\n"
+                                                "fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    perturb(lmp, np.random.default_rng(3), dx=2e-5, dangle=0.05)
+    lmp.command("fix numdiff all numdiff 1 1e-10")
+    lmp.command("run 0 post no")
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    f = np.array(lmp.numpy.extract_atom("f"))[order]
+    from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+    fd = np.array(lmp.numpy.extract_fix("numdiff", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[order]
+    assert np.abs(f).max() > 0
+    assert np.abs(fd - f).max() < 1e-6 * np.abs(f).max()
+
+
+def test_free_rigid_spin_conserves_energy(tmp_path):
+    """A free plate spinning and tumbling keeps its shape and its energy (undamped)."""
+    from demshell.runner import parse_thermo, run_lammps
+
+    model = small_plate(nx=9, ny=9)
+    omega = [300.0, -200.0, 900.0]  # rad/s; rim speed a few m/s
+    centre = [float(c) for c in model.positions.mean(axis=0)]
+    dt = stable_dt(model)
+    run = "\n".join([
+        f"variable vx atom {omega[1]!r}*(z-{centre[2]!r})-{omega[2]!r}*(y-{centre[1]!r})",
+        f"variable vy atom {omega[2]!r}*(x-{centre[0]!r})-{omega[0]!r}*(z-{centre[2]!r})",
+        f"variable vz atom {omega[0]!r}*(y-{centre[1]!r})-{omega[1]!r}*(x-{centre[0]!r})",
+        "velocity all set v_vx v_vy v_vz",
+        f"set group all omega {omega[0]!r} {omega[1]!r} {omega[2]!r}",
+        f"timestep {dt!r}",
+        "fix integrate all nve/bpm/sphere",
+        "compute ekin all ke",
+        "compute erot all erotate/sphere",
+        "compute epot all pe",
+        "variable etotal equal c_ekin+c_erot+c_epot",
+        "thermo_style custom step c_ekin c_erot c_epot v_etotal",
+        "thermo_modify format float %.17g",
+        "thermo 2000",
+        "run 40000",
+    ]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    thermo = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]
+    e = thermo["v_etotal"]
+    # the body turns through several radians: a real large rotation
+    assert np.linalg.norm(omega) * 40000 * dt > 1.0
+    assert np.abs(e - e[0]).max() < 1e-6 * e[0]
+    # shape kept: strain energy stays a tiny fraction of the motion's energy
+    assert thermo["c_epot"].max() < 1e-4 * e[0]
