@@ -294,14 +294,20 @@ void BondDEMShell::map_history()
   int **bondlist = neighbor->bondlist;
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
+  const int bpa = atom->bond_per_atom;
   hist.assign(nbondlist, nullptr);
   hist_twin.assign(nbondlist, nullptr);
+  slot_entry.assign((size_t) nlocal * bpa, -1);
+  bond_out.resize(9 * (size_t) nbondlist);
 
   for (int n = 0; n < nbondlist; n++) {
     if (bondlist[n][2] <= 0) continue;
     const int i1 = bondlist[n][0], i2 = bondlist[n][1];
     double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
     double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
+    double *base = atom->darray[store_index][0];
+    if (h1) slot_entry[(h1 - base) / nhistory] = 2 * n + (tag[i1] > tag[i2]);
+    if (h2) slot_entry[(h2 - base) / nhistory] = 2 * n + (tag[i2] > tag[i1]);
     if (!h1) std::swap(h1, h2);
     if (!h1)
       error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
@@ -409,24 +415,41 @@ template <bool DAMP, int EVFLAG, int NEWTON_BOND> void BondDEMShell::eval()
     const double ebond = bond_kernel<DAMP, false>(section[type], ref, r, quat[a], quat[b], &ma,
                                                   &mb, fb, ta, tb, nullptr);
 
-    if (NEWTON_BOND || a < nlocal) {
-      f[a][0] -= fb[0];
-      f[a][1] -= fb[1];
-      f[a][2] -= fb[2];
-      torque[a][0] += ta[0];
-      torque[a][1] += ta[1];
-      torque[a][2] += ta[2];
-    }
-    if (NEWTON_BOND || b < nlocal) {
-      f[b][0] += fb[0];
-      f[b][1] += fb[1];
-      f[b][2] += fb[2];
-      torque[b][0] += tb[0];
-      torque[b][1] += tb[1];
-      torque[b][2] += tb[2];
+    if (NEWTON_BOND) {
+      for (int k = 0; k < 3; k++) {
+        f[a][k] -= fb[k];
+        f[b][k] += fb[k];
+        torque[a][k] += ta[k];
+        torque[b][k] += tb[k];
+      }
+    } else {
+      double *out = &bond_out[9 * (size_t) n];
+      for (int k = 0; k < 3; k++) {
+        out[k] = fb[k];
+        out[3 + k] = ta[k];
+        out[6 + k] = tb[k];
+      }
     }
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
+  }
+
+  if (!NEWTON_BOND) {
+    const int *num_bond = atom->num_bond;
+    const int bpa = atom->bond_per_atom;
+    for (int i = 0; i < nlocal; i++) {
+      const int *entry = &slot_entry[(size_t) i * bpa];
+      for (int m = 0; m < num_bond[i]; m++) {
+        if (entry[m] < 0) continue;
+        const double *out = &bond_out[9 * (size_t) (entry[m] >> 1)];
+        const double sign = (entry[m] & 1) ? 1.0 : -1.0;
+        const double *tq = (entry[m] & 1) ? out + 6 : out + 3;
+        for (int k = 0; k < 3; k++) {
+          f[i][k] += sign * out[k];
+          torque[i][k] += tq[k];
+        }
+      }
+    }
   }
 }
 

@@ -46,6 +46,11 @@ class BondDEMShell : public Bond {
 
   // history of each bondlist entry: owner copy and, when both atoms are local, twin
   std::vector<double *> hist, hist_twin;
+  // newton_bond off: bondlist entry feeding each local atom's bond slot (2n + end, end 1
+  // for the higher tag, -1 none) and the per-bond results (fb, ta, tb), so that every
+  // atom sums its bonds in its own slot order, identically for any rank count
+  std::vector<int> slot_entry;
+  std::vector<double> bond_out;
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;
