@@ -1,0 +1,121 @@
+"""Every bad input to bond_style/bond_coeff dem/shell stops LAMMPS with a message that
+names the value and what was expected (subprocess runs, table-driven)."""
+
+import numpy as np
+import pytest
+
+from demshell.runner import LammpsError, run_lammps
+from conftest import make_case, small_plate
+
+RUN = "fix integrate all nve/bpm/sphere\nrun 0\n"
+GOOD_COEFF = "bond_coeff      1 69700000000.0 0.3 0.0005 0.0005"
+
+
+def replace(old, new):
+    return lambda text: text.replace(old, new, 1)
+
+
+def coeff(args):
+    return replace(GOOD_COEFF, f"bond_coeff      1 {args}")
+
+
+CASES = {
+    "negative thickness": (coeff("69.7e9 0.3 -0.6e-3 0.5e-3"),
+                           "thickness h = -0.0006 must be finite and > 0"),
+    "nu at 0.5": (coeff("69.7e9 0.5 0.5e-3 0.5e-3"), "Poisson ratio nu = 0.5 must lie in (-1, 0.5)"),
+    "nu below -1": (coeff("69.7e9 -1.2 0.5e-3 0.5e-3"),
+                    "Poisson ratio nu = -1.2 must lie in (-1, 0.5)"),
+    "zero modulus": (coeff("0 0.3 0.5e-3 0.5e-3"), "Young's modulus E = 0 must be finite and > 0"),
+    "zero width": (coeff("69.7e9 0.3 0.5e-3 0"), "section width = 0 must be finite and > 0"),
+    "negative damping": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 damping -0.1"),
+                         "damping ratio = -0.1 must be finite and >= 0"),
+    "unknown coeff keyword": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 dampin 0.1"),
+                              "Unknown bond_coeff dem/shell keyword 'dampin': expected 'damping'"),
+    "missing coefficients": (coeff("69.7e9 0.3"), "needs 'type E nu h width [damping zeta]', got 3"),
+    "non-numeric coefficient": (coeff("69.7e9 0.3 thick 0.5e-3"), "Expected floating point"),
+    "bond type out of range": (replace(GOOD_COEFF, "bond_coeff      7 69.7e9 0.3 0.5e-3 0.5e-3"),
+                               "Numeric index 7 is out of bounds (1-2)"),
+    "unknown style keyword": (replace("bond_style      dem/shell", "bond_style      dem/shell normal d2_normal"),
+                              "Unknown bond_style dem/shell keyword 'normal': expected 'normals'"),
+    "missing normals": (replace("d2_normal 3 ghost yes", "d2_nrm 3 ghost yes"),
+                        "requires per-atom shell normals 'd2_normal 3'"),
+    "normals not on ghosts": (replace("d2_normal 3 ghost yes", "d2_normal 3"),
+                              "must be communicated to ghost atoms: add 'ghost yes'"),
+    "no ghost velocities": (replace("comm_modify     vel yes", "comm_modify     vel no"),
+                            "requires 'comm_modify vel yes'"),
+}
+
+
+@pytest.fixture(scope="module")
+def base_case(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("bad_input")
+    return make_case(workdir, small_plate(nx=3, ny=3), run_block=RUN)
+
+
+def expect_error(deck, message):
+    with pytest.raises(LammpsError) as failure:
+        run_lammps(deck, cwd=deck.parent)
+    assert message in failure.value.error_line, failure.value.error_line
+    return failure.value
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_is_refused_with_a_clear_message(base_case, tmp_path, case):
+    edit, message = CASES[case]
+    text = base_case.read_text()
+    assert GOOD_COEFF in text
+    deck = tmp_path / "bad.in"
+    deck.write_text(edit(text))
+    expect_error(deck, message)
+
+
+def test_normals_under_another_name_are_accepted(base_case, tmp_path):
+    text = base_case.read_text().replace("d2_normal 3 ghost yes", "d2_nrm 3 ghost yes")
+    text = text.replace("bond_style      dem/shell", "bond_style      dem/shell normals d2_nrm")
+    deck = tmp_path / "renamed.in"
+    deck.write_text(text)
+    run_lammps(deck, cwd=tmp_path)
+
+
+def edited_model(edit):
+    model = small_plate(nx=3, ny=2)
+    edit(model)
+    return model
+
+
+GEOMETRY_CASES = {
+    "zero-length bond": (lambda m: m.positions.__setitem__(1, m.positions[0]),
+                         "bond between atoms 1 and 2 has zero length"),
+    "normal along the bond": (lambda m: m.normals.__setitem__(slice(None), [1.0, 0.0, 0.0]),
+                              "leave no shell normal orthogonal to the bond"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(GEOMETRY_CASES))
+def test_degenerate_geometry_is_refused(tmp_path, case):
+    edit, message = GEOMETRY_CASES[case]
+    deck = make_case(tmp_path, edited_model(edit), run_block=RUN)
+    expect_error(deck, message)
+
+
+def test_missing_normal_of_one_atom_is_refused(tmp_path):
+    deck = make_case(tmp_path, small_plate(nx=3, ny=2), run_block=RUN)
+    data = deck.with_suffix(".data")
+    text = data.read_text()
+    head, normals = text.split("Normals\n")
+    normals = normals.replace("\n4 0.0 0.0 1.0\n", "\n4 0.0 0.0 0.0\n")
+    data.write_text(head + "Normals\n" + normals)
+    expect_error(deck, "atom 4 has no shell normal")
+
+
+def test_wrong_atom_style_is_refused(tmp_path):
+    (tmp_path / "bond.data").write_text(
+        "two atoms, atom_style bond\n\n2 atoms\n1 bonds\n1 atom types\n1 bond types\n\n"
+        "-1 1 xlo xhi\n-1 1 ylo yhi\n-1 1 zlo zhi\n\nMasses\n\n1 1.0\n\n"
+        "Atoms # bond\n\n1 1 1 0 0 0\n2 1 1 0.001 0 0\n\nBonds\n\n1 1 1 2\n")
+    deck = tmp_path / "bond.in"
+    deck.write_text("\n".join([
+        "units si", "atom_style bond", "comm_modify vel yes", "read_data bond.data",
+        "bond_style dem/shell", "bond_coeff 1 70e9 0.3 1e-3 1e-3", "fix integrate all nve",
+        "run 0"]) + "\n")
+    expect_error(deck, "requires atom_style bpm/sphere")
