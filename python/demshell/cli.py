@@ -35,7 +35,32 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--name", default="plate", help="base name of NAME.data and NAME.in (default plate)")
     p.set_defaults(func=_generate_plate)
+
+    perf = commands.add_parser("perf", help="cost per bond-step beside bpm/rotational and harmonic")
+    perf.add_argument("--quick", action="store_true", help="smaller lattice, fewer steps")
+    perf.add_argument("--n", type=int, help="nodes per side of the square plate (default 100)")
+    perf.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
+    perf.add_argument("--repeats", type=int, default=3, help="alternating repetitions (default 3)")
+    perf.add_argument("--out", type=Path, default=Path("results/perf"), help="output folder")
+    perf.set_defaults(func=_perf)
     return parser
+
+
+def _perf(args: argparse.Namespace) -> int:
+    from demshell.perf import measure_bond_cost, write_report
+
+    n = args.n or (50 if args.quick else 100)
+    steps = 200 if args.quick else 500
+    records = measure_bond_cost(workdir=args.out / "runs", n=n, steps=steps,
+                                repeats=args.repeats, ranks=args.np)
+    write_report(records, args.out / "perf.json")
+    for r in records:
+        print(f"{r.style:15s} {r.particles:8d} particles {r.ranks} rank(s): "
+              f"{r.ns_per_bond_step:8.1f} ns/bond-step (spread {r.ns_spread[0]:.1f}-"
+              f"{r.ns_spread[1]:.1f}), {r.particle_steps_per_s:.3g} particle-steps/s, "
+              f"x{r.ratio_to_bpm:.3f} of bpm/rotational")
+    print(f"wrote {args.out / 'perf.json'}")
+    return 0
 
 
 def _generate_plate(args: argparse.Namespace) -> int:
