@@ -198,3 +198,54 @@ def test_free_rigid_spin_conserves_energy(tmp_path):
     assert np.abs(e - e[0]).max() < 1e-6 * e[0]
     # shape kept: strain energy stays a tiny fraction of the motion's energy
     assert thermo["c_epot"].max() < 1e-4 * e[0]
+
+
+def test_single_reports_strain_rotation_and_moments(tmp_path, lammps_instance):
+    """compute bond/local through single(): a bond stretched by a known strain and bent
+    by a known angle reports them and the matching force and moment."""
+    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+    from demshell.section import bond_stiffness
+
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    _, x, q, _, _ = arrays(lmp)
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    strain, angle = 2e-4, 3e-3
+    x[order[1], 0] += strain * 1e-3
+    q[order[1]] = axis_angle_quat([0.0, 1.0, 0.0], angle)   # bending about e2
+    lmp.command("compute bl all bond/local engpot b1 b4 b5 b6 b7 b9")
+    lmp.command("run 0 post no")
+    row = np.array(lmp.numpy.extract_compute("bl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)).ravel()
+    m = model.material
+    k = bond_stiffness(E=m.E, nu=m.nu, thickness=model.thickness, width=1e-3, d0=1e-3)
+    assert row[1] == pytest.approx(strain, rel=1e-9)
+    assert abs(row[2]) < 1e-12 and abs(row[4]) < 1e-12
+    assert row[3] == pytest.approx(angle, rel=1e-9)
+    assert row[5] == pytest.approx(float(k.normal) * strain * 1e-3, rel=1e-9)
+    assert row[6] == pytest.approx(float(k.bending) * angle, rel=1e-9)
+    # shear from the half rotation of the mid frame adds to the energy; the rest is exact
+    assert row[0] >= 0.5 * float(k.normal) * (strain * 1e-3) ** 2 + 0.5 * float(k.bending) * angle**2
+
+
+def test_virial_matches_positions_times_forces(random_plate):
+    """The tallied virial of the non-central bond forces is sum_i x_i f_i."""
+    lmp, _ = random_plate
+    perturb(lmp, np.random.default_rng(5), dx=3e-6, dangle=3e-3)
+    lmp.command("compute virial all pressure NULL virial")
+    lmp.command("thermo_style custom step c_virial[*]")
+    lmp.command("run 0")
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+    p = np.array(lmp.numpy.extract_compute("virial", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR))
+    volume = lmp.get_thermo("vol")
+    _, x, _, f, _ = arrays(lmp)
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    x = np.array(x)[order]
+    w = np.array([(x[:, 0] * f[:, 0]).sum(), (x[:, 1] * f[:, 1]).sum(), (x[:, 2] * f[:, 2]).sum(),
+                  (x[:, 0] * f[:, 1]).sum(), (x[:, 0] * f[:, 2]).sum(), (x[:, 1] * f[:, 2]).sum()])
+    scale = np.abs(w).max()
+    assert scale > 0
+    assert np.abs(p * volume - w).max() < 1e-9 * scale

@@ -96,3 +96,28 @@ def test_restart_continues_the_run_exactly(tmp_path, plate_model, ranks):
     for key in ("c_ekin", "c_erot", "c_epot", "v_zc"):
         np.testing.assert_allclose(continued[key], reference[key][-len(continued[key]):],
                                    rtol=1e-12, atol=1e-12 * np.abs(reference[key]).max())
+
+
+def test_write_data_round_trip(tmp_path, plate_model):
+    """write_data keeps the coefficients and normals; the data file's geometry becomes
+    the new reference state (the per-bond history is not in data files)."""
+    first = make_case(tmp_path, plate_model, name="first",
+                      run_block=dynamics_block(plate_model, 300) + "write_data moved.data\n")
+    thermo_of(first, tmp_path)
+    text = (tmp_path / "moved.data").read_text()
+    assert "Bond Coeffs # dem/shell" in text
+    assert "1 69700000000 0.29999999999999999 0.00050000000000000001" in text
+    again = tmp_path / "again.in"
+    again.write_text("\n".join([
+        "units si", "boundary s s s", "atom_style bpm/sphere", "newton on off",
+        "comm_modify vel yes cutoff 0.003",
+        "fix normals all property/atom d2_normal 3 ghost yes",
+        "read_data moved.data fix normals NULL normals",
+        "fix integrate all nve/bpm/sphere",
+        "compute epot all pe",
+        "thermo_style custom step c_epot", "thermo_modify format float %.17g",
+        "run 0"]) + "\n")
+    epot = thermo_of(again, tmp_path)[-1]["c_epot"]
+    moved_epot = thermo_of(first, tmp_path)[-1]["c_epot"][-1]
+    assert moved_epot > 0
+    assert abs(epot[0]) < 1e-12 * moved_epot
