@@ -110,7 +110,7 @@ def test_write_data_round_trip(tmp_path, plate_model):
     again = tmp_path / "again.in"
     again.write_text("\n".join([
         "units si", "boundary s s s", "atom_style bpm/sphere", "newton on off",
-        "comm_modify vel yes cutoff 0.003",
+        "comm_modify vel yes cutoff 0.003", "bond_style dem/shell",
         "fix normals all property/atom d2_normal 3 ghost yes",
         "read_data moved.data fix normals NULL normals",
         "fix integrate all nve/bpm/sphere",
