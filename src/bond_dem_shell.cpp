@@ -33,7 +33,7 @@ const char cite_dem_shell[] =
     " year = {2018}\n"
     "}\n\n";
 
-constexpr int NEXTRA = 10;
+constexpr int NEXTRA = 13;
 constexpr char STORE_ID[] = "DEMSHELL_HISTORY";
 
 // rotary inertia that fix nve/bpm/sphere integrates with
@@ -47,7 +47,7 @@ inline double sphere_inertia(double mass, double radius)
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
-    zeta(nullptr), section(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1),
+    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
     mapped_array(nullptr), mapped_nbondlist(-1)
 {
@@ -71,6 +71,7 @@ BondDEMShell::~BondDEMShell()
     memory->destroy(zeta);
     memory->destroy(r0_max);
     memory->sfree(section);
+    memory->sfree(plasticity);
   }
 }
 
@@ -88,9 +89,11 @@ void BondDEMShell::allocate()
   memory->create(zeta, np1, "bond:zeta");
   memory->create(r0_max, np1, "bond:r0_max");
   section = (Section *) memory->smalloc(np1 * sizeof(Section), "bond:section");
+  plasticity = (Plasticity *) memory->smalloc(np1 * sizeof(Plasticity), "bond:plasticity");
   for (int i = 0; i < np1; i++) {
     setflag[i] = 0;
     r0_max[i] = 0.0;
+    plasticity[i] = Plasticity{};
   }
 }
 
@@ -115,7 +118,8 @@ void BondDEMShell::settings(int narg, char **arg)
 }
 
 /* ----------------------------------------------------------------------
-   bond_coeff T E nu h width [damping zeta]
+   bond_coeff T E nu h width [damping zeta] [plastic perfect yield|strain V]
+              [plastic ludwik sigma_y K n] [layers N] [fracture eps_f|no]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::coeff(int narg, char **arg)
@@ -145,9 +149,21 @@ void BondDEMShell::coeff(int narg, char **arg)
   if (!(db > 0.0) || !std::isfinite(db))
     error->all(FLERR, "bond_coeff dem/shell: section width = {} must be finite and > 0", db);
 
+  Plasticity pl{};
+  pl.mode = ELASTIC;
+  pl.nlayer = 5;
+  bool fracture_given = false, layers_given = false;
+  auto positive = [&](const char *what, const char *text) {
+    const double v = utils::numeric(FLERR, text, false, lmp);
+    if (!(v > 0.0) || !std::isfinite(v))
+      error->all(FLERR, "bond_coeff dem/shell: {} = {} must be finite and > 0", what, text);
+    return v;
+  };
+
   int iarg = 5;
   while (iarg < narg) {
-    if (strcmp(arg[iarg], "damping") == 0) {
+    const std::string key = arg[iarg];
+    if (key == "damping") {
       if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_coeff dem/shell damping", error);
       damping = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (!(damping >= 0.0) || !std::isfinite(damping))
@@ -156,11 +172,85 @@ void BondDEMShell::coeff(int narg, char **arg)
                    "(fraction of critical damping)",
                    damping);
       iarg += 2;
+    } else if (key == "plastic") {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_coeff dem/shell plastic", error);
+      const std::string law = arg[iarg + 1];
+      if (law == "perfect") {
+        if (iarg + 3 >= narg)
+          utils::missing_cmd_args(FLERR, "bond_coeff dem/shell plastic perfect stress|strain V",
+                                  error);
+        const std::string kind = arg[iarg + 2];
+        if (kind == "stress")
+          pl.sigma_y = positive("yield stress", arg[iarg + 3]);
+        else if (kind == "strain")
+          pl.sigma_y = E * positive("yield strain", arg[iarg + 3]);
+        else
+          error->all(FLERR,
+                     "bond_coeff dem/shell plastic perfect: yield given as '{}', expected "
+                     "'stress' or 'strain'",
+                     kind);
+        pl.mode = PERFECT;
+        iarg += 4;
+      } else if (law == "ludwik") {
+        if (iarg + 4 >= narg)
+          utils::missing_cmd_args(FLERR, "bond_coeff dem/shell plastic ludwik sigma_y K n", error);
+        pl.sigma_y = positive("Ludwik yield stress sigma_y", arg[iarg + 2]);
+        pl.K = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+        pl.n = utils::numeric(FLERR, arg[iarg + 4], false, lmp);
+        if (!(pl.K >= 0.0) || !std::isfinite(pl.K))
+          error->all(FLERR,
+                     "bond_coeff dem/shell: Ludwik hardening coefficient K = {} must be "
+                     "finite and >= 0",
+                     arg[iarg + 3]);
+        if (!(pl.n > 0.0 && pl.n <= 1.0))
+          error->all(FLERR,
+                     "bond_coeff dem/shell: Ludwik hardening exponent n = {} must lie in (0, 1]",
+                     arg[iarg + 4]);
+        pl.mode = LUDWIK;
+        iarg += 5;
+      } else {
+        error->all(FLERR,
+                   "bond_coeff dem/shell: unknown plastic law '{}', expected 'perfect' or "
+                   "'ludwik'",
+                   law);
+      }
+    } else if (key == "layers") {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_coeff dem/shell layers", error);
+      pl.nlayer = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (pl.nlayer < 3 || pl.nlayer > MAX_LAYERS)
+        error->all(FLERR,
+                   "bond_coeff dem/shell: layers N = {} must lie in 3..{} (Gauss-Lobatto "
+                   "points through the thickness; 3 integrate elastic bending exactly)",
+                   pl.nlayer, MAX_LAYERS);
+      layers_given = true;
+      iarg += 2;
+    } else if (key == "fracture") {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_coeff dem/shell fracture", error);
+      if (strcmp(arg[iarg + 1], "no") == 0)
+        pl.eps_f = 0.0;
+      else
+        pl.eps_f = positive("fracture strain", arg[iarg + 1]);
+      fracture_given = true;
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown bond_coeff dem/shell keyword '{}': expected 'damping'",
-                 arg[iarg]);
+      error->all(FLERR,
+                 "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
+                 "'layers' or 'fracture'",
+                 key);
     }
   }
+
+  if (layers_given && pl.mode != LUDWIK)
+    error->all(FLERR, "bond_coeff dem/shell: 'layers' applies to 'plastic ludwik' only");
+  if (pl.mode != ELASTIC && !fracture_given)
+    error->all(FLERR,
+               "bond_coeff dem/shell: a plastic bond type needs 'fracture EPS_F' (fracture "
+               "strain) or 'fracture no'");
+  if (pl.mode != ELASTIC && pl.eps_f > 0.0 && pl.eps_f <= pl.sigma_y / E)
+    error->all(FLERR,
+               "bond_coeff dem/shell: fracture strain {} must exceed the yield strain {}",
+               pl.eps_f, pl.sigma_y / E);
+  if (pl.mode == LUDWIK) lobatto_rule(pl.nlayer, pl.zeta, pl.weight);
 
   for (int i = ilo; i <= ihi; i++) {
     youngs[i] = E;
@@ -168,6 +258,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     thickness[i] = h;
     width[i] = db;
     zeta[i] = damping;
+    plasticity[i] = pl;
     update_section(i);
     setflag[i] = 1;
   }
@@ -184,6 +275,9 @@ void BondDEMShell::update_section(int i)
   const double E = youngs[i], h = thickness[i], db = width[i];
   const double G = E / (2.0 * (1.0 + poisson[i]));
   Section &s = section[i];
+  s.E = E;
+  s.h = h;
+  s.area = db * h;
   s.EA = E * db * h;
   s.GA2 = 2.0 * G * db * h;
   s.GJ = G * db * h * h * h / 6.0;
@@ -224,7 +318,17 @@ void BondDEMShell::init_style()
   if (atom->bond_per_atom < 1) error->all(FLERR, "bond_style dem/shell: the system has no bonds");
 
   // per-bond history kept per atom and bond slot by fix property/atom, which carries it
-  // through migration, sorting and restart files
+  // through migration, sorting and restart files; as long as the most demanding type needs
+  nhistory = NREF;
+  bool fracture = false;
+  for (int t = 1; t <= atom->nbondtypes; t++) {
+    nhistory = std::max(nhistory, history_size(plasticity[t].mode, plasticity[t].nlayer));
+    fracture = fracture || plasticity[t].eps_f > 0.0;
+  }
+  if (fracture && force->newton_bond)
+    error->all(FLERR,
+               "bond_style dem/shell: bonds that may break need 'newton on off' (newton_bond "
+               "off), so that every rank holding a bond breaks it");
   const int ncols = atom->bond_per_atom * nhistory;
   if (!modify->get_fix_by_id(id_store))
     modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
@@ -233,7 +337,8 @@ void BondDEMShell::init_style()
   if (store_index < 0 || flag != 1 || cols != ncols)
     error->all(FLERR,
                "bond_style dem/shell: history store holds {} values per atom, expected {} "
-               "({} bonds per atom x {}); bonds per atom cannot change after the first run",
+               "({} bonds per atom x {}); bonds per atom and the plastic modes' history size "
+               "cannot change after the first run",
                cols, ncols, atom->bond_per_atom, nhistory);
 
   if (lmp->citeme) lmp->citeme->add(cite_dem_shell);
@@ -298,7 +403,8 @@ void BondDEMShell::map_history()
   hist.assign(nbondlist, nullptr);
   hist_twin.assign(nbondlist, nullptr);
   slot_entry.assign((size_t) nlocal * bpa, -1);
-  bond_out.resize(9 * (size_t) nbondlist);
+  bond_out.assign(9 * (size_t) nbondlist, 0.0);
+  for (auto &list : by_mode) list.clear();
 
   for (int n = 0; n < nbondlist; n++) {
     if (bondlist[n][2] <= 0) continue;
@@ -314,6 +420,7 @@ void BondDEMShell::map_history()
                  tag[i1], tag[i2]);
     hist[n] = h1;
     hist_twin[n] = h2;
+    by_mode[plasticity[bondlist[n][2]].mode].push_back(n);
   }
   mapped_ncalls = neighbor->ncalls;
   mapped_array = atom->darray[store_index];
@@ -324,7 +431,7 @@ void BondDEMShell::map_history()
    reference state of bond a-b (a = lower tag), captured once at first evaluation
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::capture_reference(int a, int b, double *ref, double *twin)
+void BondDEMShell::capture_reference(int type, int a, int b, double *ref, double *twin)
 {
   double **x = atom->x;
   double **normal = atom->darray[normal_index];
@@ -348,6 +455,9 @@ void BondDEMShell::capture_reference(int a, int b, double *ref, double *twin)
                "({} {} {}) leave no shell normal orthogonal to the bond",
                atom->tag[a], atom->tag[b], na[0], na[1], na[2], nb[0], nb[1], nb[2]);
   make_reference(d0, frame, atom->quat[a], atom->quat[b], ref);
+  for (int k = NREF; k < nhistory; k++) ref[k] = 0.0;
+  const Plasticity &pl = plasticity[type];
+  if (pl.mode == PERFECT) ref[H_THETASTAR] = 2.0 * pl.sigma_y * d0 / (youngs[type] * thickness[type]);
   if (twin) std::memcpy(twin, ref, sizeof(double) * nhistory);
 }
 
@@ -362,30 +472,40 @@ void BondDEMShell::compute(int eflag, int vflag)
 
   bool damp = false;
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
+  const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0);
 
-  const int newton = force->newton_bond;
+  if (!by_mode[ELASTIC].empty()) eval_mode<ELASTIC>(damp, flags);
+  if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
+  if (!by_mode[LUDWIK].empty()) eval_mode<LUDWIK>(damp, flags);
+  if (!force->newton_bond) gather_forces();
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
+{
+  const std::vector<int> &list = by_mode[MODE];
   if (damp) {
-    if (evflag) {
-      if (newton) eval<true, 1, 1>();
-      else eval<true, 1, 0>();
-    } else {
-      if (newton) eval<true, 0, 1>();
-      else eval<true, 0, 0>();
+    switch (flags) {
+      case 0: eval<MODE, true, 0, 0>(list); break;
+      case 1: eval<MODE, true, 1, 0>(list); break;
+      case 2: eval<MODE, true, 0, 1>(list); break;
+      default: eval<MODE, true, 1, 1>(list);
     }
   } else {
-    if (evflag) {
-      if (newton) eval<false, 1, 1>();
-      else eval<false, 1, 0>();
-    } else {
-      if (newton) eval<false, 0, 1>();
-      else eval<false, 0, 0>();
+    switch (flags) {
+      case 0: eval<MODE, false, 0, 0>(list); break;
+      case 1: eval<MODE, false, 1, 0>(list); break;
+      case 2: eval<MODE, false, 0, 1>(list); break;
+      default: eval<MODE, false, 1, 1>(list);
     }
   }
 }
 
 /* ---------------------------------------------------------------------- */
 
-template <bool DAMP, int EVFLAG, int NEWTON_BOND> void BondDEMShell::eval()
+template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND>
+void BondDEMShell::eval(const std::vector<int> &list)
 {
   double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
   double **v = atom->v, **omega = atom->omega;
@@ -393,27 +513,35 @@ template <bool DAMP, int EVFLAG, int NEWTON_BOND> void BondDEMShell::eval()
   const tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   int **bondlist = neighbor->bondlist;
-  const int nbondlist = neighbor->nbondlist;
+  const int nplastic = nhistory - H_WORK;
 
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
 
-  for (int n = 0; n < nbondlist; n++) {
+  for (const int n : list) {
     const int type = bondlist[n][2];
     if (type <= 0) continue;
     int a = bondlist[n][0], b = bondlist[n][1];
     // the same arithmetic on every rank, whatever the order in the bond list
     if (tag[a] > tag[b]) std::swap(a, b);
     double *ref = hist[n];
-    if (ref[REF_D0] == 0.0) capture_reference(a, b, ref, hist_twin[n]);
+    if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
     }
-    const double ebond = bond_kernel<DAMP, false>(section[type], ref, r, quat[a], quat[b], &ma,
-                                                  &mb, fb, ta, tb, nullptr);
+    bool broken = false;
+    const double ebond = bond_kernel<MODE, DAMP, false>(section[type], plasticity[type], ref, r,
+                                                        quat[a], quat[b], &ma, &mb, fb, ta, tb,
+                                                        nullptr, broken);
+    if (MODE != ELASTIC && hist_twin[n])
+      std::memcpy(hist_twin[n] + H_WORK, ref + H_WORK, sizeof(double) * nplastic);
+    if (broken) {
+      break_bond(n, a, b);
+      continue;
+    }
 
     if (NEWTON_BOND) {
       for (int k = 0; k < 3; k++) {
@@ -434,22 +562,54 @@ template <bool DAMP, int EVFLAG, int NEWTON_BOND> void BondDEMShell::eval()
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
   }
 
-  if (!NEWTON_BOND) {
-    const int *num_bond = atom->num_bond;
-    const int bpa = atom->bond_per_atom;
-    for (int i = 0; i < nlocal; i++) {
-      const int *entry = &slot_entry[(size_t) i * bpa];
-      for (int m = 0; m < num_bond[i]; m++) {
-        if (entry[m] < 0) continue;
-        const double *out = &bond_out[9 * (size_t) (entry[m] >> 1)];
-        const double sign = (entry[m] & 1) ? 1.0 : -1.0;
-        const double *tq = (entry[m] & 1) ? out + 6 : out + 3;
-        for (int k = 0; k < 3; k++) {
-          f[i][k] += sign * out[k];
-          torque[i][k] += tq[k];
-        }
+}
+
+/* ----------------------------------------------------------------------
+   newton_bond off: each local atom adds its bonds' results in its own slot order
+------------------------------------------------------------------------- */
+
+void BondDEMShell::gather_forces()
+{
+  double **f = atom->f, **torque = atom->torque;
+  const int *num_bond = atom->num_bond;
+  const int bpa = atom->bond_per_atom;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++) {
+    const int *entry = &slot_entry[(size_t) i * bpa];
+    for (int m = 0; m < num_bond[i]; m++) {
+      if (entry[m] < 0) continue;
+      const double *out = &bond_out[9 * (size_t) (entry[m] >> 1)];
+      const double sign = (entry[m] & 1) ? 1.0 : -1.0;
+      const double *tq = (entry[m] & 1) ? out + 6 : out + 3;
+      for (int k = 0; k < 3; k++) {
+        f[i][k] += sign * out[k];
+        torque[i][k] += tq[k];
       }
     }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   bond n (atoms a, b) breaks: it stops acting now, on every rank that holds it (each
+   evaluates it identically), and leaves the bond lists at the next rebuild
+------------------------------------------------------------------------- */
+
+void BondDEMShell::break_bond(int n, int a, int b)
+{
+  int **bondlist = neighbor->bondlist;
+  const int type = bondlist[n][2];
+  bondlist[n][2] = 0;
+  std::fill_n(&bond_out[9 * (size_t) n], 9, 0.0);
+  const int nlocal = atom->nlocal;
+  const tagint *tag = atom->tag;
+  for (const int i : {a, b}) {
+    if (i >= nlocal) continue;
+    const tagint partner = tag[i == a ? b : a];
+    for (int m = 0; m < atom->num_bond[i]; m++)
+      if (atom->bond_atom[i][m] == partner && atom->bond_type[i][m] == type) {
+        atom->bond_type[i][m] = -type;
+        slot_entry[(size_t) i * atom->bond_per_atom + m] = -1;
+      }
   }
 }
 
@@ -474,10 +634,28 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
   if (tag[a] > tag[b]) std::swap(a, b);
   double **x = atom->x;
   const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  // the state at this configuration without committing it: a copy of the history
+  std::vector<double> state(ref, ref + nhistory);
   double fb[3], ta[3], tb[3];
   BondState st;
-  const double ebond = bond_kernel<false, true>(section[type], ref, r, atom->quat[a],
-                                                atom->quat[b], nullptr, nullptr, fb, ta, tb, &st);
+  bool broken = false;
+  const Section &sec = section[type];
+  const Plasticity &pl = plasticity[type];
+  double ebond;
+  if (pl.mode == PERFECT)
+    ebond = bond_kernel<PERFECT, false, true>(sec, pl, state.data(), r, atom->quat[a],
+                                              atom->quat[b], nullptr, nullptr, fb, ta, tb, &st,
+                                              broken);
+  else if (pl.mode == LUDWIK)
+    ebond = bond_kernel<LUDWIK, false, true>(sec, pl, state.data(), r, atom->quat[a],
+                                             atom->quat[b], nullptr, nullptr, fb, ta, tb, &st,
+                                             broken);
+  else
+    ebond = bond_kernel<ELASTIC, false, true>(sec, pl, state.data(), r, atom->quat[a],
+                                              atom->quat[b], nullptr, nullptr, fb, ta, tb, &st,
+                                              broken);
+  if (broken) return 0.0;
+
   fforce = -st.fn / norm3(r);
   svector[0] = st.stretch / ref[REF_D0];
   svector[1] = st.shear[0];
@@ -489,6 +667,17 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
   svector[7] = st.moment[0];
   svector[8] = st.moment[1];
   svector[9] = st.moment[2];
+  if (pl.mode != ELASTIC) {
+    svector[10] = state[H_WORK];
+    svector[11] = state[H_MAXSTRAIN];
+    if (pl.mode == PERFECT) {
+      svector[12] = state[H_EPSP];
+    } else {
+      double mean = 0.0;
+      for (int k = 0; k < pl.nlayer; k++) mean += pl.weight[k] * state[H_LAYERS + 2 * k];
+      svector[12] = mean;
+    }
+  }
   return ebond;
 }
 
@@ -503,6 +692,7 @@ void BondDEMShell::write_restart(FILE *fp)
   fwrite(&width[1], sizeof(double), n, fp);
   fwrite(&zeta[1], sizeof(double), n, fp);
   fwrite(&r0_max[1], sizeof(double), n, fp);
+  fwrite(&plasticity[1], sizeof(Plasticity), n, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -518,6 +708,7 @@ void BondDEMShell::read_restart(FILE *fp)
     utils::sfread(FLERR, &width[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &zeta[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &r0_max[1], sizeof(double), n, fp, nullptr, error);
+    utils::sfread(FLERR, &plasticity[1], sizeof(Plasticity), n, fp, nullptr, error);
   }
   MPI_Bcast(&youngs[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&poisson[1], n, MPI_DOUBLE, 0, world);
@@ -525,6 +716,7 @@ void BondDEMShell::read_restart(FILE *fp)
   MPI_Bcast(&width[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&zeta[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&r0_max[1], n, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&plasticity[1], n * sizeof(Plasticity), MPI_BYTE, 0, world);
   for (int i = 1; i <= n; i++) {
     update_section(i);
     setflag[i] = 1;
@@ -557,9 +749,19 @@ void BondDEMShell::read_restart_settings(FILE *fp)
 
 void BondDEMShell::write_data(FILE *fp)
 {
-  for (int i = 1; i <= atom->nbondtypes; i++)
-    utils::print(fp, "{} {:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}\n", i, youngs[i],
-               poisson[i], thickness[i], width[i], zeta[i]);
+  for (int i = 1; i <= atom->nbondtypes; i++) {
+    const Plasticity &pl = plasticity[i];
+    std::string law;
+    if (pl.mode == PERFECT)
+      law = fmt::format(" plastic perfect stress {:.17g}", pl.sigma_y);
+    else if (pl.mode == LUDWIK)
+      law = fmt::format(" plastic ludwik {:.17g} {:.17g} {:.17g} layers {}", pl.sigma_y, pl.K,
+                        pl.n, pl.nlayer);
+    if (pl.mode != ELASTIC || pl.eps_f > 0.0)
+      law += pl.eps_f > 0.0 ? fmt::format(" fracture {:.17g}", pl.eps_f) : " fracture no";
+    utils::print(fp, "{} {:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}{}\n", i, youngs[i],
+                 poisson[i], thickness[i], width[i], zeta[i], law);
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -36,6 +36,7 @@ class BondDEMShell : public Bond {
   // per type input
   double *youngs, *poisson, *thickness, *width, *zeta;
   DEMShell::Section *section;
+  DEMShell::Plasticity *plasticity;
   double *r0_max;    // per type, largest reference length seen (ghost cutoff)
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
@@ -51,6 +52,7 @@ class BondDEMShell : public Bond {
   // atom sums its bonds in its own slot order, identically for any rank count
   std::vector<int> slot_entry;
   std::vector<double> bond_out;
+  std::vector<int> by_mode[DEMShell::NMODES];    // bondlist entries of each material mode
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;
@@ -59,9 +61,12 @@ class BondDEMShell : public Bond {
   void update_section(int);
   void map_history();
   double *find_slot(int, tagint);
-  void capture_reference(int, int, double *, double *);
+  void capture_reference(int, int, int, double *, double *);
+  void break_bond(int, int, int);
   void estimate_r0_max();
-  template <bool DAMP, int EVFLAG, int NEWTON_BOND> void eval();
+  template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND> void eval(const std::vector<int> &);
+  template <int MODE> void eval_mode(bool, int);
+  void gather_forces();
 };
 
 }    // namespace LAMMPS_NS

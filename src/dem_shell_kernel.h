@@ -19,12 +19,14 @@
 #ifndef DEMSHELL_KERNEL_H
 #define DEMSHELL_KERNEL_H
 
+#include "dem_shell_material.h"
 #include "dem_shell_math.h"
 
 namespace DEMShell {
 
 // Per bond type section constants; a bond's stiffness is constant / d0.
 struct Section {
+  double E, h, area; // Young's modulus, thickness, db h
   double EA;      // E db h            -> kn = EA / d0                     (eq. 2)
   double GA2;     // 2 G db h          -> ks = GA2 / d0                    (eq. 2)
   double GJ;      // G db h^3 / 6      -> kt = GJ / d0                     (eq. 4)
@@ -83,12 +85,14 @@ inline void make_reference(double d0, const double *frame_q, const double *qa, c
 
 /* Forces and torques of one bond on particles a and b (a = lower tag).
    r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the energy.
-   DAMP adds the dashpots; STATE fills *state. */
-template <bool DAMP, bool STATE>
-inline double bond_kernel(const Section &sec, const double *ref, const double *r,
-                          const double *qa, const double *qb, const Motion *ma,
-                          const Motion *mb, double *fb, double *ta, double *tb,
-                          BondState *state)
+   MODE selects the material law of the normal and bending springs (it updates the
+   plastic history in ref); DAMP adds the dashpots; STATE fills *state. A bond whose
+   fibre strain reaches the fracture strain sets broken and exerts nothing. */
+template <int MODE, bool DAMP, bool STATE>
+inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
+                          const double *r, const double *qa, const double *qb,
+                          const Motion *ma, const Motion *mb, double *fb, double *ta,
+                          double *tb, BondState *state, bool &broken)
 {
   const double d0 = ref[REF_D0];
   const double inv_d0 = 1.0 / d0;
@@ -126,12 +130,33 @@ inline double bond_kernel(const Section &sec, const double *ref, const double *r
   const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
   const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
 
+  if (pl.eps_f > 0.0) {
+    const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.h) * inv_d0;
+    if (MODE != ELASTIC && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
+    if (fibre >= pl.eps_f) {
+      broken = true;
+      for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
+      return 0.0;
+    }
+  }
+
   // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
-  double fn = -kn * stretch;
+  double fn, m2, energy;
+  if (MODE == ELASTIC) {
+    fn = -kn * stretch;
+    m2 = kb * th[1];
+    energy = 0.5 * (kn * stretch * stretch + kb * th[1] * th[1]);
+  } else {
+    const Resultants res = (MODE == PERFECT)
+        ? perfect_law(sec.E, sec.area, kb, sec.h, pl, d0, stretch, th[1], ref)
+        : ludwik_law(sec.E, sec.area, kb, sec.h, pl, d0, stretch, th[1], ref);
+    fn = -res.normal;
+    m2 = res.moment;
+    energy = res.energy;
+  }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
-  double m1 = kt * th[0], m2 = kb * th[1], m3 = ki * th[2];
-  const double energy = 0.5 * (kn * stretch * stretch + ks * (rl2 * rl2 + rl3 * rl3) +
-                               kt * th[0] * th[0] + kb * th[1] * th[1] + ki * th[2] * th[2]);
+  double m1 = kt * th[0], m3 = ki * th[2];
+  energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] + ki * th[2] * th[2]);
 
   // normal force acts along r, not along e1 of the mid frame
   const double inv_len = 1.0 / len;

@@ -1,0 +1,206 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   Material laws of the normal and out-of-plane bending springs (paper sections 2.2, 4):
+
+   PERFECT  elastic-perfectly-plastic normal spring (yield stress sigma_y), and the
+            bending spring whose monotonic curve is the rectangular section's
+            M = M_y (1.5 - 0.5 (theta_y/theta)^2) (eq. 10), with elastic unloading and
+            isotropic hardening on the backbone: the state is the plastic rotation
+            theta_p and the backbone rotation theta* reached so far.
+   LUDWIK   N Gauss-Lobatto points through the thickness, each a 1-D elastoplastic
+            fibre in true strain and true stress with Ludwik hardening
+            sigma~ = sigma_y + K alpha^n (eqs. 14-19, radial return), fibre strain
+            (u_n + z theta_b)/d0; N and M integrate the nominal stress sigma~/(1+eps)
+            over the initial section (Fig. 7), so normal force and bending couple.
+
+   Shear, twist and in-plane bending stay elastic (paper). Fracture, in every mode with a
+   fracture strain, when the most stretched fibre reaches it:
+   (|r| - d0 + |theta_b| h/2) / d0 >= eps_f, which is eq. 9 without bending and eq. 11
+   without stretch.
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_MATERIAL_H
+#define DEMSHELL_MATERIAL_H
+
+#include <cmath>
+
+namespace DEMShell {
+
+enum Mode { ELASTIC = 0, PERFECT = 1, LUDWIK = 2, NMODES = 3 };
+
+constexpr int MAX_LAYERS = 64;
+
+// Per bond type plasticity and fracture parameters.
+struct Plasticity {
+  int mode;
+  double sigma_y;            // yield stress
+  double K, n;               // Ludwik hardening coefficient and exponent
+  double eps_f;              // fracture strain, <= 0 for none
+  int nlayer;                // Ludwik: points through the thickness
+  double zeta[MAX_LAYERS];   // point positions z/h in [-1/2, 1/2]
+  double weight[MAX_LAYERS]; // weights, summing to 1
+};
+
+// Plastic history after the 9 reference values (see dem_shell_kernel.h).
+enum {
+  H_WORK = 9,          // plastic work dissipated by the bond
+  H_MAXSTRAIN = 10,    // largest fibre strain reached
+  H_EPSP = 11,         // PERFECT: plastic strain of the normal spring
+  H_THETAP = 12,       // PERFECT: plastic bending rotation
+  H_THETASTAR = 13,    // PERFECT: backbone rotation reached (theta_y when virgin)
+  H_LAYERS = 11        // LUDWIK: per point true plastic strain and accumulated plastic strain
+};
+
+inline int history_size(int mode, int nlayer)
+{
+  if (mode == PERFECT) return H_THETASTAR + 1;
+  if (mode == LUDWIK) return H_LAYERS + 2 * nlayer;
+  return 9;
+}
+
+// Gauss-Lobatto points and weights on [-1/2, 1/2]: both surfaces are points, so fracture
+// and first yield are seen where they start; exact for elastic bending from 3 points.
+inline void lobatto_rule(int n, double *zeta, double *weight)
+{
+  const double pi = 3.14159265358979323846;
+  const int m = n - 1;    // interior points are the roots of P'_m
+  for (int i = 0; i < n; i++) {
+    double x = -std::cos(pi * i / m);
+    if (i > 0 && i < m) {
+      for (int it = 0; it < 100; it++) {
+        // P_m, P'_m, P''_m by recurrence
+        double p0 = 1.0, p1 = x;
+        for (int k = 2; k <= m; k++) {
+          const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        const double dp = m * (x * p1 - p0) / (x * x - 1.0);
+        const double d2p = (2.0 * x * dp - m * (m + 1.0) * p1) / (1.0 - x * x);
+        const double dx = dp / d2p;
+        x -= dx;
+        if (std::fabs(dx) < 1e-16) break;
+      }
+    }
+    double p0 = 1.0, p1 = x;
+    for (int k = 2; k <= m; k++) {
+      const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / k;
+      p0 = p1;
+      p1 = p2;
+    }
+    zeta[i] = 0.5 * x;
+    weight[i] = 0.5 * 2.0 / (m * (m + 1.0) * p1 * p1);
+  }
+}
+
+// Resultants of the normal and bending springs: normal force (tension > 0), bending
+// moment, and their recoverable energy. Updates the plastic history.
+struct Resultants {
+  double normal, moment, energy;
+};
+
+// moment on the bending backbone at rotation t >= theta_y (eq. 10 times k_b t)
+inline double backbone_moment(double m_y, double theta_y, double t)
+{
+  return m_y * (1.5 - 0.5 * theta_y * theta_y / (t * t));
+}
+
+inline Resultants perfect_law(double E, double area, double kb, double h, const Plasticity &pl,
+                              double d0, double stretch, double theta, double *hist)
+{
+  Resultants res;
+  // normal spring: radial return in nominal strain
+  const double eps = stretch / d0;
+  double sigma = E * (eps - hist[H_EPSP]);
+  double dwork = 0.0;
+  if (std::fabs(sigma) > pl.sigma_y) {
+    const double s = sigma > 0.0 ? 1.0 : -1.0;
+    const double deps = (std::fabs(sigma) - pl.sigma_y) / E;
+    hist[H_EPSP] += s * deps;
+    sigma = s * pl.sigma_y;
+    dwork += pl.sigma_y * deps * area * d0;
+  }
+  res.normal = sigma * area;
+
+  // bending spring: trial moment, then the backbone rotation it would need
+  const double theta_y = 2.0 * pl.sigma_y * d0 / (E * h);
+  const double m_y = kb * theta_y;
+  double theta_star = hist[H_THETASTAR];
+  double moment = kb * (theta - hist[H_THETAP]);
+  // on the backbone k_b theta* = k_b theta_p* + M(theta*): the trial state reaches
+  // the backbone rotation theta_p* + |M_trial| / k_b, plastic if beyond theta*
+  const double theta_p_star = theta_star - backbone_moment(m_y, theta_y, theta_star) / kb;
+  const double theta_trial = theta_p_star + std::fabs(moment) / kb;
+  if (theta_trial > theta_star) {
+    const double m_new = backbone_moment(m_y, theta_y, theta_trial);
+    const double s = moment > 0.0 ? 1.0 : -1.0;
+    const double theta_p_old = hist[H_THETAP];
+    moment = s * m_new;
+    hist[H_THETAP] = theta - moment / kb;
+    hist[H_THETASTAR] = theta_trial;
+    dwork += std::fabs(moment) * std::fabs(hist[H_THETAP] - theta_p_old);
+  }
+  res.moment = moment;
+  res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + moment * moment / kb);
+  hist[H_WORK] += dwork;
+  return res;
+}
+
+// Radial return of one Ludwik fibre in true strain; returns the true stress.
+inline double ludwik_return(double E, const Plasticity &pl, double eps_true, double *state,
+                            double &dwork_density)
+{
+  double &eps_p = state[0], &alpha = state[1];
+  const double trial = E * (eps_true - eps_p);
+  const double f = std::fabs(trial) - (pl.sigma_y + pl.K * std::pow(alpha, pl.n));
+  if (f <= 0.0) return trial;
+  // g(d) = |trial| - E d - sigma_y - K (alpha + d)^n: decreasing, root in (0, f/E]
+  double lo = 0.0, hi = f / E, d = hi;
+  for (int it = 0; it < 60; it++) {
+    const double a = alpha + d;
+    const double g = std::fabs(trial) - E * d - pl.sigma_y - pl.K * std::pow(a, pl.n);
+    if (g > 0.0) lo = d;
+    else hi = d;
+    const double dg = -E - (a > 0.0 ? pl.K * pl.n * std::pow(a, pl.n - 1.0) : 0.0);
+    double next = d - g / dg;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::fabs(next - d) <= 1e-15 * (alpha + d) || hi - lo <= 1e-16 * (alpha + hi)) {
+      d = next;
+      break;
+    }
+    d = next;
+  }
+  const double s = trial > 0.0 ? 1.0 : -1.0;
+  eps_p += s * d;
+  alpha += d;
+  const double sigma = s * (pl.sigma_y + pl.K * std::pow(alpha, pl.n));
+  dwork_density = std::fabs(sigma) * d;
+  return sigma;
+}
+
+inline Resultants ludwik_law(double E, double area, double kb, double h, const Plasticity &pl,
+                             double d0, double stretch, double theta, double *hist)
+{
+  double normal = 0.0, moment = 0.0, dwork = 0.0;
+  double *layer = hist + H_LAYERS;
+  for (int k = 0; k < pl.nlayer; k++) {
+    const double z = pl.zeta[k] * h;
+    const double eps = (stretch + z * theta) / d0;
+    double dw = 0.0;
+    const double sigma_true = ludwik_return(E, pl, std::log1p(eps), layer + 2 * k, dw);
+    const double sigma = sigma_true / (1.0 + eps);
+    normal += pl.weight[k] * sigma;
+    moment += pl.weight[k] * sigma * z;
+    dwork += pl.weight[k] * dw;
+  }
+  Resultants res;
+  res.normal = normal * area;
+  res.moment = moment * area;
+  res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + res.moment * res.moment / kb);
+  hist[H_WORK] += dwork * area * d0;
+  return res;
+}
+
+}    // namespace DEMShell
+
+#endif
