@@ -151,7 +151,7 @@ void BondDEMShell::coeff(int narg, char **arg)
 
   Plasticity pl{};
   pl.mode = ELASTIC;
-  pl.nlayer = 5;
+  pl.nlayer = 9;
   bool fracture_given = false, layers_given = false;
   auto positive = [&](const char *what, const char *text) {
     const double v = utils::numeric(FLERR, text, false, lmp);

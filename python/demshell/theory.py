@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import numpy as np
 
 __all__ = [
     "bar_wave_speed",
@@ -221,3 +222,70 @@ def twist_curvature(*, load: float, E: float, nu: float, h: float) -> float:
         Twist curvature (1/m).
     """
     return float(load) / (2.0 * plate_rigidity(E, nu, h) * (1.0 - _poisson(nu)))
+
+
+def ludwik_true_stress(eps_true, *, E: float, sigma_y: float, K: float, n: float):
+    """True stress of monotonic uniaxial loading with Ludwik hardening.
+
+    Solves ``eps~ = sigma~/E + eps~_p`` with ``sigma~ = sigma_y + K eps~_p^n`` beyond
+    yield (eqs. 16-19) by bisection, to round-off, independently of the C++ code.
+
+    Parameters
+    ----------
+    eps_true : float or array_like
+        True (logarithmic) strain, of either sign.
+    E, sigma_y, K, n : float
+        Young's modulus, yield stress, hardening coefficient and exponent.
+
+    Returns
+    -------
+    numpy.ndarray
+        True stress, with the sign of the strain.
+    """
+    eps = np.atleast_1d(np.asarray(eps_true, dtype=float))
+    mag = np.abs(eps)
+    out = E * mag
+    plastic = out > sigma_y
+    lo = np.zeros(plastic.sum())
+    hi = mag[plastic].copy()
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        # residual of the elastic law at plastic strain mid: E (eps - mid) - flow stress
+        g = E * (mag[plastic] - mid) - (sigma_y + K * mid**n)
+        lo = np.where(g > 0.0, mid, lo)
+        hi = np.where(g > 0.0, hi, mid)
+    out[plastic] = sigma_y + K * (0.5 * (lo + hi)) ** n
+    return np.sign(eps) * out
+
+
+def ludwik_nominal_stress(eps, *, E: float, sigma_y: float, K: float, n: float):
+    """Nominal stress sigma~/(1+eps) at nominal strain eps (monotonic loading)."""
+    eps = np.asarray(eps, dtype=float)
+    return ludwik_true_stress(np.log1p(eps), E=E, sigma_y=sigma_y, K=K, n=n) / (1.0 + eps)
+
+
+def perfect_plastic_moment_ratio(curvature_ratio):
+    """M / M_y of an elastic-perfectly-plastic rectangular section at kappa / kappa_y.
+
+    ``M/M_y = kappa/kappa_y`` up to yield, ``1.5 (1 - (kappa_y/kappa)^2 / 3)`` beyond
+    (eq. 10; tends to the shape factor 1.5).
+    """
+    k = np.abs(np.asarray(curvature_ratio, dtype=float))
+    safe = np.maximum(k, 1.0)
+    return np.sign(curvature_ratio) * np.where(k <= 1.0, k, 1.5 * (1.0 - 1.0 / (3.0 * safe**2)))
+
+
+def ludwik_section_resultants(*, stretch: float, rotation: float, d0: float, thickness: float,
+                              width: float, E: float, sigma_y: float, K: float, n: float,
+                              points: int = 200) -> tuple[float, float]:
+    """Normal force and bending moment of a link section under monotonic loading.
+
+    Fibre strain (stretch + z rotation)/d0 through the thickness, nominal Ludwik stress,
+    integrated with `points` Gauss-Legendre points over the initial section (the
+    reference for the layered model's convergence).
+    """
+    x, w = np.polynomial.legendre.leggauss(points)
+    z = 0.5 * thickness * x
+    sigma = ludwik_nominal_stress((stretch + z * rotation) / d0, E=E, sigma_y=sigma_y, K=K, n=n)
+    scale = 0.5 * thickness * width
+    return float(scale * (w * sigma).sum()), float(scale * (w * sigma * z).sum())
