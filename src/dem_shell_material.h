@@ -30,6 +30,11 @@ enum Mode { ELASTIC = 0, PERFECT = 1, LUDWIK = 2, NMODES = 3 };
 
 constexpr int MAX_LAYERS = 64;
 
+// A state returned to the yield surface sits on it to round-off; re-evaluating the same
+// configuration (the setup of a continued run evaluates the step a restart was written
+// at once more) must then find it elastic, so yield needs this relative excess.
+constexpr double YIELD_TOLERANCE = 1e-12;
+
 // Per bond type plasticity and fracture parameters.
 struct Plasticity {
   int mode;
@@ -48,7 +53,7 @@ enum {
   H_EPSP = 11,         // PERFECT: plastic strain of the normal spring
   H_THETAP = 12,       // PERFECT: plastic bending rotation
   H_THETASTAR = 13,    // PERFECT: backbone rotation reached (theta_y when virgin)
-  H_LAYERS = 11        // LUDWIK: per point true plastic strain and accumulated plastic strain
+  H_LAYERS = 11        // LUDWIK: per point true plastic strain and current flow stress
 };
 
 inline int history_size(int mode, int nlayer)
@@ -113,11 +118,12 @@ inline Resultants perfect_law(double E, double area, double kb, double h, const 
   const double eps = stretch / d0;
   double sigma = E * (eps - hist[H_EPSP]);
   double dwork = 0.0;
-  if (std::fabs(sigma) > pl.sigma_y) {
+  if (std::fabs(sigma) > pl.sigma_y * (1.0 + YIELD_TOLERANCE)) {
     const double s = sigma > 0.0 ? 1.0 : -1.0;
     const double deps = (std::fabs(sigma) - pl.sigma_y) / E;
     hist[H_EPSP] += s * deps;
-    sigma = s * pl.sigma_y;
+    // the elastic law's own expression: re-evaluating this state gives the same stress
+    sigma = E * (eps - hist[H_EPSP]);
     dwork += pl.sigma_y * deps * area * d0;
   }
   res.normal = sigma * area;
@@ -131,13 +137,13 @@ inline Resultants perfect_law(double E, double area, double kb, double h, const 
   // the backbone rotation theta_p* + |M_trial| / k_b, plastic if beyond theta*
   const double theta_p_star = theta_star - backbone_moment(m_y, theta_y, theta_star) / kb;
   const double theta_trial = theta_p_star + std::fabs(moment) / kb;
-  if (theta_trial > theta_star) {
+  if (theta_trial > theta_star * (1.0 + YIELD_TOLERANCE)) {
     const double m_new = backbone_moment(m_y, theta_y, theta_trial);
     const double s = moment > 0.0 ? 1.0 : -1.0;
     const double theta_p_old = hist[H_THETAP];
-    moment = s * m_new;
-    hist[H_THETAP] = theta - moment / kb;
+    hist[H_THETAP] = theta - s * m_new / kb;
     hist[H_THETASTAR] = theta_trial;
+    moment = kb * (theta - hist[H_THETAP]);
     dwork += std::fabs(moment) * std::fabs(hist[H_THETAP] - theta_p_old);
   }
   res.moment = moment;
@@ -146,35 +152,45 @@ inline Resultants perfect_law(double E, double area, double kb, double h, const 
   return res;
 }
 
-// Radial return of one Ludwik fibre in true strain; returns the true stress.
+// Radial return of one Ludwik fibre in true strain; returns the true stress. The state
+// is the plastic strain and the flow stress sigma_y + K alpha^n (0 = virgin, i.e.
+// sigma_y), so that the elastic check costs no pow().
 inline double ludwik_return(double E, const Plasticity &pl, double eps_true, double *state,
                             double &dwork_density)
 {
-  double &eps_p = state[0], &alpha = state[1];
+  double &eps_p = state[0], &flow = state[1];
   const double trial = E * (eps_true - eps_p);
-  const double f = std::fabs(trial) - (pl.sigma_y + pl.K * std::pow(alpha, pl.n));
-  if (f <= 0.0) return trial;
-  // g(d) = |trial| - E d - sigma_y - K (alpha + d)^n: decreasing, root in (0, f/E]
-  double lo = 0.0, hi = f / E, d = hi;
-  for (int it = 0; it < 60; it++) {
+  const double current = flow > 0.0 ? flow : pl.sigma_y;
+  const double f = std::fabs(trial) - current;
+  if (f <= YIELD_TOLERANCE * current) return trial;
+  const double alpha = (flow > pl.sigma_y && pl.K > 0.0)
+      ? std::pow((flow - pl.sigma_y) / pl.K, 1.0 / pl.n) : 0.0;
+  // g(d) = |trial| - E d - sigma_y - K (alpha + d)^n: decreasing, root in (0, f/E];
+  // safeguarded Newton, one pow() per iteration, to a stress residual of 1e-14
+  const double target = std::fabs(trial);
+  double lo = 0.0, hi = f / E;
+  // tangent K n alpha^(n-1) = n (flow - sigma_y) / alpha gives the first guess
+  double d = alpha > 0.0 ? f / (E + pl.n * (flow - pl.sigma_y) / alpha) : hi;
+  double hardening = 0.0;
+  for (int it = 0; it < 50; it++) {
     const double a = alpha + d;
-    const double g = std::fabs(trial) - E * d - pl.sigma_y - pl.K * std::pow(a, pl.n);
+    hardening = pl.K * std::pow(a, pl.n);
+    const double g = target - E * d - pl.sigma_y - hardening;
+    if (std::fabs(g) <= 1e-14 * (pl.sigma_y + hardening)) break;
     if (g > 0.0) lo = d;
     else hi = d;
-    const double dg = -E - (a > 0.0 ? pl.K * pl.n * std::pow(a, pl.n - 1.0) : 0.0);
+    const double dg = -E - (a > 0.0 ? pl.n * hardening / a : 0.0);
     double next = d - g / dg;
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    if (std::fabs(next - d) <= 1e-15 * (alpha + d) || hi - lo <= 1e-16 * (alpha + hi)) {
-      d = next;
-      break;
-    }
     d = next;
   }
   const double s = trial > 0.0 ? 1.0 : -1.0;
   eps_p += s * d;
-  alpha += d;
-  const double sigma = s * (pl.sigma_y + pl.K * std::pow(alpha, pl.n));
-  dwork_density = std::fabs(sigma) * d;
+  // the elastic law's own expression, so that re-evaluating this state is elastic and
+  // gives the same stress bit for bit; it equals the flow stress to the residual
+  const double sigma = E * (eps_true - eps_p);
+  flow = std::fabs(sigma);
+  dwork_density = flow * d;
   return sigma;
 }
 

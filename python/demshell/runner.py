@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numbers
+import os
 import re
 import subprocess
 import sys
@@ -67,6 +68,16 @@ def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None
     return cmd
 
 
+def _mpi_environment(np: int) -> dict[str, str]:
+    """MPICH busy-polls while it waits; with more ranks than cores that starves the rank
+    that has work, so let waiting ranks yield the processor."""
+    env = dict(os.environ)
+    if np > (os.cpu_count() or 1):
+        env.setdefault("MPIR_CVAR_CH4_PROGRESS_THROTTLE", "1")
+        env.setdefault("MPIR_CVAR_ENABLE_HEAVY_YIELD", "1")
+    return env
+
+
 def run_lammps(
     deck: Path,
     *,
@@ -118,7 +129,8 @@ def run_lammps(
     for exe in [venv_bin() / "lmp"] + ([venv_bin() / "mpirun"] if np > 1 else []):
         if not exe.is_file():
             raise FileNotFoundError(f"{exe} not found; is LAMMPS installed in this environment?")
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, check=False)
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
+                          check=False, env=_mpi_environment(np))
     if check:
         _check(proc, deck)
     return proc

@@ -1,0 +1,116 @@
+"""Fracture of plastic dem/shell bonds: the same bonds break at the same steps on any
+rank count, restarts continue to the same fracture, damage is visible per atom."""
+
+import numpy as np
+import pytest
+
+from demshell.runner import parse_thermo, run_lammps
+from conftest import make_case, small_plate, stable_dt
+
+LUDWIK = "plastic ludwik 195e6 142e6 0.2 layers 5 fracture 0.04"
+
+
+def strip_model():
+    return small_plate(nx=40, ny=8)
+
+
+def run_block(model, steps, *, continuation=False):
+    """Clamped left column, right column pulled at 20 m/s; a wavy initial motion so that
+    the bonds do not all break at once. A continuation reads the rest from a restart."""
+    fresh = [
+        "group mobile subtract all clamped loaded",
+        "variable vz atom 0.5*sin(PI*x/0.039)*cos(PI*y/0.007)",
+        "velocity mobile set 0 0 v_vz",
+    ]
+    return "\n".join([
+        *([] if continuation else fresh),
+        f"timestep {stable_dt(model)!r}",
+        "fix integrate mobile nve/bpm/sphere",
+        "fix pull loaded move linear 20.0 0 0",
+        "compute nb all nbond/atom",
+        "fix nb0 all store/state 0 c_nb",
+        "variable damage atom 1-c_nb/f_nb0",
+        "compute bonds all reduce sum c_nb",
+        "compute nb0sum all reduce sum f_nb0",
+        "variable broken equal (c_nb0sum-c_bonds)/2",
+        "compute pull loaded reduce sum fx",
+        "thermo_style custom step v_broken c_pull ke pe",
+        "thermo_modify format float %.17g",
+        "thermo 250",
+        "dump final all custom 250 damage.*.txt id c_nb v_damage x y z",
+        "dump_modify final sort id format float %.17g",
+        f"run {steps}",
+    ]) + "\n"
+
+
+def pulled_strip(workdir, *, steps):
+    model = strip_model()
+    deck = make_case(workdir, model, run_block=run_block(model, steps))
+    text = deck.read_text()
+    for width in ("0.0005", "0.001"):
+        for t in (1, 2):
+            text = text.replace(f"bond_coeff      {t} 69700000000.0 0.3 0.0005 {width}\n",
+                                f"bond_coeff      {t} 69700000000.0 0.3 0.0005 {width} {LUDWIK}\n")
+    assert text.count(LUDWIK) == 2
+    deck.write_text(text)
+    return deck
+
+
+def thermo(deck, ranks=1):
+    return parse_thermo(run_lammps(deck, np=ranks, cwd=deck.parent).stdout)[-1]
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("fracture_serial")
+    deck = pulled_strip(workdir, steps=3000)
+    return workdir, thermo(deck)
+
+
+def test_bonds_break_and_damage_is_reported(serial_run):
+    workdir, t = serial_run
+    broken = t["v_broken"]
+    assert broken[0] == 0 and broken[-1] > 0
+    assert np.all(np.diff(broken) >= 0)
+    damage = np.loadtxt(workdir / "damage.3000.txt", skiprows=9)
+    assert damage[:, 2].max() > 0
+    # damage = broken fraction of each atom's bonds: it sums to twice the broken count
+    nb0 = damage[:, 1] / (1 - damage[:, 2])
+    assert ((nb0 - damage[:, 1]).sum() / 2) == pytest.approx(broken[-1])
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("ranks", [2, 4])
+def test_same_bonds_break_at_the_same_steps_on_any_rank_count(serial_run, tmp_path, ranks):
+    workdir, reference = serial_run
+    t = thermo(pulled_strip(tmp_path, steps=3000), ranks)
+    np.testing.assert_array_equal(t["v_broken"], reference["v_broken"])
+    scale = np.abs(reference["c_pull"]).max()
+    assert np.abs(t["c_pull"] - reference["c_pull"]).max() <= 1e-10 * scale
+    for step in (1500, 3000):
+        a = np.loadtxt(workdir / f"damage.{step}.txt", skiprows=9)
+        b = np.loadtxt(tmp_path / f"damage.{step}.txt", skiprows=9)
+        np.testing.assert_array_equal(a, b)
+
+
+def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
+    workdir, reference = serial_run
+    first = pulled_strip(tmp_path, steps=750)
+    first.write_text(first.read_text() + "write_restart yielded.restart\n")
+    assert thermo(first)["v_broken"][-1] == 0      # yielded, not yet broken
+    second = tmp_path / "second.in"
+    second.write_text("read_restart yielded.restart\n"
+                      "fix normals all property/atom d2_normal 3 ghost yes\n"
+                      "comm_modify vel yes cutoff 0.003\n"
+                      + run_block(strip_model(), 2250, continuation=True))
+    t2 = thermo(second)
+    assert t2["v_broken"][-1] == reference["v_broken"][-1] > 0
+    rows = len(t2["c_pull"])
+    np.testing.assert_array_equal(t2["v_broken"], reference["v_broken"][-rows:])
+    # the trajectory continues bit for bit; the summed pull force only to the round-off
+    # of summing atoms in another order
+    final = np.loadtxt(tmp_path / "damage.3000.txt", skiprows=9)
+    straight = np.loadtxt(workdir / "damage.3000.txt", skiprows=9)
+    np.testing.assert_array_equal(final, straight)
+    np.testing.assert_allclose(t2["c_pull"], reference["c_pull"][-rows:], rtol=0,
+                               atol=1e-10 * np.abs(reference["c_pull"]).max())
