@@ -97,7 +97,10 @@ def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
     workdir, reference = serial_run
     first = pulled_strip(tmp_path, steps=750)
     first.write_text(first.read_text() + "write_restart yielded.restart\n")
-    assert thermo(first)["v_broken"][-1] == 0      # yielded, not yet broken
+    t1 = thermo(first)
+    assert t1["v_broken"][-1] == 0                 # not yet broken ...
+    yield_force = 195e6 * 7e-3 * 0.5e-3            # ... but past the section's yield force
+    assert abs(t1["c_pull"][-1]) > yield_force
     second = tmp_path / "second.in"
     second.write_text("read_restart yielded.restart\n"
                       "fix normals all property/atom d2_normal 3 ghost yes\n"
