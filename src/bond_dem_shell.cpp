@@ -10,6 +10,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_dem_shell_poisson.h"
 #include "fix.h"
 #include "force.h"
 #include "memory.h"
@@ -49,7 +50,7 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
-    mapped_array(nullptr), mapped_nbondlist(-1)
+    mapped_array(nullptr), mapped_nbondlist(-1), poisson_fix(nullptr)
 {
   partial_flag = 1;
   writedata = 1;
@@ -278,6 +279,8 @@ void BondDEMShell::update_section(int i)
   s.E = E;
   s.h = h;
   s.area = db * h;
+  s.nu = poisson[i];
+  s.plane_stress = 1.0 / (1.0 - poisson[i] * poisson[i]);
   s.EA = E * db * h;
   s.GA2 = 2.0 * G * db * h;
   s.GJ = G * db * h * h * h / 6.0;
@@ -340,6 +343,9 @@ void BondDEMShell::init_style()
                "({} bonds per atom x {}); bonds per atom and the plastic modes' history size "
                "cannot change after the first run",
                cols, ncols, atom->bond_per_atom, nhistory);
+
+  const auto coupling = modify->get_fix_by_style("^dem/shell/poisson$");
+  poisson_fix = coupling.empty() ? nullptr : dynamic_cast<FixDEMShellPoisson *>(coupling.front());
 
   if (lmp->citeme) lmp->citeme->add(cite_dem_shell);
   mapped_ncalls = -1;
@@ -472,7 +478,8 @@ void BondDEMShell::compute(int eflag, int vflag)
 
   bool damp = false;
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
-  const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0);
+  const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0) | (poisson_fix ? 4 : 0);
+  if (poisson_fix) poisson_pass();
 
   if (!by_mode[ELASTIC].empty()) eval_mode<ELASTIC>(damp, flags);
   if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
@@ -487,24 +494,120 @@ template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
   const std::vector<int> &list = by_mode[MODE];
   if (damp) {
     switch (flags) {
-      case 0: eval<MODE, true, 0, 0>(list); break;
-      case 1: eval<MODE, true, 1, 0>(list); break;
-      case 2: eval<MODE, true, 0, 1>(list); break;
-      default: eval<MODE, true, 1, 1>(list);
+      case 0: eval<MODE, true, 0, 0, false>(list); break;
+      case 1: eval<MODE, true, 1, 0, false>(list); break;
+      case 2: eval<MODE, true, 0, 1, false>(list); break;
+      case 3: eval<MODE, true, 1, 1, false>(list); break;
+      case 4: eval<MODE, true, 0, 0, true>(list); break;
+      case 5: eval<MODE, true, 1, 0, true>(list); break;
+      case 6: eval<MODE, true, 0, 1, true>(list); break;
+      default: eval<MODE, true, 1, 1, true>(list);
     }
   } else {
     switch (flags) {
-      case 0: eval<MODE, false, 0, 0>(list); break;
-      case 1: eval<MODE, false, 1, 0>(list); break;
-      case 2: eval<MODE, false, 0, 1>(list); break;
-      default: eval<MODE, false, 1, 1>(list);
+      case 0: eval<MODE, false, 0, 0, false>(list); break;
+      case 1: eval<MODE, false, 1, 0, false>(list); break;
+      case 2: eval<MODE, false, 0, 1, false>(list); break;
+      case 3: eval<MODE, false, 1, 1, false>(list); break;
+      case 4: eval<MODE, false, 0, 0, true>(list); break;
+      case 5: eval<MODE, false, 1, 0, true>(list); break;
+      case 6: eval<MODE, false, 0, 1, true>(list); break;
+      default: eval<MODE, false, 1, 1, true>(list);
     }
   }
 }
 
+/* ----------------------------------------------------------------------
+   Poisson coupling, first pass: every bond's kinematics, then each atom's sums of its
+   links' strains and curvatures (local atoms in their own slot order with newton_bond
+   off; with newton_bond on ghost parts are added by reverse communication), then the
+   sums of ghost atoms by forward communication
+------------------------------------------------------------------------- */
+
+void BondDEMShell::poisson_pass()
+{
+  double **x = atom->x, **quat = atom->quat;
+  const tagint *tag = atom->tag;
+  int **bondlist = neighbor->bondlist;
+  const int nbondlist = neighbor->nbondlist;
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  kin_buf.resize(nbondlist);
+  link_buf.assign(5 * (size_t) nbondlist, 0.0);
+
+  for (int n = 0; n < nbondlist; n++) {
+    const int type = bondlist[n][2];
+    if (type <= 0) continue;
+    int a = bondlist[n][0], b = bondlist[n][1];
+    if (tag[a] > tag[b]) std::swap(a, b);
+    double *ref = hist[n];
+    if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    Kinematics &kin = kin_buf[n];
+    bond_kinematics(ref, r, quat[a], quat[b], kin);
+    double *link = &link_buf[5 * (size_t) n];
+    link[0] = (kin.len - ref[REF_D0]) / ref[REF_D0];
+    link[1] = kin.th[1] / ref[REF_D0];
+    for (int k = 0; k < 3; k++) link[2 + k] = r[k] / kin.len;
+  }
+
+  poisson_fix->clear(force->newton_bond ? nall : nlocal);
+  if (!force->newton_bond) {
+    const int bpa = atom->bond_per_atom;
+    for (int i = 0; i < nlocal; i++) {
+      const int *entry = &slot_entry[(size_t) i * bpa];
+      for (int m = 0; m < atom->num_bond[i]; m++) {
+        if (entry[m] < 0) continue;
+        const double *link = &link_buf[5 * (size_t) (entry[m] >> 1)];
+        poisson_fix->add(i, link + 2, link[0], link[1]);
+      }
+    }
+  } else {
+    for (int n = 0; n < nbondlist; n++) {
+      if (bondlist[n][2] <= 0) continue;
+      const double *link = &link_buf[5 * (size_t) n];
+      poisson_fix->add(bondlist[n][0], link + 2, link[0], link[1]);
+      poisson_fix->add(bondlist[n][1], link + 2, link[0], link[1]);
+    }
+    comm->reverse_comm(poisson_fix);
+  }
+  comm->forward_comm(poisson_fix);
+}
+
+/* ----------------------------------------------------------------------
+   mean strain and curvature of the links transverse to direction t at atoms a and b,
+   each link weighted by sin^2 of its angle to t (1 when perpendicular, 0 when
+   parallel: on a grid exactly the paper's four transverse links); none when no link
+   is transverse, and the bond is then uniaxial
+------------------------------------------------------------------------- */
+
+Transverse BondDEMShell::transverse(int a, int b, const double *t) const
+{
+  using P = FixDEMShellPoisson;
+  const double tt[6] = {t[0] * t[0], t[1] * t[1], t[2] * t[2],
+                        2.0 * t[0] * t[1], 2.0 * t[0] * t[2], 2.0 * t[1] * t[2]};
+  double weight = 0.0, eps = 0.0, kappa = 0.0;
+  for (const int i : {a, b}) {
+    const double *s = poisson_fix->sums[i];
+    double pw = 0.0, pe = 0.0, pk = 0.0;
+    for (int k = 0; k < 6; k++) {
+      pw += tt[k] * s[P::DIRS + k];
+      pe += tt[k] * s[P::EPS_DIRS + k];
+      pk += tt[k] * s[P::KAPPA_DIRS + k];
+    }
+    weight += s[P::COUNT] - pw;
+    eps += s[P::EPS] - pe;
+    kappa += s[P::KAPPA] - pk;
+  }
+  Transverse tr;
+  tr.present = weight > 1e-6;
+  tr.eps = tr.present ? eps / weight : 0.0;
+  tr.kappa = tr.present ? kappa / weight : 0.0;
+  return tr;
+}
+
 /* ---------------------------------------------------------------------- */
 
-template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND>
+template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
 void BondDEMShell::eval(const std::vector<int> &list)
 {
   double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
@@ -525,17 +628,26 @@ void BondDEMShell::eval(const std::vector<int> &list)
     // the same arithmetic on every rank, whatever the order in the bond list
     if (tag[a] > tag[b]) std::swap(a, b);
     double *ref = hist[n];
-    if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
+    if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    Kinematics kin_here;
+    Transverse tr{};
+    const Kinematics *kin = &kin_here;
+    if (POISSON) {
+      kin = &kin_buf[n];
+      tr = transverse(a, b, &link_buf[5 * (size_t) n + 2]);
+    } else {
+      bond_kinematics(ref, r, quat[a], quat[b], kin_here);
+    }
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
     }
     bool broken = false;
-    const double ebond = bond_kernel<MODE, DAMP, false>(section[type], plasticity[type], ref, r,
-                                                        quat[a], quat[b], &ma, &mb, fb, ta, tb,
-                                                        nullptr, broken);
+    const double ebond = bond_response<MODE, DAMP, false, POISSON>(
+        section[type], plasticity[type], ref, *kin, r, &tr, &ma, &mb, fb, ta, tb, nullptr,
+        broken);
     if (MODE != ELASTIC && hist_twin[n])
       std::memcpy(hist_twin[n] + H_WORK, ref + H_WORK, sizeof(double) * nplastic);
     if (broken) {

@@ -53,6 +53,12 @@ class BondDEMShell : public Bond {
   std::vector<int> slot_entry;
   std::vector<double> bond_out;
   std::vector<int> by_mode[DEMShell::NMODES];    // bondlist entries of each material mode
+
+  // Poisson coupling: its fix, and each bond's kinematics and link data (strain,
+  // curvature, direction) from the first pass
+  class FixDEMShellPoisson *poisson_fix;
+  std::vector<DEMShell::Kinematics> kin_buf;
+  std::vector<double> link_buf;
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;
@@ -64,9 +70,12 @@ class BondDEMShell : public Bond {
   void capture_reference(int, int, int, double *, double *);
   void break_bond(int, int, int);
   void estimate_r0_max();
-  template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND> void eval(const std::vector<int> &);
+  template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
+  void eval(const std::vector<int> &);
   template <int MODE> void eval_mode(bool, int);
   void gather_forces();
+  void poisson_pass();
+  DEMShell::Transverse transverse(int, int, const double *) const;
 };
 
 }    // namespace LAMMPS_NS

@@ -27,6 +27,8 @@ namespace DEMShell {
 // Per bond type section constants; a bond's stiffness is constant / d0.
 struct Section {
   double E, h, area; // Young's modulus, thickness, db h
+  double nu;         // Poisson ratio
+  double plane_stress; // 1 / (1 - nu^2)
   double EA;      // E db h            -> kn = EA / d0                     (eq. 2)
   double GA2;     // 2 G db h          -> ks = GA2 / d0                    (eq. 2)
   double GJ;      // G db h^3 / 6      -> kt = GJ / d0                     (eq. 4)
@@ -83,20 +85,17 @@ inline void make_reference(double d0, const double *frame_q, const double *qa, c
   qconjmul(qb, frame_q, ref + REF_PB);
 }
 
-/* Forces and torques of one bond on particles a and b (a = lower tag).
-   r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the energy.
-   MODE selects the material law of the normal and bending springs (it updates the
-   plastic history in ref); DAMP adds the dashpots; STATE fills *state. A bond whose
-   fibre strain reaches the fracture strain sets broken and exerts nothing. */
-template <int MODE, bool DAMP, bool STATE>
-inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
-                          const double *r, const double *qa, const double *qb,
-                          const Motion *ma, const Motion *mb, double *fb, double *ta,
-                          double *tb, BondState *state, bool &broken)
-{
-  const double d0 = ref[REF_D0];
-  const double inv_d0 = 1.0 / d0;
+// Co-rotational deformation of one bond: mid frame, rotation vector, bond vector.
+struct Kinematics {
+  double R[3][3];    // mid frame, columns e1m e2m e3m in space
+  double th[3];      // twist, out-of-plane bending, in-plane bending
+  double rl[3];      // bond vector in the mid frame
+  double len;        // |r|
+};
 
+inline void bond_kinematics(const double *ref, const double *r, const double *qa,
+                            const double *qb, Kinematics &k)
+{
   double fa_q[4], fb_q[4], qr[4];
   qmul(qa, ref + REF_PA, fa_q);
   qmul(qb, ref + REF_PB, fb_q);
@@ -109,22 +108,45 @@ inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
   }
 
   // rotation vector; its components are the same in Fa and in the mid frame
-  double th[3];
-  quat_log(qr, th);
+  quat_log(qr, k.th);
 
   // half rotation sqrt(qr) = normalize(1 + qr), regular because qr[0] >= 0
   double qh[4] = {1.0 + qr[0], qr[1], qr[2], qr[3]};
   qnormalize(qh);
   double fm_q[4];
   qmul(fa_q, qh, fm_q);
-  double R[3][3];
-  quat_to_mat(fm_q, R);
+  quat_to_mat(fm_q, k.R);
 
-  // bond vector in the mid frame
-  const double rl1 = R[0][0] * r[0] + R[1][0] * r[1] + R[2][0] * r[2];
-  const double rl2 = R[0][1] * r[0] + R[1][1] * r[1] + R[2][1] * r[2];
-  const double rl3 = R[0][2] * r[0] + R[1][2] * r[1] + R[2][2] * r[2];
-  const double len = std::sqrt(rl1 * rl1 + rl2 * rl2 + rl3 * rl3);
+  for (int c = 0; c < 3; ++c) k.rl[c] = k.R[0][c] * r[0] + k.R[1][c] * r[1] + k.R[2][c] * r[2];
+  k.len = std::sqrt(k.rl[0] * k.rl[0] + k.rl[1] * k.rl[1] + k.rl[2] * k.rl[2]);
+}
+
+// Poisson coupling (fix dem/shell/poisson): mean strain and curvature of the links
+// transverse to this one at its two atoms.
+struct Transverse {
+  double eps, kappa;
+  bool present;
+};
+
+/* Forces and torques of one bond on particles a and b (a = lower tag) from its
+   kinematics. r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the
+   energy. MODE selects the material law of the normal and bending springs (it updates
+   the plastic history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
+   couples the normal and bending springs to the transverse links (plane stress,
+   sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
+   fibre strain reaches the fracture strain sets broken and exerts nothing. */
+template <int MODE, bool DAMP, bool STATE, bool POISSON>
+inline double bond_response(const Section &sec, const Plasticity &pl, double *ref,
+                            const Kinematics &kin, const double *r, const Transverse *tr,
+                            const Motion *ma, const Motion *mb, double *fb, double *ta,
+                            double *tb, BondState *state, bool &broken)
+{
+  const double d0 = ref[REF_D0];
+  const double inv_d0 = 1.0 / d0;
+  const double(&R)[3][3] = kin.R;
+  const double *th = kin.th;
+  const double rl2 = kin.rl[1], rl3 = kin.rl[2];
+  const double len = kin.len;
   const double stretch = len - d0;
 
   const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
@@ -140,16 +162,25 @@ inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
     }
   }
 
+  // the springs' stretch and bending rotation; with Poisson coupling the plane-stress
+  // equivalents, so that E times them is the plate's stress (elastic-based in plasticity)
+  double u = stretch, theta = th[1];
+  if (POISSON && tr->present) {
+    u = sec.plane_stress * (stretch + sec.nu * tr->eps * d0);
+    theta = sec.plane_stress * (th[1] + sec.nu * tr->kappa * d0);
+  }
+
   // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
   double fn, m2, energy;
   if (MODE == ELASTIC) {
-    fn = -kn * stretch;
-    m2 = kb * th[1];
-    energy = 0.5 * (kn * stretch * stretch + kb * th[1] * th[1]);
+    fn = -kn * u;
+    m2 = kb * theta;
+    // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
+    energy = 0.5 * (kn * u * stretch + kb * theta * th[1]);
   } else {
     const Resultants res = (MODE == PERFECT)
-        ? perfect_law(sec.E, sec.area, kb, sec.h, pl, d0, stretch, th[1], ref)
-        : ludwik_law(sec.E, sec.area, kb, sec.h, pl, d0, stretch, th[1], ref);
+        ? perfect_law(sec.E, sec.area, kb, sec.h, pl, d0, u, theta, ref)
+        : ludwik_law(sec.E, sec.area, kb, sec.h, pl, d0, u, theta, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;
@@ -223,6 +254,19 @@ inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
     state->moment[2] = m3;
   }
   return energy;
+}
+
+// Kinematics and response of one bond without Poisson coupling.
+template <int MODE, bool DAMP, bool STATE>
+inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
+                          const double *r, const double *qa, const double *qb,
+                          const Motion *ma, const Motion *mb, double *fb, double *ta,
+                          double *tb, BondState *state, bool &broken)
+{
+  Kinematics kin;
+  bond_kinematics(ref, r, qa, qb, kin);
+  return bond_response<MODE, DAMP, STATE, false>(sec, pl, ref, kin, r, nullptr, ma, mb, fb,
+                                                 ta, tb, state, broken);
 }
 
 }    // namespace DEMShell

@@ -5,6 +5,7 @@
 #include "lammpsplugin_api.h"
 
 #include "bond_dem_shell.h"
+#include "fix_dem_shell_poisson.h"
 #include "lammps.h"
 
 using namespace LAMMPS_NS;
@@ -17,6 +18,11 @@ namespace {
 void *bond_dem_shell_creator(void *lmp)
 {
   return new BondDEMShell(static_cast<LAMMPS *>(lmp));
+}
+
+void *fix_dem_shell_poisson_creator(void *lmp, int argc, char **argv)
+{
+  return new FixDEMShellPoisson(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 const char AUTHOR[] = "demshell developers";
@@ -34,5 +40,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell";
   plugin.info = "bonded-DEM thin shell bond: normal, shear, twist and bending springs";
   plugin.creator.v1 = &bond_dem_shell_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "dem/shell/poisson";
+  plugin.info = "Poisson coupling of dem/shell bonds (plane stress)";
+  plugin.creator.v2 = &fix_dem_shell_poisson_creator;
   register_plugin(&plugin, lmp);
 }

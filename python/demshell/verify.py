@@ -23,7 +23,10 @@ __all__ = [
     "axial_wave_speed",
     "cantilever_frequency",
     "cantilever_static",
+    "plate_in_plane",
+    "plate_pressure",
     "plate_twist",
+    "plate_wave_speed",
     "write_case",
 ]
 
@@ -93,8 +96,11 @@ def _cantilever_model(*, nx, ny, length, width, thickness, material):
     return model, weight_sum, inertia, omega1
 
 
-def _common_setup(dt: float, groups_integrated: str = "mobile") -> str:
-    return "\n".join([
+POISSON_FIX = "fix             poisson all dem/shell/poisson\n"
+
+
+def _common_setup(dt: float, groups_integrated: str = "mobile", *, poisson: bool = False) -> str:
+    return (POISSON_FIX if poisson else "") + "\n".join([
         "group           mobile subtract all clamped" if groups_integrated == "mobile" else "",
         f"timestep        {dt!r}",
         f"fix             integrate {groups_integrated} nve/bpm/sphere",
@@ -108,7 +114,8 @@ def _common_setup(dt: float, groups_integrated: str = "mobile") -> str:
 
 def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float = 20e-3,
                       width: float = 1e-3, thickness: float = 0.5e-3,
-                      material: Material = ALUMINIUM_A6063_T6, ranks: int = 1) -> Comparison:
+                      material: Material = ALUMINIUM_A6063_T6, poisson: bool = False,
+                      ranks: int = 1) -> Comparison:
     """Tip deflection of a cantilever under an end load, solved by damped dynamics.
 
     The load gives a deflection of 1e-4 L (linear range). Damping is mass-proportional
@@ -127,7 +134,7 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
     gamma = 2.0 * omega1 * node_mass
     gamma_rot = gamma * 0.1 * model.diameter**2
     p_node = load / weight_sum
-    run = _common_setup(dt) + "\n".join([
+    run = _common_setup(dt, poisson=poisson) + "\n".join([
         f"fix             load_h load_half addforce 0 0 {0.5 * p_node!r}" if ny > 1 else "",
         f"fix             load_f load_full addforce 0 0 {p_node!r}" if "load_full" in model.groups else "",
         f"fix             damp mobile viscous {gamma!r}",
@@ -144,8 +151,9 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
     narrow = theory.cantilever_tip_deflection(load=load, length=length, E=material.E, I=inertia)
     wide = theory.cantilever_tip_deflection(load=load, length=length, E=material.E, I=inertia,
                                             nu=material.nu, wide=True)
+    coupled = " with Poisson coupling" if poisson else ""
     return Comparison(
-        name=f"cantilever tip deflection ({nx}x{ny} nodes, L/b = {length / width:.3g})",
+        name=f"cantilever tip deflection ({nx}x{ny} nodes, L/b = {length / width:.3g}){coupled}",
         measured=float(tip[-1]), theory=narrow, unit="m",
         details={"wide_theory": wide, "load": load, "timestep": dt, "steps": steps,
                  "last_change": float(abs(tip[-1] - tip[-2]) / abs(tip[-1]))})
@@ -290,3 +298,170 @@ def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: f
                       theory=kappa_theory_per_load * load, unit="1/m",
                       details={"load": load, "timestep": dt, "steps": steps,
                                "last_change": float(abs(kappa[-1] - kappa[-2]) / abs(kappa[-1]))})
+
+
+def _damped_static_block(*, omega: float, node_mass: float, diameter: float, group: str) -> str:
+    """Mass-proportional damping at the rate omega (critical for that mode) on
+    translation and spin, so every mode decays as exp(-omega t)."""
+    gamma = 2.0 * omega * node_mass
+    return "\n".join([
+        f"fix             damp {group} viscous {gamma!r}",
+        f"fix             damp_rot {group} viscous/sphere {gamma * 0.1 * diameter**2!r}",
+    ]) + "\n"
+
+
+def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
+                   material: Material = ALUMINIUM_A6063_T6, biaxial: bool = False,
+                   ranks: int = 1) -> dict[str, Comparison]:
+    """Free square plate stretched in its plane by edge loads, with Poisson coupling.
+
+    Uniaxial: stress sigma on the x edges; compares eps_y/eps_x with -nu and
+    sigma/eps_x with E. Biaxial: sigma on all edges; compares sigma/eps with E/(1-nu).
+    Strains from the mean positions of opposite edges (static, damped).
+    """
+    dx = side / (n - 1)
+    model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=material)
+    index = np.arange(n * n).reshape(n, n)
+    edge_end = lambda ids: np.array([ids[0], ids[-1]])
+    model.groups.update({
+        "left_half": edge_end(index[:, 0]), "left_full": index[1:-1, 0],
+        "right_half": edge_end(index[:, -1]), "right_full": index[1:-1, -1],
+        "bottom_half": edge_end(index[0, :]), "bottom_full": index[0, 1:-1],
+        "top_half": edge_end(index[-1, :]), "top_full": index[-1, 1:-1]})
+    sigma = 1e-4 * material.E
+    node_force = sigma * thickness * dx
+    loads = [("left", -1, 0), ("right", 1, 0)] + ([("bottom", -1, 1), ("top", 1, 1)] if biaxial else [])
+    lines = []
+    for edge, sign, axis in loads:
+        for part, scale in (("half", 0.5), ("full", 1.0)):
+            f = [0.0, 0.0, 0.0]
+            f[axis] = sign * scale * node_force
+            lines.append(f"fix             load_{edge}_{part} {edge}_{part} addforce {f[0]!r} {f[1]!r} {f[2]!r}")
+    c = theory.plate_wave_speed(material.E, material.nu, material.rho)
+    omega = math.pi * c / side
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(8.0 * 2.0 * math.pi / omega / dt))
+    every = max(steps // 40, 1)
+    steps = every * 40
+    run = POISSON_FIX + "\n".join([
+        f"timestep        {dt!r}",
+        "fix             integrate all nve/bpm/sphere",
+        "thermo_modify   format float %.17g",
+        *lines,
+        _damped_static_block(omega=omega, node_mass=float(model.masses.max()),
+                             diameter=model.diameter, group="all"),
+        f"variable        ex equal (xcm(right,x)-xcm(left,x))/{side!r}-1",
+        f"variable        ey equal (xcm(top,y)-xcm(bottom,y))/{side!r}-1",
+        "thermo_style    custom step v_ex v_ey ke",
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+    name = "plate_biaxial" if biaxial else "plate_uniaxial"
+    deck = write_case(model, workdir, name=name, run_block=run)
+    thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
+    ex, ey = float(thermo["v_ex"][-1]), float(thermo["v_ey"][-1])
+    change = float(abs(thermo["v_ex"][-1] - thermo["v_ex"][-2]) / abs(ex))
+    details = {"timestep": dt, "steps": steps, "last_change": change, "eps_x": ex, "eps_y": ey}
+    if biaxial:
+        return {"stiffness": Comparison(name=f"equal-biaxial stiffness sigma/eps ({n}x{n})",
+                                        measured=sigma / (0.5 * (ex + ey)),
+                                        theory=material.E / (1.0 - material.nu), unit="Pa",
+                                        details=details)}
+    return {"contraction": Comparison(name=f"lateral contraction eps_y/eps_x ({n}x{n})",
+                                      measured=ey / ex, theory=-material.nu, unit="",
+                                      details=details),
+            "stiffness": Comparison(name=f"uniaxial stiffness sigma/eps_x ({n}x{n})",
+                                    measured=sigma / ex, theory=material.E, unit="Pa",
+                                    details=details)}
+
+
+#: centre deflection coefficients w q a^4 / D of a square plate under uniform pressure,
+#: nu = 0.3 (Timoshenko and Woinowsky-Krieger)
+PRESSURE_COEFFICIENT = {"simple": 0.00406, "clamped": 0.00126}
+
+
+def plate_pressure(*, workdir: Path, n: int = 21, side: float = 20e-3, thickness: float = 0.5e-3,
+                   material: Material = ALUMINIUM_A6063_T6, support: str = "simple",
+                   poisson: bool = True, ranks: int = 1) -> Comparison:
+    """Centre deflection of a square plate under uniform pressure.
+
+    ``simple``: edge nodes held at w = 0, free to rotate; ``clamped``: edge nodes fixed.
+    Pressure as nodal forces q A_i on the free nodes; damped static solution. Theory
+    coefficient times q a^4 / D.
+    """
+    if support not in PRESSURE_COEFFICIENT:
+        raise ValueError(f"support = {support!r}: expected one of {sorted(PRESSURE_COEFFICIENT)}")
+    if n % 2 == 0:
+        raise ValueError(f"n = {n} must be odd so that a node sits at the plate centre")
+    dx = side / (n - 1)
+    model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=material)
+    index = np.arange(n * n).reshape(n, n)
+    interior = index[1:-1, 1:-1].ravel()
+    edge = np.setdiff1d(index.ravel(), interior)
+    centre = index[n // 2, n // 2]
+    model.groups.update({"edge": edge, "interior": interior})
+    q = 1e-6 * material.E * (thickness / side) ** 3 * 1e3   # deflection of order 1e-3 a... small
+    D = theory.plate_rigidity(material.E, material.nu, thickness)
+    w_theory = PRESSURE_COEFFICIENT[support] * q * side**4 / D
+    omega = 2.0 * math.pi**2 * math.sqrt(D / (material.rho * thickness)) / side**2
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(6.0 * 2.0 * math.pi / omega / dt))
+    every = max(steps // 40, 1)
+    steps = every * 40
+    integrated = "all" if support == "simple" else "interior"
+    run = (POISSON_FIX if poisson else "") + "\n".join([
+        f"timestep        {dt!r}",
+        f"fix             integrate {integrated} nve/bpm/sphere",
+        "fix             hold edge setforce NULL NULL 0.0" if support == "simple" else "",
+        "thermo_modify   format float %.17g",
+        f"fix             pressure interior addforce 0 0 {-q * dx * dx!r}",
+        _damped_static_block(omega=omega, node_mass=float(model.masses.max()),
+                             diameter=model.diameter, group=integrated),
+        f"variable        w equal -z[{centre + 1}]",
+        "thermo_style    custom step v_w ke",
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+    name = f"plate_pressure_{support}"
+    deck = write_case(model, workdir, name=name, run_block=run)
+    thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
+    w = thermo["v_w"]
+    return Comparison(name=f"{support} square plate, centre deflection ({n}x{n})",
+                      measured=float(w[-1]), theory=w_theory, unit="m",
+                      details={"pressure": q, "timestep": dt, "steps": steps,
+                               "last_change": float(abs(w[-1] - w[-2]) / abs(w[-1]))})
+
+
+def plate_wave_speed(*, workdir: Path, nx: int = 101, ny: int = 5, length: float = 100e-3,
+                     thickness: float = 0.5e-3, material: Material = ALUMINIUM_A6063_T6,
+                     periods: float = 6.0, ranks: int = 1) -> Comparison:
+    """In-plane plate wave speed sqrt(E / (rho (1 - nu^2))), with Poisson coupling.
+
+    A plate strip clamped at x = 0 with every node held in y (eps_y = 0, the plane-strain
+    state of a plate wave); the quarter-wave axial mode gives c = 4 L / T.
+    """
+    dx = length / (nx - 1)
+    model = plate(nx=nx, ny=ny, dx=dx, thickness=thickness, material=material)
+    c_theory = theory.plate_wave_speed(material.E, material.nu, material.rho)
+    period = 4.0 * length / c_theory
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    steps = int(math.ceil(periods * period / dt))
+    sample = max(int(period / dt / 200), 1)
+    v0 = 1e-5 * c_theory
+    run = _common_setup(dt, poisson=True) + "\n".join([
+        "fix             plane mobile setforce NULL 0.0 NULL",
+        f"variable        vx atom {v0!r}*sin(PI*x/(2*{length!r}))",
+        "velocity        mobile set v_vx 0 0",
+        f"variable        tip equal xcm(loaded,x)-{length!r}",
+        "variable        time equal time",
+        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file plate_wave.dat format ' %.17g'",
+        "thermo_style    custom step v_tip v_etotal",
+        f"thermo          {max(steps // 20, 1)}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = write_case(model, workdir, name="plate_wave", run_block=run)
+    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "plate_wave.log")
+    t, u = _vibration_record(workdir, "plate_wave")
+    c = 4.0 * length / _crossing_period(t, u)
+    return Comparison(name=f"plate in-plane wave speed ({nx}x{ny} nodes)", measured=c,
+                      theory=c_theory, unit="m/s", details={"timestep": dt, "steps": steps})

@@ -1,0 +1,119 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   fix dem/shell/poisson, see doc/fix_dem_shell_poisson.md.
+------------------------------------------------------------------------- */
+
+#include "fix_dem_shell_poisson.h"
+
+#include "atom.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+
+#include <cstring>
+
+using namespace LAMMPS_NS;
+
+/* ---------------------------------------------------------------------- */
+
+FixDEMShellPoisson::FixDEMShellPoisson(LAMMPS *_lmp, int narg, char **arg) :
+    Fix(_lmp, narg, arg), sums(nullptr)
+{
+  if (narg > 3)
+    error->all(FLERR, "Illegal fix dem/shell/poisson command: unexpected argument '{}' (the "
+                      "fix takes no keywords)", arg[3]);
+  if (igroup != 0)
+    error->all(FLERR, "fix dem/shell/poisson couples every dem/shell bond: use group 'all', "
+                      "not '{}'", arg[1]);
+  comm_forward = NSUM;
+  comm_reverse = NSUM;
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixDEMShellPoisson::~FixDEMShellPoisson()
+{
+  atom->delete_callback(id, Atom::GROW);
+  memory->destroy(sums);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDEMShellPoisson::setmask()
+{
+  return 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellPoisson::init()
+{
+  if (modify->get_fix_by_style("^dem/shell/poisson$").size() > 1)
+    error->all(FLERR, "Only one fix dem/shell/poisson may be defined");
+  if (!force->bond || !utils::strmatch(force->bond_style, "^dem/shell"))
+    error->all(FLERR, "fix dem/shell/poisson requires bond_style dem/shell, not {}",
+               force->bond_style ? force->bond_style : "none");
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellPoisson::grow_arrays(int nmax)
+{
+  memory->grow(sums, nmax, NSUM, "dem/shell/poisson:sums");
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellPoisson::clear(int n)
+{
+  if (n > 0) std::memset(&sums[0][0], 0, sizeof(double) * NSUM * n);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDEMShellPoisson::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/,
+                                          int * /*pbc*/)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < NSUM; k++) buf[m++] = sums[list[i]][k];
+  return m;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellPoisson::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < NSUM; k++) sums[i][k] = buf[m++];
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDEMShellPoisson::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < NSUM; k++) buf[m++] = sums[i][k];
+  return m;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellPoisson::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < NSUM; k++) sums[list[i]][k] += buf[m++];
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDEMShellPoisson::memory_usage()
+{
+  return (double) atom->nmax * NSUM * sizeof(double);
+}

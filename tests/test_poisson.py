@@ -1,0 +1,128 @@
+"""fix dem/shell/poisson: plane-stress coupling against plate theory, MPI and restart."""
+
+import numpy as np
+import pytest
+
+from demshell import verify
+from demshell.runner import LammpsError, parse_thermo, run_lammps
+from conftest import make_case, small_plate, stable_dt, wavy_velocity_block
+
+
+def test_uniaxial_tension_contracts_by_nu(tmp_path):
+    result = verify.plate_in_plane(workdir=tmp_path, n=11)
+    for c in result.values():
+        print(c)
+        assert c.details["last_change"] < 1e-5
+    assert abs(result["contraction"].rel_error) < 0.02
+    assert abs(result["stiffness"].rel_error) < 0.02
+
+
+def test_equal_biaxial_stiffness(tmp_path):
+    c = verify.plate_in_plane(workdir=tmp_path, n=11, biaxial=True)["stiffness"]
+    print(c)
+    assert abs(c.rel_error) < 0.02
+
+
+def test_wide_cantilever_bends_cylindrically(tmp_path):
+    c = verify.cantilever_static(workdir=tmp_path, nx=11, ny=41, length=10e-3, width=40e-3,
+                                 poisson=True)
+    wide = c.details["wide_theory"]
+    print(c, f"| against (1-nu^2) P L^3/(3EI) = {wide:.6g} m: "
+             f"{100 * (c.measured / wide - 1):+.3f} %")
+    assert abs(c.measured / wide - 1) < 0.02
+
+
+def test_single_row_strip_is_unchanged_by_the_fix(tmp_path):
+    """No transverse links: uniaxial, the same arithmetic as without the fix."""
+    plain = verify.cantilever_static(workdir=tmp_path / "plain", nx=21, ny=1)
+    coupled = verify.cantilever_static(workdir=tmp_path / "coupled", nx=21, ny=1, poisson=True)
+    assert coupled.measured == plain.measured
+    assert abs(coupled.rel_error) < 0.01
+
+
+def test_plate_wave_speed(tmp_path):
+    c = verify.plate_wave_speed(workdir=tmp_path)
+    print(c)
+    assert abs(c.rel_error) < 0.02
+
+
+@pytest.mark.parametrize("support", ["simple", "clamped"])
+def test_square_plate_under_pressure(tmp_path, support):
+    c = verify.plate_pressure(workdir=tmp_path, n=21, support=support)
+    print(c)
+    assert c.details["last_change"] < 1e-5
+    assert abs(c.rel_error) < 0.03
+
+
+def coupled_dynamics(model, steps):
+    return "\n".join([
+        verify.POISSON_FIX,
+        wavy_velocity_block(model),
+        f"timestep {stable_dt(model)!r}",
+        "fix integrate all nve/bpm/sphere",
+        "compute epot all pe",
+        "variable z1 equal z[150]",
+        "variable x1 equal x[200]",
+        "thermo_style custom step c_epot v_z1 v_x1",
+        "thermo_modify format float %.17g",
+        "thermo 100",
+        f"run {steps}",
+    ]) + "\n"
+
+
+@pytest.mark.mpi
+def test_coupled_runs_do_not_depend_on_rank_count(tmp_path):
+    model = small_plate(nx=24, ny=16)
+    deck = make_case(tmp_path, model, run_block=coupled_dynamics(model, 1000))
+    runs = {r: parse_thermo(run_lammps(deck, np=r, cwd=tmp_path).stdout)[-1] for r in (1, 2, 4)}
+    for r in (2, 4):
+        np.testing.assert_array_equal(runs[r]["v_z1"], runs[1]["v_z1"])
+        np.testing.assert_array_equal(runs[r]["v_x1"], runs[1]["v_x1"])
+        scale = np.abs(runs[1]["c_epot"]).max()
+        assert np.abs(runs[r]["c_epot"] - runs[1]["c_epot"]).max() < 1e-12 * scale
+
+
+@pytest.mark.mpi
+def test_newton_bond_on_uses_reverse_communication(tmp_path):
+    model = small_plate(nx=24, ny=16)
+    off = make_case(tmp_path / "off", model, run_block=coupled_dynamics(model, 600))
+    on = make_case(tmp_path / "on", model, run_block=coupled_dynamics(model, 600))
+    on.write_text(on.read_text().replace("newton          on off", "newton          on on"))
+    a = parse_thermo(run_lammps(off, np=2, cwd=off.parent).stdout)[-1]
+    b = parse_thermo(run_lammps(on, np=2, cwd=on.parent).stdout)[-1]
+    for key in ("v_z1", "v_x1"):
+        assert np.abs(a[key] - b[key]).max() < 1e-9 * np.abs(a[key]).max()
+
+
+def test_restart_with_the_fix_continues_exactly(tmp_path):
+    model = small_plate(nx=24, ny=16)
+    straight = make_case(tmp_path, model, name="straight", run_block=coupled_dynamics(model, 1000))
+    first = make_case(tmp_path, model, name="first",
+                      run_block=coupled_dynamics(model, 600) + "write_restart half.restart\n")
+    second = tmp_path / "second.in"
+    body = coupled_dynamics(model, 400)
+    body = body[body.index("timestep"):]   # no new velocities after the restart
+    second.write_text("read_restart half.restart\n"
+                      "fix normals all property/atom d2_normal 3 ghost yes\n"
+                      "comm_modify vel yes cutoff 0.003\n" + verify.POISSON_FIX + body)
+    reference = parse_thermo(run_lammps(straight, cwd=tmp_path).stdout)[-1]
+    run_lammps(first, cwd=tmp_path)
+    continued = parse_thermo(run_lammps(second, cwd=tmp_path).stdout)[-1]
+    rows = len(continued["v_z1"])
+    np.testing.assert_array_equal(continued["v_z1"], reference["v_z1"][-rows:])
+
+
+@pytest.mark.parametrize("line,message", [
+    ("fix poisson all dem/shell/poisson strong", "unexpected argument 'strong'"),
+    ("fix poisson clamped dem/shell/poisson", "use group 'all', not 'clamped'"),
+    ("fix poisson all dem/shell/poisson\nfix poisson2 all dem/shell/poisson",
+     "Only one fix dem/shell/poisson may be defined"),
+    ("bond_style zero\nbond_coeff *\nfix poisson all dem/shell/poisson",
+     "fix dem/shell/poisson requires bond_style dem/shell, not zero"),
+])
+def test_bad_fix_input(tmp_path, line, message):
+    deck = make_case(tmp_path, small_plate(nx=3, ny=3),
+                     run_block=line + "\nfix integrate all nve/bpm/sphere\nrun 0\n")
+    with pytest.raises(LammpsError) as failure:
+        run_lammps(deck, cwd=tmp_path)
+    assert message in failure.value.error_line
