@@ -55,7 +55,8 @@ def _perf(args: argparse.Namespace) -> int:
                                 repeats=args.repeats, ranks=args.np)
     write_report(records, args.out / "perf.json")
     for r in records:
-        print(f"{r.style:15s} {r.particles:8d} particles {r.ranks} rank(s): "
+        label = f"{r.style}:{r.mode}" + ("+poisson" if r.poisson else "")
+        print(f"{label:28s} {r.particles:8d} particles {r.ranks} rank(s): "
               f"{r.ns_per_bond_step:8.1f} ns/bond-step (spread {r.ns_spread[0]:.1f}-"
               f"{r.ns_spread[1]:.1f}), {r.particle_steps_per_s:.3g} particle-steps/s, "
               f"x{r.ratio_to_bpm:.3f} of bpm/rotational")

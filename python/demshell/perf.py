@@ -37,6 +37,34 @@ class BondCost:
     ratio_to_bpm: float
 
 
+@dataclass(frozen=True)
+class Variant:
+    """One timed configuration: a bond style, and for dem/shell its material mode,
+    bond_coeff keywords and whether fix dem/shell/poisson is on."""
+
+    style: str
+    mode: str = "elastic"
+    poisson: bool = False
+    keywords: str = ""
+
+    @property
+    def label(self) -> str:
+        return f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
+
+
+#: what `demshell perf` times; plastic modes here stay in their elastic range (small
+#: motion), so this is the cost of carrying the law, not of plastic flow
+VARIANTS = (
+    Variant("dem/shell"),
+    Variant("dem/shell", poisson=True),
+    Variant("dem/shell", "perfect", keywords="plastic perfect stress 195e6 fracture no"),
+    Variant("dem/shell", "ludwik5", keywords="plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"),
+    Variant("dem/shell", "ludwik9", keywords="plastic ludwik 195e6 142e6 0.2 layers 9 fracture no"),
+    Variant("bpm/rotational"),
+    Variant("harmonic"),
+)
+
+
 def _style_block(style: str, *, kn: float, ks: float, kt: float, kb: float, d0: float) -> str:
     """Bond definitions replacing the deck's dem/shell ones for the peer styles."""
     if style == "bpm/rotational":
@@ -61,10 +89,8 @@ def _timed_run(steps: int, dt: float) -> str:
 
 
 def measure_bond_cost(*, workdir: Path, n: int = 100, steps: int = 500, repeats: int = 3,
-                      ranks: int = 1,
-                      styles: tuple[str, ...] = ("dem/shell", "bpm/rotational", "harmonic"),
-                      ) -> list[BondCost]:
-    """Time each style on an n x n plate (spacing 1 mm, h = 1 mm, A6063-T6).
+                      ranks: int = 1, variants: tuple[Variant, ...] = VARIANTS) -> list[BondCost]:
+    """Time each variant on an n x n plate (spacing 1 mm, h = 1 mm, A6063-T6).
 
     Parameters
     ----------
@@ -78,8 +104,8 @@ def measure_bond_cost(*, workdir: Path, n: int = 100, steps: int = 500, repeats:
         Alternating repetitions; medians are reported.
     ranks : int
         MPI ranks.
-    styles : tuple of str
-        Styles to time; ``bpm/rotational`` must be among them for the ratio.
+    variants : tuple of Variant
+        What to time; a ``bpm/rotational`` variant gives the ratios.
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -90,31 +116,38 @@ def measure_bond_cost(*, workdir: Path, n: int = 100, steps: int = 500, repeats:
     k = bond_stiffness(E=m.E, nu=m.nu, thickness=model.thickness, width=d, d0=d)
     dt = 0.5 * critical_timestep(model)
     decks = {}
-    for style in styles:
-        deck = workdir / f"perf_{style.replace('/', '_')}.in"
+    for variant in variants:
+        deck = workdir / f"perf_{variant.label.replace('/', '_').replace(':', '_').replace('+', '_')}.in"
+        header = _style_block(variant.style, kn=float(k.normal), ks=float(k.shear),
+                              kt=float(k.twist), kb=float(k.bending), d0=d)
+        if variant.poisson:
+            header += "fix poisson all dem/shell/poisson\n"
         write_deck(model, deck, data_file="plate.data", bond_types=info["bond_types"],
-                   header=_style_block(style, kn=float(k.normal), ks=float(k.shear),
-                                       kt=float(k.twist), kb=float(k.bending), d0=d),
-                   run_block=_timed_run(steps, dt))
-        decks[style] = deck
+                   header=header, run_block=_timed_run(steps, dt))
+        if variant.keywords:
+            lines = [line + " " + variant.keywords if line.startswith("bond_coeff") else line
+                     for line in deck.read_text().splitlines()]
+            deck.write_text("\n".join(lines) + "\n")
+        decks[variant] = deck
 
-    bond_ns: dict[str, list[float]] = {s: [] for s in styles}
-    total_s: dict[str, list[float]] = {s: [] for s in styles}
+    bond_ns: dict[Variant, list[float]] = {v: [] for v in variants}
+    total_s: dict[Variant, list[float]] = {v: [] for v in variants}
     for _ in range(repeats):
-        for style in styles:
-            out = run_lammps(decks[style], np=ranks, cwd=workdir).stdout
+        for variant in variants:
+            out = run_lammps(decks[variant], np=ranks, cwd=workdir).stdout
             timing = timing_breakdown(out)[-1]
-            bond_ns[style].append(timing["Bond"] / (info["nbonds"] * steps) * 1e9)
-            total_s[style].append(sum(timing.values()))
+            bond_ns[variant].append(timing["Bond"] / (info["nbonds"] * steps) * 1e9)
+            total_s[variant].append(sum(timing.values()))
 
-    bpm = statistics.median(bond_ns["bpm/rotational"]) if "bpm/rotational" in bond_ns else float("nan")
-    return [BondCost(style=s, mode="elastic", poisson=False, particles=info["natoms"],
+    peers = [v for v in variants if v.style == "bpm/rotational"]
+    bpm = statistics.median(bond_ns[peers[0]]) if peers else float("nan")
+    return [BondCost(style=v.style, mode=v.mode, poisson=v.poisson, particles=info["natoms"],
                      bonds=info["nbonds"], ranks=ranks, steps=steps,
-                     ns_per_bond_step=statistics.median(bond_ns[s]),
-                     ns_spread=(min(bond_ns[s]), max(bond_ns[s])),
-                     particle_steps_per_s=info["natoms"] * steps / statistics.median(total_s[s]),
-                     ratio_to_bpm=statistics.median(bond_ns[s]) / bpm)
-            for s in styles]
+                     ns_per_bond_step=statistics.median(bond_ns[v]),
+                     ns_spread=(min(bond_ns[v]), max(bond_ns[v])),
+                     particle_steps_per_s=info["natoms"] * steps / statistics.median(total_s[v]),
+                     ratio_to_bpm=statistics.median(bond_ns[v]) / bpm)
+            for v in variants]
 
 
 def write_report(records: list[BondCost], path: Path) -> None:
