@@ -37,7 +37,8 @@ endif()
 add_library(demshellplugin MODULE
   src/demshell_plugin.cpp
   src/bond_dem_shell.cpp
-  src/fix_dem_shell_poisson.cpp)
+  src/fix_dem_shell_poisson.cpp
+  src/fix_dem_shell_wall.cpp)
 target_include_directories(demshellplugin PRIVATE src)
 target_link_libraries(demshellplugin PRIVATE demshell::lammps)
 target_compile_definitions(demshellplugin PRIVATE

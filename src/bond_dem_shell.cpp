@@ -378,6 +378,17 @@ void BondDEMShell::estimate_r0_max()
 
 /* ---------------------------------------------------------------------- */
 
+double BondDEMShell::typical_normal_stiffness() const
+{
+  double k = 0.0;
+  if (!allocated) return k;
+  for (int t = 1; t <= atom->nbondtypes; t++)
+    if (setflag[t] && r0_max[t] > 0.0) k = std::max(k, section[t].EA / r0_max[t]);
+  return k;
+}
+
+/* ---------------------------------------------------------------------- */
+
 double BondDEMShell::equilibrium_distance(int i)
 {
   return r0_max ? r0_max[i] : 0.0;

@@ -32,6 +32,9 @@ class BondDEMShell : public Bond {
   double single(int, double, int, int, double &) override;
   double memory_usage() override;
 
+  // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
+  double typical_normal_stiffness() const;
+
  protected:
   // per type input
   double *youngs, *poisson, *thickness, *width, *zeta;

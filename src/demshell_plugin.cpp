@@ -6,6 +6,7 @@
 
 #include "bond_dem_shell.h"
 #include "fix_dem_shell_poisson.h"
+#include "fix_dem_shell_wall.h"
 #include "lammps.h"
 
 using namespace LAMMPS_NS;
@@ -23,6 +24,11 @@ void *bond_dem_shell_creator(void *lmp)
 void *fix_dem_shell_poisson_creator(void *lmp, int argc, char **argv)
 {
   return new FixDEMShellPoisson(static_cast<LAMMPS *>(lmp), argc, argv);
+}
+
+void *fix_dem_shell_wall_creator(void *lmp, int argc, char **argv)
+{
+  return new FixDEMShellWall(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 const char AUTHOR[] = "demshell developers";
@@ -46,5 +52,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell/poisson";
   plugin.info = "Poisson coupling of dem/shell bonds (plane stress)";
   plugin.creator.v2 = &fix_dem_shell_poisson_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.name = "dem/shell/wall";
+  plugin.info = "planar rigid wall with mass (or fixed) in penalty contact with particles";
+  plugin.creator.v2 = &fix_dem_shell_wall_creator;
   register_plugin(&plugin, lmp);
 }
