@@ -791,7 +791,8 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
   svector[8] = st.moment[1];
   svector[9] = st.moment[2];
   if (pl.mode != ELASTIC) {
-    svector[10] = state[H_WORK];
+    // dissipated: what the springs took less what they store
+    svector[10] = state[H_WORK] - st.recoverable;
     svector[11] = state[H_MAXSTRAIN];
     if (pl.mode == PERFECT) {
       svector[12] = state[H_EPSP];

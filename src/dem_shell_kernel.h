@@ -53,6 +53,7 @@ struct BondState {
   double rot[3];       // twist, out-of-plane bending, in-plane bending (rad)
   double fn;           // normal force, positive in tension
   double moment[3];    // twist and bending moments in the mid frame
+  double recoverable;  // plastic modes: elastic energy of the normal and bending springs
 };
 
 // Rigid bond frame from the current geometry; returns false when it is degenerate.
@@ -184,6 +185,14 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;
+    // the springs' work on the real stretch and rotation, trapezoidal between evaluations
+    ref[H_WORK] += 0.5 * (ref[H_LAST_N] + res.normal) * (stretch - ref[H_LAST_U]) +
+        0.5 * (ref[H_LAST_M] + res.moment) * (th[1] - ref[H_LAST_THETA]);
+    ref[H_LAST_N] = res.normal;
+    ref[H_LAST_M] = res.moment;
+    ref[H_LAST_U] = stretch;
+    ref[H_LAST_THETA] = th[1];
+    if (STATE) state->recoverable = res.energy;
   }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0], m3 = ki * th[2];

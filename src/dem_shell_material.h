@@ -48,12 +48,16 @@ struct Plasticity {
 
 // Plastic history after the 9 reference values (see dem_shell_kernel.h).
 enum {
-  H_WORK = 9,          // plastic work dissipated by the bond
+  H_WORK = 9,          // work done on the bond by its normal force and bending moment
   H_MAXSTRAIN = 10,    // largest fibre strain reached
-  H_EPSP = 11,         // PERFECT: plastic strain of the normal spring
-  H_THETAP = 12,       // PERFECT: plastic bending rotation
-  H_THETASTAR = 13,    // PERFECT: backbone rotation reached (theta_y when virgin)
-  H_LAYERS = 11        // LUDWIK: per point true plastic strain and current flow stress
+  H_LAST_N = 11,       // normal force, bending moment, stretch and rotation of the last
+  H_LAST_M = 12,       // evaluation, for the work increment
+  H_LAST_U = 13,
+  H_LAST_THETA = 14,
+  H_EPSP = 15,         // PERFECT: plastic strain of the normal spring
+  H_THETAP = 16,       // PERFECT: plastic bending rotation
+  H_THETASTAR = 17,    // PERFECT: backbone rotation reached (theta_y when virgin)
+  H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress
 };
 
 inline int history_size(int mode, int nlayer)
@@ -99,7 +103,8 @@ inline void lobatto_rule(int n, double *zeta, double *weight)
 }
 
 // Resultants of the normal and bending springs: normal force (tension > 0), bending
-// moment, and their recoverable energy. Updates the plastic history.
+// moment, and their recoverable energy. Updates the plastic state; the dissipated work
+// is the bond's work less this energy (see bond_response).
 struct Resultants {
   double normal, moment, energy;
 };
@@ -117,14 +122,12 @@ inline Resultants perfect_law(double E, double area, double kb, double h, const 
   // normal spring: radial return in nominal strain
   const double eps = stretch / d0;
   double sigma = E * (eps - hist[H_EPSP]);
-  double dwork = 0.0;
   if (std::fabs(sigma) > pl.sigma_y * (1.0 + YIELD_TOLERANCE)) {
     const double s = sigma > 0.0 ? 1.0 : -1.0;
     const double deps = (std::fabs(sigma) - pl.sigma_y) / E;
     hist[H_EPSP] += s * deps;
     // the elastic law's own expression: re-evaluating this state gives the same stress
     sigma = E * (eps - hist[H_EPSP]);
-    dwork += pl.sigma_y * deps * area * d0;
   }
   res.normal = sigma * area;
 
@@ -140,23 +143,19 @@ inline Resultants perfect_law(double E, double area, double kb, double h, const 
   if (theta_trial > theta_star * (1.0 + YIELD_TOLERANCE)) {
     const double m_new = backbone_moment(m_y, theta_y, theta_trial);
     const double s = moment > 0.0 ? 1.0 : -1.0;
-    const double theta_p_old = hist[H_THETAP];
     hist[H_THETAP] = theta - s * m_new / kb;
     hist[H_THETASTAR] = theta_trial;
     moment = kb * (theta - hist[H_THETAP]);
-    dwork += std::fabs(moment) * std::fabs(hist[H_THETAP] - theta_p_old);
   }
   res.moment = moment;
   res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + moment * moment / kb);
-  hist[H_WORK] += dwork;
   return res;
 }
 
 // Radial return of one Ludwik fibre in true strain; returns the true stress. The state
 // is the plastic strain and the flow stress sigma_y + K alpha^n (0 = virgin, i.e.
 // sigma_y), so that the elastic check costs no pow().
-inline double ludwik_return(double E, const Plasticity &pl, double eps_true, double *state,
-                            double &dwork_density)
+inline double ludwik_return(double E, const Plasticity &pl, double eps_true, double *state)
 {
   double &eps_p = state[0], &flow = state[1];
   const double trial = E * (eps_true - eps_p);
@@ -190,30 +189,26 @@ inline double ludwik_return(double E, const Plasticity &pl, double eps_true, dou
   // gives the same stress bit for bit; it equals the flow stress to the residual
   const double sigma = E * (eps_true - eps_p);
   flow = std::fabs(sigma);
-  dwork_density = flow * d;
   return sigma;
 }
 
 inline Resultants ludwik_law(double E, double area, double kb, double h, const Plasticity &pl,
                              double d0, double stretch, double theta, double *hist)
 {
-  double normal = 0.0, moment = 0.0, dwork = 0.0;
+  double normal = 0.0, moment = 0.0;
   double *layer = hist + H_LAYERS;
   for (int k = 0; k < pl.nlayer; k++) {
     const double z = pl.zeta[k] * h;
     const double eps = (stretch + z * theta) / d0;
-    double dw = 0.0;
-    const double sigma_true = ludwik_return(E, pl, std::log1p(eps), layer + 2 * k, dw);
+    const double sigma_true = ludwik_return(E, pl, std::log1p(eps), layer + 2 * k);
     const double sigma = sigma_true / (1.0 + eps);
     normal += pl.weight[k] * sigma;
     moment += pl.weight[k] * sigma * z;
-    dwork += pl.weight[k] * dw;
   }
   Resultants res;
   res.normal = normal * area;
   res.moment = moment * area;
   res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + res.moment * res.moment / kb);
-  hist[H_WORK] += dwork * area * d0;
   return res;
 }
 

@@ -43,7 +43,58 @@ def _build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--repeats", type=int, default=3, help="alternating repetitions (default 3)")
     perf.add_argument("--out", type=Path, default=Path("results/perf"), help="output folder")
     perf.set_defaults(func=_perf)
+
+    bench = commands.add_parser("bench", help="run an impact benchmark and write its report")
+    bench.add_argument("case", choices=["cylinder"], help="which scene")
+    bench.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
+    bench.add_argument("--elements", type=int, help="about this many elements (square cells)")
+    bench.add_argument("--quick", action="store_true", help="a coarse, short run to check the set-up")
+    bench.add_argument("--timestep", type=float, help="time step (s); default half the estimated critical step")
+    bench.add_argument("--mesh-study", action="store_true", help="paper resolution and two finer ones")
+    bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
+    bench.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bench.set_defaults(func=_bench)
     return parser
+
+
+def _cylinder_resolution(elements: int) -> tuple[int, int]:
+    """Rings and nodes per ring for about `elements` nearly square cells on the tube."""
+    import math
+
+    if elements < 24:
+        raise ValueError(f"--elements {elements} is too few for a tube (at least 24)")
+    aspect = 100.0 / (math.pi * 16.4)          # length over mid-surface circumference
+    n_around = max(int(round(math.sqrt(elements / aspect))), 8)
+    return n_around, max(int(round(elements / n_around)), 3)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from demshell.bench import cylinder_mesh_study, run_cylinder
+    from demshell.scenes import CylinderImpact
+
+    out = args.out or Path("results") / args.case
+    if args.mesh_study:
+        rows = cylinder_mesh_study(ranks=args.np, out=out.with_name(out.name + "_mesh"),
+                                   progress=not args.no_progress)
+        for r in rows:
+            print(r)
+        return 0
+    options = {}
+    if args.elements:
+        options["n_around"], options["n_along"] = _cylinder_resolution(args.elements)
+    if args.quick:
+        options.update(n_around=20, n_along=34, duration=0.2e-3)
+    if args.timestep:
+        options["timestep"] = args.timestep
+    report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
+                          progress=not args.no_progress)
+    keys = ("elements", "ranks", "timestep_s", "wall_time_s", "folds", "fold_wavelength_mm",
+            "mean_force_N", "peak_force_N", "crush_mm", "energy_residual", "alexander_N",
+            "abramowicz_jones_N")
+    for key in keys:
+        print(f"{key:20s} {report[key]}")
+    print(f"report: {out / 'report.md'}")
+    return 0
 
 
 def _perf(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ __all__ = [
     "ALUMINIUM_A6063_T6",
     "Material",
     "ShellModel",
+    "cylinder",
     "plate",
     "write_data",
     "write_deck",
@@ -285,6 +286,92 @@ def plate(
         groups=groups,
         diameter=min(dx, dy) if ny > 1 else dx,
         description=f"plate nx={nx} ny={ny} dx={_fmt(dx)} dy={_fmt(dy)} thickness={_fmt(thickness)}",
+    )
+
+
+def cylinder(
+    *,
+    n_around: int = 39,
+    n_along: int = 68,
+    length: float = 100e-3,
+    outer_diameter: float = 17e-3,
+    thickness: float = 0.6e-3,
+    material: Material,
+) -> ShellModel:
+    """Thin-walled circular tube along z, base ring at z = 0.
+
+    The shell's mid-surface has radius R = (outer_diameter - thickness) / 2 (tube sizes
+    are given by their outer diameter). Node (k, j), k around and j along, sits at
+    angle 2 pi k / n_around on ring z = j length / (n_along - 1), index j n_around + k.
+    Links join neighbours around (chords, closing the ring) and along. The default
+    39 x 68 = 2652 nodes of the paper's tube give nearly square 1.32 x 1.49 mm cells.
+
+    Parameters
+    ----------
+    n_around : int
+        Nodes around a ring, >= 8.
+    n_along : int
+        Rings, >= 3.
+    length, outer_diameter, thickness : float
+        Tube length, outer diameter and wall thickness (m).
+    material : Material
+        Tube material.
+
+    Returns
+    -------
+    ShellModel
+        With outward normals and groups ``bottom``/``clamped`` (ring 0) and
+        ``top``/``impacted`` (last ring).
+
+    Raises
+    ------
+    ValueError
+        For too few nodes, non-positive sizes or a wall thicker than the radius.
+    """
+    n_around = _integer("n_around", n_around, 8)
+    n_along = _integer("n_along", n_along, 3)
+    length = _positive_finite("length", length)
+    outer_diameter = _positive_finite("outer_diameter", outer_diameter)
+    thickness = _positive_finite("thickness", thickness)
+    if thickness >= 0.5 * outer_diameter:
+        raise ValueError(f"thickness {thickness!r} must be smaller than the outer radius "
+                         f"{0.5 * outer_diameter!r}")
+    radius = 0.5 * (outer_diameter - thickness)
+    dz = length / (n_along - 1)
+    arc = 2.0 * np.pi * radius / n_around
+
+    k, j = np.meshgrid(np.arange(n_around), np.arange(n_along), indexing="xy")
+    k, j = k.ravel(), j.ravel()
+    phi = 2.0 * np.pi * k / n_around
+    positions = np.column_stack([radius * np.cos(phi), radius * np.sin(phi), j * dz])
+    normals = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(k.size)])
+    wz = _edge_weights(n_along)
+    areas = arc * dz * wz[j]
+
+    index = np.arange(n_around * n_along).reshape(n_along, n_around)
+    around = np.column_stack([index.ravel(), np.roll(index, -1, axis=1).ravel()])
+    around = np.sort(around, axis=1)
+    around_widths = np.repeat(dz * wz, n_around)
+    along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
+    along_widths = np.full(len(along), arc)
+
+    groups = {
+        "bottom": index[0].copy(), "clamped": index[0].copy(),
+        "top": index[-1].copy(), "impacted": index[-1].copy(),
+        "all": index.ravel().copy(),
+    }
+    return ShellModel(
+        positions=positions,
+        normals=normals,
+        areas=areas,
+        bonds=np.vstack([around, along]),
+        bond_widths=np.concatenate([around_widths, along_widths]),
+        thickness=thickness,
+        material=material,
+        groups=groups,
+        diameter=min(dz, arc),
+        description=(f"cylinder {n_around}x{n_along} length={_fmt(length)} "
+                     f"outer_diameter={_fmt(outer_diameter)} thickness={_fmt(thickness)}"),
     )
 
 

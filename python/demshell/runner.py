@@ -136,6 +136,38 @@ def run_lammps(
     return proc
 
 
+def run_lammps_streaming(deck: Path, *, np: int = 1, cwd: str | Path | None = None,
+                         total_time: float, progress: bool = True, log: Path | None = None,
+                         time_column: int = 1) -> str:
+    """Run LAMMPS like :func:`run_lammps`, showing a progress bar of simulated time.
+
+    Thermo rows are read as they come; column `time_column` is the simulated time
+    (the decks of :mod:`demshell.scenes` print ``step time ...``). Returns the screen
+    output; raises :class:`LammpsError` as :func:`run_lammps` does.
+    """
+    from tqdm import tqdm
+
+    cmd = _command(Path(deck), np, {}, log)
+    lines = []
+    with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True, env=_mpi_environment(np)) as proc, \
+            tqdm(total=total_time * 1e3, unit="ms", disable=not progress,
+                 bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} ms simulated [{elapsed}<{remaining}]") as bar:
+        for line in proc.stdout:
+            lines.append(line)
+            fields = line.split()
+            if len(fields) > time_column and fields[0].isdigit():
+                try:
+                    now = float(fields[time_column]) * 1e3
+                except ValueError:
+                    continue
+                bar.update(max(min(now, bar.total) - bar.n, 0.0))
+        stderr = proc.stderr.read()
+    completed = subprocess.CompletedProcess(cmd, proc.returncode, "".join(lines), stderr)
+    _check(completed, Path(deck))
+    return completed.stdout
+
+
 def _check(proc: subprocess.CompletedProcess, deck: Path) -> None:
     # LAMMPS may exit 0 after an ERROR (e.g. via a python or plugin path), so
     # both the status and the output decide.
