@@ -51,7 +51,8 @@ def test_fold_detector_on_synthetic_profiles(folds, wavelength):
     found = count_folds(z, u, threshold=0.3e-3)
     assert found.folds == folds
     if folds > 1:
-        assert found.wavelength == pytest.approx(wavelength, rel=0.02)
+        # crests sit on samples: each is known to one sample spacing
+        assert abs(found.wavelength - wavelength) <= z[1] - z[0]
     else:
         assert math.isnan(found.wavelength)
 
