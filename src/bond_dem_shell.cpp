@@ -795,10 +795,11 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
     svector[10] = state[H_WORK] - st.recoverable;
     svector[11] = state[H_MAXSTRAIN];
     if (pl.mode == PERFECT) {
-      svector[12] = state[H_EPSP];
+      svector[12] = std::fabs(state[H_EPSP]);
     } else {
       double mean = 0.0;
-      for (int k = 0; k < pl.nlayer; k++) mean += pl.weight[k] * state[H_LAYERS + 2 * k];
+      for (int k = 0; k < pl.nlayer; k++)
+        mean += pl.weight[k] * std::fabs(state[H_LAYERS + 2 * k]);
       svector[12] = mean;
     }
   }

@@ -92,6 +92,8 @@ struct Kinematics {
   double th[3];      // twist, out-of-plane bending, in-plane bending
   double rl[3];      // bond vector in the mid frame
   double len;        // |r|
+  double arc;        // (|theta|/2) / sin(|theta|/2), for the exact spring torques
+  double tan4[3];    // tan(|theta|/4) theta/|theta|, for the exact shear torques
 };
 
 inline void bond_kinematics(const double *ref, const double *r, const double *qa,
@@ -109,7 +111,9 @@ inline void bond_kinematics(const double *ref, const double *r, const double *qa
   }
 
   // rotation vector; its components are the same in Fa and in the mid frame
-  quat_log(qr, k.th);
+  k.arc = 0.5 * quat_log(qr, k.th);
+
+  for (int c = 0; c < 3; ++c) k.tan4[c] = qr[c + 1] / (1.0 + qr[0]);
 
   // half rotation sqrt(qr) = normalize(1 + qr), regular because qr[0] >= 0
   double qh[4] = {1.0 + qr[0], qr[1], qr[2], qr[3]};
@@ -234,20 +238,45 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
     fn -= dn;
   }
 
-  // shear force and moment vector to the space frame
-  for (int k = 0; k < 3; ++k) {
-    fbv[k] += R[k][1] * fl2 + R[k][2] * fl3;
-    fb[k] = fbv[k];
+  if (STATE) {
+    state->moment[0] = m1;
+    state->moment[1] = m2;
+    state->moment[2] = m3;
   }
-  double mom[3];
-  for (int k = 0; k < 3; ++k) mom[k] = R[k][0] * m1 + R[k][1] * m2 + R[k][2] * m3;
 
-  // moment balance: ta + tb + r x fb = 0, the shear couple shared equally
-  double rxf[3];
-  cross3(r, fbv, rxf);
+  /* the moments m are conjugate to theta; the torques that are their exact gradient
+     with respect to the particles' rotations are, in the mid frame, m along theta and
+     arc = (|theta|/2)/sin(|theta|/2) times m across it (inverse Jacobian of the
+     rotation-vector map, which with the mid frame has no skew part) */
+  {
+    const double t2 = th[0] * th[0] + th[1] * th[1] + th[2] * th[2];
+    const double g = t2 < 1e-6 ? 1.0 / 24.0 + t2 * (7.0 / 5760.0) : (kin.arc - 1.0) / t2;
+    const double tm = g * (th[0] * m1 + th[1] * m2 + th[2] * m3);
+    m1 = kin.arc * m1 - tm * th[0];
+    m2 = kin.arc * m2 - tm * th[1];
+    m3 = kin.arc * m3 - tm * th[2];
+  }
+
+  /* shear: the couple tau = -rl x f of the shear force turns the mid frame; its exact
+     share on each particle is (tau -+ tan(|theta|/4) n x tau)/2 (a, b), which sums to
+     tau, so force and moment balance stay exact */
+  const double tau[3] = {-(rl2 * fl3 - kin.rl[2] * fl2), kin.rl[0] * fl3, -kin.rl[0] * fl2};
+  const double *c4 = kin.tan4;
+  const double skew[3] = {c4[1] * tau[2] - c4[2] * tau[1], c4[2] * tau[0] - c4[0] * tau[2],
+                          c4[0] * tau[1] - c4[1] * tau[0]};
+  double la[3], lb[3];
+  la[0] = m1 + 0.5 * (tau[0] - skew[0]);
+  la[1] = m2 + 0.5 * (tau[1] - skew[1]);
+  la[2] = m3 + 0.5 * (tau[2] - skew[2]);
+  lb[0] = -m1 + 0.5 * (tau[0] + skew[0]);
+  lb[1] = -m2 + 0.5 * (tau[1] + skew[1]);
+  lb[2] = -m3 + 0.5 * (tau[2] + skew[2]);
+
+  // forces and torques to the space frame
   for (int k = 0; k < 3; ++k) {
-    ta[k] = mom[k] - 0.5 * rxf[k];
-    tb[k] = -mom[k] - 0.5 * rxf[k];
+    fb[k] = fbv[k] + R[k][1] * fl2 + R[k][2] * fl3;
+    ta[k] = R[k][0] * la[0] + R[k][1] * la[1] + R[k][2] * la[2];
+    tb[k] = R[k][0] * lb[0] + R[k][1] * lb[1] + R[k][2] * lb[2];
   }
 
   if (STATE) {
@@ -258,9 +287,6 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
     state->rot[1] = th[1];
     state->rot[2] = th[2];
     state->fn = -fn;
-    state->moment[0] = m1;
-    state->moment[1] = m2;
-    state->moment[2] = m3;
   }
   return energy;
 }

@@ -105,8 +105,9 @@ inline void frame_to_quat(const double *e1, const double *e2, const double *e3, 
 
 /* Rotation vector of a unit quaternion with w >= 0: theta = 2 atan2(|v|, w) v/|v|.
    For small angles the series of atan(t)/t (t = |v|/w <= 0.05, error < 1e-17) is exact
-   to round-off and avoids atan2; acos(w) would lose half the digits there. */
-inline void quat_log(const double *q, double *theta)
+   to round-off and avoids atan2; acos(w) would lose half the digits there. Returns
+   theta/|v| = 2 (|theta|/2) / sin(|theta|/2). */
+inline double quat_log(const double *q, double *theta)
 {
   const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
   const double w = q[0];
@@ -123,6 +124,7 @@ inline void quat_log(const double *q, double *theta)
   theta[0] = factor * q[1];
   theta[1] = factor * q[2];
   theta[2] = factor * q[3];
+  return factor;
 }
 
 }    // namespace DEMShell

@@ -249,3 +249,36 @@ def test_virial_matches_positions_times_forces(random_plate):
     scale = np.abs(w).max()
     assert scale > 0
     assert np.abs(p * volume - w).max() < 1e-9 * scale
+
+
+@pytest.mark.parametrize("angle", [0.3, 1.5, 2.8])
+def test_torques_are_the_energy_gradient_at_large_rotations(tmp_path, lammps_instance, angle):
+    """Finite differences of the bond energy under small rotations of either particle
+    against the torques, with a large relative rotation, stretch and shear."""
+    rng = np.random.default_rng(int(10 * angle))
+    model = bond_pairs(1, rng)
+    deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    order, x, q, _, _ = arrays(lmp)
+    x[order[1]] += rng.normal(scale=5e-5, size=3)
+    q[order[1]] = quat_mul(axis_angle_quat(rng.normal(size=3), angle), q[order[1]])
+    q[order[0]] = quat_mul(axis_angle_quat(rng.normal(size=3), 0.2), q[order[0]])
+    _, torque = forces(lmp)
+    base = np.array(q)
+    eps = 1e-6
+    for atom in (0, 1):
+        gradient = np.zeros(3)
+        for k in range(3):
+            energies = []
+            for sign in (1.0, -1.0):
+                q[:] = base
+                turn = axis_angle_quat(np.eye(3)[k], sign * eps)
+                q[order[atom]] = quat_mul(turn, base[order[atom]])
+                lmp.command("run 0 post no")
+                energies.append(lmp.get_thermo("pe"))
+            gradient[k] = (energies[0] - energies[1]) / (2 * eps)
+        q[:] = base
+        scale = np.abs(torque[atom]).max()
+        assert scale > 0
+        assert np.abs(-gradient - torque[atom]).max() < 1e-6 * scale, (atom, gradient, torque[atom])

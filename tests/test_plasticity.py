@@ -151,7 +151,7 @@ def test_tension_and_bending_yield_earlier_together(tmp_path, lammps_instance):
                           f"plastic ludwik {SY} {K} {N} layers 7 fracture no")
         for s in path * 1.5:
             out = bond.set(s * de, s * dth)
-            if out[4] > 0.0:            # plastic work appears: first yield
+            if out[6] > 0.0:            # plastic strain appears: first yield
                 first[name] = s
                 break
     # nominal fibre strain at yield: expm1(eps_y) in tension, -expm1(-eps_y) in
