@@ -8,7 +8,7 @@ PIP     := $(PY) -m pip
 INSTALLED := $(VENV)/.demshell-installed
 SOURCES := $(wildcard src/*.cpp src/*.h python/demshell/*.py) CMakeLists.txt $(wildcard cmake/*.cmake) pyproject.toml
 
-.PHONY: all venv install test test-all demo clean
+.PHONY: all venv install test test-all demo bench clean
 
 all: install
 
@@ -33,8 +33,12 @@ test: install
 test-all: install
 	$(PY) -m pytest -ra -m ""
 
+# the thin-cylinder impact benchmark at the paper's resolution on 2 ranks
 demo: install
-	$(PY) examples/cantilever_plate/run.py
+	$(VENV)/bin/demshell bench cylinder --np 2
+
+bench: install
+	$(VENV)/bin/demshell perf
 
 clean:
 	rm -rf build results $(VENV)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from demshell.bench import count_folds, crush_theory
+from demshell.bench import count_folds, crush_theory, read_dump_positions
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
@@ -74,16 +74,12 @@ def test_crush_formulas():
 
 @pytest.mark.mpi
 def test_short_impact_does_not_depend_on_rank_count(tmp_path):
-    import MDAnalysis as mda
-
-    case = CylinderImpact(n_around=16, n_along=24, duration=4e-5, snapshots=2)
+    case = CylinderImpact(n_around=16, n_along=24, duration=4e-5)
     positions = {}
     for ranks in (1, 2):
         files = write_cylinder_case(case, tmp_path / str(ranks))
         run_lammps(files.deck, np=ranks, cwd=files.folder)
-        u = mda.Universe(str(files.folder / "final.dump"), format="LAMMPSDUMP",
-                         topology_format="LAMMPSDUMP", lammps_coordinate_convention="unscaled")
-        positions[ranks] = u.atoms.positions[np.argsort(u.atoms.ids)]
+        positions[ranks] = read_dump_positions(files.folder / "final.dump")
     moved = np.abs(positions[1] - cylinder(n_around=16, n_along=24,
                                            material=ALUMINIUM_A6063_T6).positions).max()
     assert moved > 1e-6                           # the wall did crush the tube

@@ -282,3 +282,39 @@ def test_torques_are_the_energy_gradient_at_large_rotations(tmp_path, lammps_ins
         scale = np.abs(torque[atom]).max()
         assert scale > 0
         assert np.abs(-gradient - torque[atom]).max() < 1e-6 * scale, (atom, gradient, torque[atom])
+
+
+@pytest.mark.parametrize("zeta", [0.02, 0.1])
+def test_bond_damping_ratio(tmp_path, zeta):
+    """Two particles on one bond, stretched and released: the axial mode decays with
+    the logarithmic decrement of the damping ratio, 2 pi zeta / sqrt(1 - zeta^2)."""
+    from demshell.runner import run_lammps
+    from demshell.section import critical_timestep
+
+    model = bond_pairs(1, np.random.default_rng(1))
+    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    dt = 0.02 * critical_timestep(model)
+    run = "\n".join([
+        f"timestep {dt!r}",
+        "fix integrate all nve/bpm/sphere",
+        "run 0",
+        "set atom 2 x 0.00100001",
+        "variable gap equal x[2]-x[1]-0.001",
+        "variable time equal time",
+        "fix record all ave/time 1 1 1 v_time v_gap file gap.dat format ' %.17g'",
+        "run 3000",
+    ]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    text = deck.read_text().replace("0.0005 0.001\n", f"0.0005 0.001 damping {zeta!r}\n")
+    assert f"damping {zeta!r}" in text
+    deck.write_text(text)
+    run_lammps(deck, cwd=tmp_path)
+    data = np.loadtxt(tmp_path / "gap.dat", comments="#")
+    gap = data[:, 2]
+    peaks = [i for i in range(1, len(gap) - 1) if gap[i] > gap[i - 1] and gap[i] >= gap[i + 1]
+             and gap[i] > 0]
+    assert len(peaks) >= 3
+    decrement = np.log(gap[peaks[0]] / gap[peaks[1]])
+    expected = 2 * np.pi * zeta / np.sqrt(1 - zeta**2)
+    assert decrement == pytest.approx(expected, rel=0.02)

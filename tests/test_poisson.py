@@ -17,6 +17,15 @@ def test_uniaxial_tension_contracts_by_nu(tmp_path):
     assert abs(result["stiffness"].rel_error) < 0.02
 
 
+def test_rectangular_cells_keep_the_plate_law(tmp_path):
+    """Unequal spacings (cells 1 x 2.5): the transverse-link rule still gives -nu and E."""
+    result = verify.plate_in_plane(workdir=tmp_path, n=11, ny=5)
+    for c in result.values():
+        print(c)
+    assert abs(result["contraction"].rel_error) < 0.02
+    assert abs(result["stiffness"].rel_error) < 0.02
+
+
 def test_equal_biaxial_stiffness(tmp_path):
     c = verify.plate_in_plane(workdir=tmp_path, n=11, biaxial=True)["stiffness"]
     print(c)

@@ -17,7 +17,8 @@ import numpy as np
 from .runner import parse_thermo, run_lammps_streaming
 from .scenes import THERMO_COLUMNS, CylinderImpact, write_cylinder_case
 
-__all__ = ["FoldCount", "count_folds", "crush_theory", "run_cylinder", "cylinder_mesh_study"]
+__all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_mesh_study",
+           "read_dump_positions", "run_cylinder"]
 
 
 @dataclass(frozen=True)
@@ -99,23 +100,31 @@ def _ring_profile(positions: np.ndarray, case: CylinderImpact):
     return z0, np.hypot(rings[..., 0], rings[..., 1]).mean(axis=1) - radius
 
 
-def _read_dumps(folder: Path) -> list[tuple[int, np.ndarray]]:
-    """(step, positions sorted by atom ID) of every shape dump, read with MDAnalysis."""
+def read_dump_positions(path: Path) -> np.ndarray:
+    """Positions of a LAMMPS dump (columns id x y z), sorted by atom ID, read with
+    MDAnalysis. Its reader moves the box's lower corner to the origin; that shift is
+    undone from the dump's box bounds so that positions are LAMMPS's own."""
+    import warnings
+
     import MDAnalysis as mda
 
-    dumps = sorted(folder.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))
-    frames = []
-    for path in dumps:
+    with warnings.catch_warnings():
+        # a dump carries no types, masses or time step; MDAnalysis says so
+        warnings.simplefilter("ignore", UserWarning)
         universe = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
                                 lammps_coordinate_convention="unscaled")
-        order = np.argsort(universe.atoms.ids)
-        frames.append((int(path.name.split(".")[1]), universe.atoms.positions[order].astype(float)))
-    final = folder / "final.dump"
-    if final.exists():
-        universe = mda.Universe(str(final), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                                lammps_coordinate_convention="unscaled")
-        order = np.argsort(universe.atoms.ids)
-        frames.append((-1, universe.atoms.positions[order].astype(float)))
+    lines = Path(path).read_text().splitlines()[:9]
+    origin = np.array([float(lines[k].split()[0]) for k in (5, 6, 7)])
+    order = np.argsort(universe.atoms.ids)
+    return universe.atoms.positions[order].astype(float) + origin
+
+
+def _read_dumps(folder: Path) -> list[tuple[int, np.ndarray]]:
+    """(step, positions) of every shape dump, then (-1, positions) of the final one."""
+    dumps = sorted(folder.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+    frames = [(int(path.name.split(".")[1]), read_dump_positions(path)) for path in dumps]
+    if (folder / "final.dump").exists():
+        frames.append((-1, read_dump_positions(folder / "final.dump")))
     return frames
 
 
@@ -154,13 +163,15 @@ def _plots(out: Path, thermo: dict, case: CylinderImpact, frames, fold: FoldCoun
     plt.close(fig)
     files["energy"] = "energy.png"
 
-    shown = frames[:: max(len(frames) // 4, 1)][:4] + ([frames[-1]] if frames else [])
+    shown = frames[:-1][:: max((len(frames) - 1) // 4, 1)][:4] + frames[-1:]
+    radii = [np.hypot(p[:, 0], p[:, 1]) * 1e3 for _, p in shown]
+    low, high = min(r.min() for r in radii), max(r.max() for r in radii)
     fig, axes = plt.subplots(1, len(shown), figsize=(2.4 * len(shown), 5), sharey=True)
     axes = np.atleast_1d(axes)
-    for ax, (step, pos) in zip(axes, shown):
+    for ax, (step, pos), radius in zip(axes, shown, radii):
         front = pos[:, 1] < 0.0
-        ax.scatter(pos[front, 0] * 1e3, pos[front, 2] * 1e3, s=1.5,
-                   c=np.hypot(pos[front, 0], pos[front, 1]) * 1e3, cmap="viridis")
+        ax.scatter(pos[front, 0] * 1e3, pos[front, 2] * 1e3, s=1.5, c=radius[front],
+                   cmap="viridis", vmin=low, vmax=high)
         ax.set_aspect("equal")
         ax.set_title("final" if step < 0 else f"step {step}", fontsize=9)
         ax.set_xlabel("x (mm)")

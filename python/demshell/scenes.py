@@ -49,7 +49,8 @@ class CylinderImpact:
     wall_speed: float = 60.0
     timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
     duration: float = 4e-3             # upper bound; the run stops when the wall does
-    snapshots: int = 8
+    snapshot_interval: float = 5e-5    # simulated time between shape dumps
+    thermo_interval: float = 1e-6      # simulated time between thermo rows
 
     def __post_init__(self) -> None:
         for name in ("length", "outer_diameter", "thickness", "sigma_y", "wall_mass",
@@ -62,8 +63,9 @@ class CylinderImpact:
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
                              f"{self.sigma_y / self.material.E!r}")
-        if self.snapshots < 1:
-            raise ValueError(f"snapshots = {self.snapshots!r} must be >= 1")
+        for name in ("snapshot_interval", "thermo_interval"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
 
     @property
     def elements(self) -> int:
@@ -108,8 +110,8 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
     dt_crit = critical_timestep(model)
     dt = case.timestep or TIMESTEP_SAFETY * dt_crit
     steps = int(math.ceil(case.duration / dt))
-    thermo_every = max(steps // 400, 1)
-    dump_every = max(steps // case.snapshots, 1)
+    thermo_every = max(int(round(case.thermo_interval / dt)), 1)
+    dump_every = max(int(round(case.snapshot_interval / dt)), 1)
     half = 0.5 * case.thickness
     wall_z = case.length + half       # touching the top ring's contact surface
     run = "\n".join([
@@ -129,12 +131,12 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         "thermo_modify   format float %.10g norm no",
         f"thermo          {thermo_every}",
         f"dump            shape all custom {dump_every} shape.*.dump id x y z",
-        "dump_modify     shape sort id",
+        "dump_modify     shape sort id format float %.10g",
         # the wall stops, then rebounds: the crush is over
         "variable        wall_speed equal f_wall[2]",
         f"fix             stop all halt {thermo_every} v_wall_speed <= 0.0 error continue",
         f"run             {steps}",
-        "write_dump      all custom final.dump id x y z modify sort id",
+        "write_dump      all custom final.dump id x y z modify sort id format float %.10g",
     ]) + "\n"
     deck = folder / f"{name}.in"
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],

@@ -312,16 +312,19 @@ def _damped_static_block(*, omega: float, node_mass: float, diameter: float, gro
 
 def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
                    material: Material = ALUMINIUM_A6063_T6, biaxial: bool = False,
-                   ranks: int = 1) -> dict[str, Comparison]:
+                   ny: int | None = None, ranks: int = 1) -> dict[str, Comparison]:
     """Free square plate stretched in its plane by edge loads, with Poisson coupling.
 
     Uniaxial: stress sigma on the x edges; compares eps_y/eps_x with -nu and
     sigma/eps_x with E. Biaxial: sigma on all edges; compares sigma/eps with E/(1-nu).
-    Strains from the mean positions of opposite edges (static, damped).
+    Strains from the mean positions of opposite edges (static, damped). `ny` nodes
+    across (default n) give rectangular cells of aspect (n - 1)/(ny - 1).
     """
+    ny = ny or n
     dx = side / (n - 1)
-    model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=material)
-    index = np.arange(n * n).reshape(n, n)
+    dy = side / (ny - 1)
+    model = plate(nx=n, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material)
+    index = np.arange(n * ny).reshape(ny, n)
     edge_end = lambda ids: np.array([ids[0], ids[-1]])
     model.groups.update({
         "left_half": edge_end(index[:, 0]), "left_full": index[1:-1, 0],
@@ -329,13 +332,14 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
         "bottom_half": edge_end(index[0, :]), "bottom_full": index[0, 1:-1],
         "top_half": edge_end(index[-1, :]), "top_full": index[-1, 1:-1]})
     sigma = 1e-4 * material.E
-    node_force = sigma * thickness * dx
+    # a node on an x edge carries a tributary length dy of it, on a y edge dx
+    edge_length = {0: dy, 1: dx}
     loads = [("left", -1, 0), ("right", 1, 0)] + ([("bottom", -1, 1), ("top", 1, 1)] if biaxial else [])
     lines = []
     for edge, sign, axis in loads:
         for part, scale in (("half", 0.5), ("full", 1.0)):
             f = [0.0, 0.0, 0.0]
-            f[axis] = sign * scale * node_force
+            f[axis] = sign * scale * sigma * thickness * edge_length[axis]
             lines.append(f"fix             load_{edge}_{part} {edge}_{part} addforce {f[0]!r} {f[1]!r} {f[2]!r}")
     c = theory.plate_wave_speed(material.E, material.nu, material.rho)
     omega = math.pi * c / side
@@ -363,14 +367,14 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
     change = float(abs(thermo["v_ex"][-1] - thermo["v_ex"][-2]) / abs(ex))
     details = {"timestep": dt, "steps": steps, "last_change": change, "eps_x": ex, "eps_y": ey}
     if biaxial:
-        return {"stiffness": Comparison(name=f"equal-biaxial stiffness sigma/eps ({n}x{n})",
+        return {"stiffness": Comparison(name=f"equal-biaxial stiffness sigma/eps ({n}x{ny})",
                                         measured=sigma / (0.5 * (ex + ey)),
                                         theory=material.E / (1.0 - material.nu), unit="Pa",
                                         details=details)}
-    return {"contraction": Comparison(name=f"lateral contraction eps_y/eps_x ({n}x{n})",
+    return {"contraction": Comparison(name=f"lateral contraction eps_y/eps_x ({n}x{ny})",
                                       measured=ey / ex, theory=-material.nu, unit="",
                                       details=details),
-            "stiffness": Comparison(name=f"uniaxial stiffness sigma/eps_x ({n}x{n})",
+            "stiffness": Comparison(name=f"uniaxial stiffness sigma/eps_x ({n}x{ny})",
                                     measured=sigma / ex, theory=material.E, unit="Pa",
                                     details=details)}
 
