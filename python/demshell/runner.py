@@ -56,13 +56,14 @@ def _format_value(value: object) -> str:
 
 
 def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None) -> list[str]:
-    cmd = [str(venv_bin() / "lmp"), "-in", str(deck)]
+    # absolute, because LAMMPS runs in its own working directory
+    cmd = [str(venv_bin() / "lmp"), "-in", str(Path(deck).resolve())]
     for name, value in variables.items():
         if not name or any(c.isspace() for c in name):
             raise ValueError(f"LAMMPS variable name must be non-empty without whitespace, got {name!r}")
         cmd += ["-var", name, _format_value(value)]
     if log is not None:
-        cmd += ["-log", str(log)]
+        cmd += ["-log", str(Path(log).resolve())]
     if np > 1:
         cmd = [str(venv_bin() / "mpirun"), "-np", str(int(np)), *cmd]
     return cmd
