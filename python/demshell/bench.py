@@ -203,8 +203,10 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     out = Path(out)
     files = write_cylinder_case(case, out / "case")
     start = time.perf_counter()
+    # the run ends when the wall stops, well before the duration bound: show its speed
     log = run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
-                               progress=progress, log=files.folder / "log.lammps")
+                               progress=progress, log=files.folder / "log.lammps",
+                               status=(THERMO_COLUMNS.index("wall_velocity"), "wall {:.1f} m/s"))
     wall_time = time.perf_counter() - start
     thermo = _thermo_table(log)
     frames = _read_dumps(files.folder)

@@ -139,12 +139,15 @@ def run_lammps(
 
 def run_lammps_streaming(deck: Path, *, np: int = 1, cwd: str | Path | None = None,
                          total_time: float, progress: bool = True, log: Path | None = None,
-                         time_column: int = 1) -> str:
+                         time_column: int = 1,
+                         status: tuple[int, str] | None = None) -> str:
     """Run LAMMPS like :func:`run_lammps`, showing a progress bar of simulated time.
 
     Thermo rows are read as they come; column `time_column` is the simulated time
-    (the decks of :mod:`demshell.scenes` print ``step time ...``). Returns the screen
-    output; raises :class:`LammpsError` as :func:`run_lammps` does.
+    (the decks of :mod:`demshell.scenes` print ``step time ...``), and `status`
+    (column, format) adds one more column beside the bar, e.g. ``(3, "wall {:.1f} m/s")``
+    for a run that ends before `total_time`. Returns the screen output; raises
+    :class:`LammpsError` as :func:`run_lammps` does.
     """
     from tqdm import tqdm
 
@@ -163,6 +166,8 @@ def run_lammps_streaming(deck: Path, *, np: int = 1, cwd: str | Path | None = No
                 except ValueError:
                     continue
                 bar.update(max(min(now, bar.total) - bar.n, 0.0))
+                if status and len(fields) > status[0]:
+                    bar.set_postfix_str(status[1].format(float(fields[status[0]])), refresh=False)
         stderr = proc.stderr.read()
     completed = subprocess.CompletedProcess(cmd, proc.returncode, "".join(lines), stderr)
     _check(completed, Path(deck))
