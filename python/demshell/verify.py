@@ -126,19 +126,13 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
     model, weight_sum, inertia, omega1 = _cantilever_model(
         nx=nx, ny=ny, length=length, width=width, thickness=thickness, material=material)
     load = 1e-4 * length * 3.0 * material.E * inertia / length**3
-    dt = TIMESTEP_SAFETY * critical_timestep(model)
-    steps = int(math.ceil(4.0 * 2.0 * math.pi / omega1 / dt))
-    every = max(steps // 40, 1)
-    steps = every * 40
-    node_mass = float(model.masses[model.groups["loaded"]].max())
-    gamma = 2.0 * omega1 * node_mass
-    gamma_rot = gamma * 0.1 * model.diameter**2
+    dt, steps, every = _static_schedule(model, omega=omega1, periods=4.0)
     p_node = load / weight_sum
     run = _common_setup(dt, poisson=poisson) + "\n".join([
         f"fix             load_h load_half addforce 0 0 {0.5 * p_node!r}" if ny > 1 else "",
         f"fix             load_f load_full addforce 0 0 {p_node!r}" if "load_full" in model.groups else "",
-        f"fix             damp mobile viscous {gamma!r}",
-        f"fix             damp_rot mobile viscous/sphere {gamma_rot!r}",
+        _damped_static_block(omega=omega1, node_mass=float(model.masses[model.groups["loaded"]].max()),
+                             diameter=model.diameter, group="mobile"),
         "variable        tip equal xcm(loaded,z)",
         "thermo_style    custom step v_tip ke",
         f"thermo          {every}",
@@ -156,7 +150,19 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
         name=f"cantilever tip deflection ({nx}x{ny} nodes, L/b = {length / width:.3g}){coupled}",
         measured=float(tip[-1]), theory=narrow, unit="m",
         details={"wide_theory": wide, "load": load, "timestep": dt, "steps": steps,
-                 "last_change": float(abs(tip[-1] - tip[-2]) / abs(tip[-1]))})
+                 "last_change": _last_change(tip)})
+
+
+def _static_schedule(model: ShellModel, *, omega: float, periods: float) -> tuple[float, int, int]:
+    """Time step, steps and thermo interval of a damped static solve: `periods` periods
+    of the slowest mode omega, 40 thermo rows (the last two measure convergence)."""
+    dt = TIMESTEP_SAFETY * critical_timestep(model)
+    every = max(int(math.ceil(periods * 2.0 * math.pi / omega / dt)) // 40, 1)
+    return dt, every * 40, every
+
+
+def _last_change(values: np.ndarray) -> float:
+    return float(abs(values[-1] - values[-2]) / abs(values[-1]))
 
 
 def _crossing_period(t: np.ndarray, z: np.ndarray) -> float:
@@ -267,13 +273,7 @@ def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: f
     G = theory.shear_modulus(material.E, material.nu)
     # Rayleigh estimate of the twist mode with w = kappa x y
     omega = math.sqrt(288.0 * G * thickness**3 / 6.0 / (material.rho * thickness * side**4))
-    dt = TIMESTEP_SAFETY * critical_timestep(model)
-    steps = int(math.ceil(8.0 * 2.0 * math.pi / omega / dt))
-    every = max(steps // 40, 1)
-    steps = every * 40
-    node_mass = float(model.masses.max())
-    gamma = 2.0 * omega * node_mass
-    gamma_rot = gamma * 0.1 * model.diameter**2
+    dt, steps, every = _static_schedule(model, omega=omega, periods=8.0)
     c = model.groups["corners"] + 1
     run = "\n".join([
         f"timestep        {dt!r}",
@@ -281,8 +281,8 @@ def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: f
         "thermo_modify   format float %.17g",
         f"fix             push_up up addforce 0 0 {load!r}",
         f"fix             push_down down addforce 0 0 {-load!r}",
-        f"fix             damp all viscous {gamma!r}",
-        f"fix             damp_rot all viscous/sphere {gamma_rot!r}",
+        _damped_static_block(omega=omega, node_mass=float(model.masses.max()),
+                             diameter=model.diameter, group="all"),
         f"variable        w0 equal z[{centre + 1}]",
         *[f"variable        w{k + 1} equal z[{c[k]}]-v_w0" for k in range(4)],
         "variable        kappa equal 4*(v_w1-v_w2+v_w3-v_w4)/4/" + f"{side!r}^2",
@@ -297,7 +297,7 @@ def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: f
     return Comparison(name=f"plate twist curvature ({n}x{n} nodes)", measured=float(kappa[-1]),
                       theory=kappa_theory_per_load * load, unit="1/m",
                       details={"load": load, "timestep": dt, "steps": steps,
-                               "last_change": float(abs(kappa[-1] - kappa[-2]) / abs(kappa[-1]))})
+                               "last_change": _last_change(kappa)})
 
 
 def _damped_static_block(*, omega: float, node_mass: float, diameter: float, group: str) -> str:
@@ -343,10 +343,7 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
             lines.append(f"fix             load_{edge}_{part} {edge}_{part} addforce {f[0]!r} {f[1]!r} {f[2]!r}")
     c = theory.plate_wave_speed(material.E, material.nu, material.rho)
     omega = math.pi * c / side
-    dt = TIMESTEP_SAFETY * critical_timestep(model)
-    steps = int(math.ceil(8.0 * 2.0 * math.pi / omega / dt))
-    every = max(steps // 40, 1)
-    steps = every * 40
+    dt, steps, every = _static_schedule(model, omega=omega, periods=8.0)
     run = POISSON_FIX + "\n".join([
         f"timestep        {dt!r}",
         "fix             integrate all nve/bpm/sphere",
@@ -364,7 +361,7 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
     deck = write_case(model, workdir, name=name, run_block=run)
     thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
     ex, ey = float(thermo["v_ex"][-1]), float(thermo["v_ey"][-1])
-    change = float(abs(thermo["v_ex"][-1] - thermo["v_ex"][-2]) / abs(ex))
+    change = _last_change(thermo["v_ex"])
     details = {"timestep": dt, "steps": steps, "last_change": change, "eps_x": ex, "eps_y": ey}
     if biaxial:
         return {"stiffness": Comparison(name=f"equal-biaxial stiffness sigma/eps ({n}x{ny})",
@@ -408,10 +405,7 @@ def plate_pressure(*, workdir: Path, n: int = 21, side: float = 20e-3, thickness
     D = theory.plate_rigidity(material.E, material.nu, thickness)
     w_theory = PRESSURE_COEFFICIENT[support] * q * side**4 / D
     omega = 2.0 * math.pi**2 * math.sqrt(D / (material.rho * thickness)) / side**2
-    dt = TIMESTEP_SAFETY * critical_timestep(model)
-    steps = int(math.ceil(6.0 * 2.0 * math.pi / omega / dt))
-    every = max(steps // 40, 1)
-    steps = every * 40
+    dt, steps, every = _static_schedule(model, omega=omega, periods=6.0)
     integrated = "all" if support == "simple" else "interior"
     run = (POISSON_FIX if poisson else "") + "\n".join([
         f"timestep        {dt!r}",
@@ -433,7 +427,7 @@ def plate_pressure(*, workdir: Path, n: int = 21, side: float = 20e-3, thickness
     return Comparison(name=f"{support} square plate, centre deflection ({n}x{n})",
                       measured=float(w[-1]), theory=w_theory, unit="m",
                       details={"pressure": q, "timestep": dt, "steps": steps,
-                               "last_change": float(abs(w[-1] - w[-2]) / abs(w[-1]))})
+                               "last_change": _last_change(w)})
 
 
 def plate_wave_speed(*, workdir: Path, nx: int = 101, ny: int = 5, length: float = 100e-3,
