@@ -23,6 +23,16 @@
 using namespace LAMMPS_NS;
 using namespace DEMShell;
 
+// LAMMPS' BPM fix update/special/bonds (no header in installed trees): its member that
+// takes a broken pair out of the special lists at the next exchange, so that pair styles
+// act between the two particles from then on
+namespace LAMMPS_NS {
+class FixUpdateSpecialBonds : public Fix {
+ public:
+  void add_broken_bond(int, int);
+};
+}    // namespace LAMMPS_NS
+
 namespace {
 const char cite_dem_shell[] =
     "bond_style dem/shell: doi not assigned\n\n"
@@ -48,7 +58,7 @@ inline double sphere_inertia(double mass, double radius)
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
-    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1),
+    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false), update_special(nullptr),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
     mapped_array(nullptr), mapped_nbondlist(-1), poisson_fix(nullptr)
 {
@@ -99,7 +109,7 @@ void BondDEMShell::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   bond_style dem/shell [normals NAME]
+   bond_style dem/shell [normals NAME] [contact yes|no]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::settings(int narg, char **arg)
@@ -111,8 +121,13 @@ void BondDEMShell::settings(int narg, char **arg)
       normal_name = arg[iarg + 1];
       if (utils::strmatch(normal_name, "^d2_")) normal_name = normal_name.substr(3);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "contact") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_style dem/shell contact", error);
+      contact_after_break = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown bond_style dem/shell keyword '{}': expected 'normals'",
+      error->all(FLERR,
+                 "Unknown bond_style dem/shell keyword '{}': expected 'normals' or 'contact'",
                  arg[iarg]);
     }
   }
@@ -332,6 +347,19 @@ void BondDEMShell::init_style()
     error->all(FLERR,
                "bond_style dem/shell: bonds that may break need 'newton on off' (newton_bond "
                "off), so that every rank holding a bond breaks it");
+  if (contact_after_break) {
+    if (!fracture)
+      error->all(FLERR, "bond_style dem/shell contact yes: no bond type has a fracture strain");
+    if (force->newton_bond)
+      error->all(FLERR, "bond_style dem/shell contact yes needs 'newton on off'");
+    const std::string id_special = "DEMSHELL_UPDATE_SPECIAL_BONDS";
+    update_special = modify->get_fix_by_id(id_special);
+    if (!update_special)
+      update_special = modify->add_fix(id_special + " all UPDATE_SPECIAL_BONDS");
+  } else {
+    update_special = nullptr;
+  }
+
   const int ncols = atom->bond_per_atom * nhistory;
   if (!modify->get_fix_by_id(id_store))
     modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
@@ -723,6 +751,7 @@ void BondDEMShell::break_bond(int n, int a, int b)
   const int type = bondlist[n][2];
   bondlist[n][2] = 0;
   std::fill_n(&bond_out[9 * (size_t) n], 9, 0.0);
+  if (update_special) static_cast<FixUpdateSpecialBonds *>(update_special)->add_broken_bond(a, b);
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
   for (const int i : {a, b}) {
@@ -855,6 +884,8 @@ void BondDEMShell::write_restart_settings(FILE *fp)
   const int len = normal_name.size() + 1;
   fwrite(&len, sizeof(int), 1, fp);
   fwrite(normal_name.c_str(), sizeof(char), len, fp);
+  const int contact = contact_after_break ? 1 : 0;
+  fwrite(&contact, sizeof(int), 1, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -868,6 +899,10 @@ void BondDEMShell::read_restart_settings(FILE *fp)
   if (comm->me == 0) utils::sfread(FLERR, buf.data(), sizeof(char), len, fp, nullptr, error);
   MPI_Bcast(buf.data(), len, MPI_CHAR, 0, world);
   normal_name = buf.data();
+  int contact = 0;
+  if (comm->me == 0) utils::sfread(FLERR, &contact, sizeof(int), 1, fp, nullptr, error);
+  MPI_Bcast(&contact, 1, MPI_INT, 0, world);
+  contact_after_break = contact == 1;
 }
 
 /* ---------------------------------------------------------------------- */

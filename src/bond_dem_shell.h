@@ -43,6 +43,8 @@ class BondDEMShell : public Bond {
   double *r0_max;    // per type, largest reference length seen (ghost cutoff)
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
+  bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
+  class Fix *update_special;  // LAMMPS' BPM fix that takes them out
   int normal_index;
   std::string id_store;       // fix property/atom holding the per-bond history
   int store_index;

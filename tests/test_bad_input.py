@@ -64,8 +64,12 @@ CASES = {
     "fracture with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture 0.1")(
                                          text.replace("newton          on off", "newton          on on")),
                                      "bonds that may break need 'newton on off'"),
+    "contact without fracture": (replace("bond_style      dem/shell", "bond_style      dem/shell contact yes"),
+                                 "contact yes: no bond type has a fracture strain"),
+    "contact not a boolean": (replace("bond_style      dem/shell", "bond_style      dem/shell contact maybe"),
+                              "Expected boolean parameter instead of 'maybe'"),
     "unknown style keyword": (replace("bond_style      dem/shell", "bond_style      dem/shell normal d2_normal"),
-                              "Unknown bond_style dem/shell keyword 'normal': expected 'normals'"),
+                              "Unknown bond_style dem/shell keyword 'normal': expected 'normals' or 'contact'"),
     "missing normals": (replace("d2_normal 3 ghost yes", "d2_nrm 3 ghost yes"),
                         "requires per-atom shell normals 'd2_normal 3'"),
     "normals not on ghosts": (replace("d2_normal 3 ghost yes", "d2_normal 3"),

@@ -117,3 +117,40 @@ def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
     np.testing.assert_array_equal(final, straight)
     np.testing.assert_allclose(t2["c_pull"], reference["c_pull"][-rows:], rtol=0,
                                atol=1e-10 * np.abs(reference["c_pull"]).max())
+
+
+@pytest.mark.parametrize("contact", ["yes", "no"])
+def test_contact_after_break_is_optional(tmp_path, lammps_instance, contact):
+    """bond_style dem/shell contact yes: a broken pair leaves the special lists (LAMMPS'
+    BPM fix update/special/bonds), so the pair style pushes the two particles apart when
+    they overlap again; with contact no they pass through each other."""
+    from demshell.generate import ALUMINIUM_A6063_T6, ShellModel
+
+    model = ShellModel(positions=np.array([[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0]]),
+                       normals=np.array([[0.0, 0.0, 1.0]] * 2), areas=np.full(2, 1e-6),
+                       bonds=np.array([[0, 1]]), bond_widths=np.array([1e-3]), thickness=5e-4,
+                       material=ALUMINIUM_A6063_T6, diameter=1e-3)
+    deck = make_case(tmp_path, model)
+    text = deck.read_text().replace("bond_style      dem/shell",
+                                    f"bond_style      dem/shell contact {contact}")
+    text = text.replace("0.0005 0.001\n", "0.0005 0.001 fracture 0.1\n")
+    text = text.replace("neigh_modify    every 1 delay 0 check yes",
+                        "neigh_modify    every 1 delay 0 check no")
+    text = text.replace("neighbor        0.0005 bin", "neighbor        0.0005 nsq")
+    deck.write_text(text + "special_bonds lj 0 1 1 coul 1 1 1\npair_style bpm/spring\n"
+                           "pair_coeff * * 1e5 1e-3 0\n")
+    lmp = lammps_instance()
+    lmp.file(str(deck))
+    lmp.command("run 0 post no")
+    tag = lmp.numpy.extract_atom("id")
+    j = int(np.nonzero(tag == 2)[0][0])
+    lmp.numpy.extract_atom("x")[j][0] = 1.2e-3           # 20 % > fracture strain
+    lmp.command("run 2 post no")
+    assert lmp.get_thermo("ebond") == 0.0
+    lmp.numpy.extract_atom("x")[j][0] = 0.8e-3           # overlapping again
+    lmp.command("run 2 post no")
+    f = np.array(lmp.numpy.extract_atom("f"))[np.argsort(lmp.numpy.extract_atom("id"))]
+    if contact == "yes":
+        assert f[1][0] > 0 and f[0][0] < 0                 # pushed apart
+    else:
+        assert np.all(f == 0.0)
