@@ -16,7 +16,9 @@
 #include "memory.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -58,7 +60,8 @@ inline double sphere_inertia(double mass, double radius)
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
-    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false), update_special(nullptr),
+    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false), update_special(nullptr), nan_guard(true), critical_dt(0.0),
+    estimate_pending(false),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
     mapped_array(nullptr), mapped_nbondlist(-1), poisson_fix(nullptr)
 {
@@ -109,7 +112,7 @@ void BondDEMShell::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   bond_style dem/shell [normals NAME] [contact yes|no]
+   bond_style dem/shell [normals NAME] [contact yes|no] [nanguard yes|no]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::settings(int narg, char **arg)
@@ -121,13 +124,18 @@ void BondDEMShell::settings(int narg, char **arg)
       normal_name = arg[iarg + 1];
       if (utils::strmatch(normal_name, "^d2_")) normal_name = normal_name.substr(3);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "nanguard") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_style dem/shell nanguard", error);
+      nan_guard = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
+      iarg += 2;
     } else if (strcmp(arg[iarg], "contact") == 0) {
       if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_style dem/shell contact", error);
       contact_after_break = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
       iarg += 2;
     } else {
       error->all(FLERR,
-                 "Unknown bond_style dem/shell keyword '{}': expected 'normals' or 'contact'",
+                 "Unknown bond_style dem/shell keyword '{}': expected 'normals', 'contact' or "
+                 "'nanguard'",
                  arg[iarg]);
     }
   }
@@ -378,6 +386,7 @@ void BondDEMShell::init_style()
   if (lmp->citeme) lmp->citeme->add(cite_dem_shell);
   mapped_ncalls = -1;
   estimate_r0_max();
+  estimate_pending = true;
 }
 
 /* ----------------------------------------------------------------------
@@ -524,6 +533,69 @@ void BondDEMShell::compute(int eflag, int vflag)
   if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
   if (!by_mode[LUDWIK].empty()) eval_mode<LUDWIK>(damp, flags);
   if (!force->newton_bond) gather_forces();
+  if (estimate_pending && update->setupflag) estimate_critical_timestep();
+}
+
+/* ----------------------------------------------------------------------
+   stable time step 2 / omega_max, omega_max^2 bounded (Gershgorin) by each particle's
+   row sums of the mass-scaled stiffness: translation (normal, shear springs) and
+   rotation (rotational springs, the shear spring's lever d0/2 and its coupling), rotary
+   inertia 0.4 m r^2; Poisson coupling raises the normal stiffness by up to 1/(1-nu).
+   Same bound as demshell.section.critical_timestep. Printed at setup; a warning when
+   the time step exceeds it. Needs every bond of each local atom: newton_bond off.
+------------------------------------------------------------------------- */
+
+void BondDEMShell::estimate_critical_timestep()
+{
+  estimate_pending = false;
+  if (force->newton_bond) return;
+  const int nlocal = atom->nlocal;
+  const double *rmass = atom->rmass, *radius = atom->radius;
+  int **bondlist = neighbor->bondlist;
+  std::vector<double> row_t(nlocal, 0.0), row_r(nlocal, 0.0);
+  for (int n = 0; n < neighbor->nbondlist; n++) {
+    const int type = bondlist[n][2];
+    if (type <= 0 || !hist[n]) continue;
+    const double d0 = hist[n][REF_D0];
+    if (!(d0 > 0.0)) continue;
+    const Section &sec = section[type];
+    const double coupling = poisson_fix ? 1.0 / (1.0 - sec.nu) : 1.0;
+    const double kn = coupling * sec.EA / d0, ks = sec.GA2 / d0;
+    const double k_trans = std::max(kn, ks);
+    const double k_rot = std::max({sec.GJ, coupling * sec.EIb, sec.EIi}) / d0 + ks * d0 * d0 / 4.0;
+    const double k_couple = ks * d0 / 2.0;
+    const int ends[2] = {bondlist[n][0], bondlist[n][1]};
+    for (int e = 0; e < 2; e++) {
+      const int i = ends[e], j = ends[1 - e];
+      if (i >= nlocal) continue;
+      const double mi = rmass[i], mj = rmass[j];
+      const double Ii = sphere_inertia(mi, radius[i]), Ij = sphere_inertia(mj, radius[j]);
+      row_t[i] += k_trans / mi + k_trans / std::sqrt(mi * mj) + 2.0 * k_couple / std::sqrt(mi * Ii);
+      row_r[i] += k_rot / Ii + k_rot / std::sqrt(Ii * Ij) + 2.0 * k_couple / std::sqrt(Ii * mi);
+    }
+  }
+  double local = 0.0, omega2 = 0.0;
+  for (int i = 0; i < nlocal; i++) local = std::max({local, row_t[i], row_r[i]});
+  MPI_Allreduce(&local, &omega2, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (!(omega2 > 0.0)) return;
+  critical_dt = 2.0 / std::sqrt(omega2);
+  if (comm->me == 0)
+    utils::logmesg(lmp, "  dem/shell: estimated critical time step {:.6g}, time step {:.6g} ({:.3g} of it)\n",
+                   critical_dt, update->dt, update->dt / critical_dt);
+  if (update->dt > critical_dt && comm->me == 0)
+    error->warning(FLERR,
+                   "Time step {} exceeds the estimated critical time step {} of bond_style "
+                   "dem/shell: the run is likely to be unstable",
+                   update->dt, critical_dt);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void *BondDEMShell::extract(const char *name, int &dim)
+{
+  dim = 0;
+  if (strcmp(name, "critical_timestep") == 0) return &critical_dt;
+  return nullptr;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -693,6 +765,14 @@ void BondDEMShell::eval(const std::vector<int> &list)
       break_bond(n, a, b);
       continue;
     }
+    if (nan_guard && !std::isfinite(fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2]))
+      error->one(FLERR,
+                 "bond_style dem/shell: non-finite force or torque in the bond between atoms {} "
+                 "and {} at step {} (stretch {}, positions ({} {} {}) and ({} {} {})); the time "
+                 "step may be too large or the deformation extreme. 'nanguard no' skips this "
+                 "check",
+                 tag[a], tag[b], update->ntimestep, norm3(r) - ref[REF_D0], x[a][0], x[a][1],
+                 x[a][2], x[b][0], x[b][1], x[b][2]);
 
     if (NEWTON_BOND) {
       for (int k = 0; k < 3; k++) {

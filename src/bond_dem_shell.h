@@ -34,6 +34,9 @@ class BondDEMShell : public Bond {
 
   // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
   double typical_normal_stiffness() const;
+  // estimated critical time step of the bonds (0 before the first run's setup)
+  double critical_timestep() const { return critical_dt; }
+  void *extract(const char *, int &) override;
 
  protected:
   // per type input
@@ -44,6 +47,9 @@ class BondDEMShell : public Bond {
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
+  bool nan_guard;             // stop at the first bond whose force is not finite
+  double critical_dt;         // Gershgorin estimate of the stable time step
+  bool estimate_pending;      // estimate at the next setup force evaluation
   class Fix *update_special;  // LAMMPS' BPM fix that takes them out
   int normal_index;
   std::string id_store;       // fix property/atom holding the per-bond history
@@ -75,6 +81,7 @@ class BondDEMShell : public Bond {
   void capture_reference(int, int, int, double *, double *);
   void break_bond(int, int, int);
   void estimate_r0_max();
+  void estimate_critical_timestep();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
   void eval(const std::vector<int> &);
   template <int MODE> void eval_mode(bool, int);
