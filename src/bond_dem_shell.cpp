@@ -457,7 +457,6 @@ void BondDEMShell::map_history()
   hist.assign(nbondlist, nullptr);
   hist_twin.assign(nbondlist, nullptr);
   slot_entry.assign((size_t) nlocal * bpa, -1);
-  bond_out.assign(9 * (size_t) nbondlist, 0.0);
   for (auto &list : by_mode) list.clear();
 
   for (int n = 0; n < nbondlist; n++) {
@@ -476,6 +475,16 @@ void BondDEMShell::map_history()
     hist_twin[n] = h2;
     by_mode[plasticity[bondlist[n][2]].mode].push_back(n);
   }
+
+  // evaluate bonds in the order of their atom-ID pairs: each atom then sums its bonds in
+  // the same order on every rank that owns it (newton_bond off holds all of them), so
+  // results do not depend on the decomposition, bit for bit
+  auto key = [&](int n) {
+    const tagint t1 = tag[bondlist[n][0]], t2 = tag[bondlist[n][1]];
+    return std::make_pair(std::min(t1, t2), std::max(t1, t2));
+  };
+  for (auto &list : by_mode)
+    std::sort(list.begin(), list.end(), [&](int p, int q) { return key(p) < key(q); });
   mapped_ncalls = neighbor->ncalls;
   mapped_array = atom->darray[store_index];
   mapped_nbondlist = nbondlist;
@@ -532,7 +541,6 @@ void BondDEMShell::compute(int eflag, int vflag)
   if (!by_mode[ELASTIC].empty()) eval_mode<ELASTIC>(damp, flags);
   if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
   if (!by_mode[LUDWIK].empty()) eval_mode<LUDWIK>(damp, flags);
-  if (!force->newton_bond) gather_forces();
   if (estimate_pending && update->setupflag) estimate_critical_timestep();
 }
 
@@ -774,50 +782,22 @@ void BondDEMShell::eval(const std::vector<int> &list)
                  tag[a], tag[b], update->ntimestep, norm3(r) - ref[REF_D0], x[a][0], x[a][1],
                  x[a][2], x[b][0], x[b][1], x[b][2]);
 
-    if (NEWTON_BOND) {
+    if (NEWTON_BOND || a < nlocal) {
       for (int k = 0; k < 3; k++) {
         f[a][k] -= fb[k];
-        f[b][k] += fb[k];
         torque[a][k] += ta[k];
-        torque[b][k] += tb[k];
       }
-    } else {
-      double *out = &bond_out[9 * (size_t) n];
+    }
+    if (NEWTON_BOND || b < nlocal) {
       for (int k = 0; k < 3; k++) {
-        out[k] = fb[k];
-        out[3 + k] = ta[k];
-        out[6 + k] = tb[k];
+        f[b][k] += fb[k];
+        torque[b][k] += tb[k];
       }
     }
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
   }
 
-}
-
-/* ----------------------------------------------------------------------
-   newton_bond off: each local atom adds its bonds' results in its own slot order
-------------------------------------------------------------------------- */
-
-void BondDEMShell::gather_forces()
-{
-  double **f = atom->f, **torque = atom->torque;
-  const int *num_bond = atom->num_bond;
-  const int bpa = atom->bond_per_atom;
-  const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal; i++) {
-    const int *entry = &slot_entry[(size_t) i * bpa];
-    for (int m = 0; m < num_bond[i]; m++) {
-      if (entry[m] < 0) continue;
-      const double *out = &bond_out[9 * (size_t) (entry[m] >> 1)];
-      const double sign = (entry[m] & 1) ? 1.0 : -1.0;
-      const double *tq = (entry[m] & 1) ? out + 6 : out + 3;
-      for (int k = 0; k < 3; k++) {
-        f[i][k] += sign * out[k];
-        torque[i][k] += tq[k];
-      }
-    }
-  }
 }
 
 /* ----------------------------------------------------------------------
@@ -830,7 +810,6 @@ void BondDEMShell::break_bond(int n, int a, int b)
   int **bondlist = neighbor->bondlist;
   const int type = bondlist[n][2];
   bondlist[n][2] = 0;
-  std::fill_n(&bond_out[9 * (size_t) n], 9, 0.0);
   if (update_special) static_cast<FixUpdateSpecialBonds *>(update_special)->add_broken_bond(a, b);
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;

@@ -59,10 +59,8 @@ class BondDEMShell : public Bond {
   // history of each bondlist entry: owner copy and, when both atoms are local, twin
   std::vector<double *> hist, hist_twin;
   // newton_bond off: bondlist entry feeding each local atom's bond slot (2n + end, end 1
-  // for the higher tag, -1 none) and the per-bond results (fb, ta, tb), so that every
-  // atom sums its bonds in its own slot order, identically for any rank count
+  // for the higher tag, -1 none), for the Poisson sums in the atom's own slot order
   std::vector<int> slot_entry;
-  std::vector<double> bond_out;
   std::vector<int> by_mode[DEMShell::NMODES];    // bondlist entries of each material mode
 
   // Poisson coupling: its fix, and each bond's kinematics and link data (strain,
@@ -85,7 +83,6 @@ class BondDEMShell : public Bond {
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
   void eval(const std::vector<int> &);
   template <int MODE> void eval_mode(bool, int);
-  void gather_forces();
   void poisson_pass();
   DEMShell::Transverse transverse(int, int, const double *) const;
 };

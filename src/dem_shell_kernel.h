@@ -113,11 +113,12 @@ inline void bond_kinematics(const double *ref, const double *r, const double *qa
   // rotation vector; its components are the same in Fa and in the mid frame
   k.arc = 0.5 * quat_log(qr, k.th);
 
-  for (int c = 0; c < 3; ++c) k.tan4[c] = qr[c + 1] / (1.0 + qr[0]);
-
-  // half rotation sqrt(qr) = normalize(1 + qr), regular because qr[0] >= 0
-  double qh[4] = {1.0 + qr[0], qr[1], qr[2], qr[3]};
-  qnormalize(qh);
+  // half rotation sqrt(qr) = (1 + qr) / |1 + qr|, |1 + qr|^2 = 2 (1 + w) for a unit qr;
+  // regular because w >= 0. tan(|theta|/4) n = v / (1 + w) comes with it.
+  const double inv = 1.0 / (1.0 + qr[0]);
+  const double scale = std::sqrt(0.5 * inv);
+  for (int c = 0; c < 3; ++c) k.tan4[c] = qr[c + 1] * inv;
+  const double qh[4] = {(1.0 + qr[0]) * scale, qr[1] * scale, qr[2] * scale, qr[3] * scale};
   double fm_q[4];
   qmul(fa_q, qh, fm_q);
   quat_to_mat(fm_q, k.R);

@@ -113,10 +113,11 @@ inline double quat_log(const double *q, double *theta)
   const double w = q[0];
   double factor;
   if (s2 <= 0.0025 * w * w) {
-    const double t2 = s2 / (w * w);
+    const double inv_w = 1.0 / w;
+    const double t2 = s2 * inv_w * inv_w;
     const double series =
         1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0))));
-    factor = 2.0 * series / w;
+    factor = 2.0 * series * inv_w;
   } else {
     const double s = std::sqrt(s2);
     factor = 2.0 * std::atan2(s, w) / s;
