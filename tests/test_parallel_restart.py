@@ -10,9 +10,11 @@ THERMO = ("thermo_style custom step c_ekin c_erot c_epot v_etotal v_zc\n"
           "thermo_modify format float %.17g\n")
 
 
-def dynamics_block(model, steps):
+def dynamics_block(model, steps, *, fresh=True):
+    """Integrate and record energies; `fresh` gives the initial motion (not after a
+    restart, which has it)."""
     return "\n".join([
-        wavy_velocity_block(model),
+        wavy_velocity_block(model) if fresh else "",
         f"timestep {stable_dt(model)!r}",
         "fix integrate all nve/bpm/sphere",
         "compute ekin all ke",
@@ -74,21 +76,10 @@ def test_restart_continues_the_run_exactly(tmp_path, plate_model, ranks):
     first = make_case(tmp_path, plate_model, name="first",
                       run_block=dynamics_block(plate_model, 600) + "write_restart half.restart\n")
     second = tmp_path / "second.in"
-    second.write_text("\n".join([
-        "read_restart half.restart",
-        "fix normals all property/atom d2_normal 3 ghost yes",
-        "comm_modify vel yes cutoff 0.003",
-        f"timestep {stable_dt(plate_model)!r}",
-        "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke",
-        "compute erot all erotate/sphere",
-        "compute epot all pe",
-        "variable etotal equal c_ekin+c_erot+c_epot",
-        "variable zc equal z[150]",
-        THERMO,
-        "thermo 100",
-        "run 400",
-    ]) + "\n")
+    second.write_text("read_restart half.restart\n"
+                      "fix normals all property/atom d2_normal 3 ghost yes\n"
+                      "comm_modify vel yes cutoff 0.003\n"
+                      + dynamics_block(plate_model, 400, fresh=False))
     reference = thermo_of(straight, tmp_path, ranks)[-1]
     thermo_of(first, tmp_path, ranks)
     continued = thermo_of(second, tmp_path, ranks)[-1]

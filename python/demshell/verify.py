@@ -228,27 +228,37 @@ def axial_wave_speed(*, workdir: Path, nx: int = 101, length: float = 100e-3,
     model = _strip_or_plate(nx=nx, ny=1, length=length, width=width, thickness=thickness,
                             material=material)
     c_theory = theory.bar_wave_speed(material.E, material.rho)
+    c, details = _quarter_wave_speed(model, workdir, name="axial_wave", length=length,
+                                     c_theory=c_theory, periods=periods, ranks=ranks)
+    return Comparison(name=f"axial wave speed ({nx} nodes)", measured=c, theory=c_theory,
+                      unit="m/s", details=details)
+
+
+def _quarter_wave_speed(model: ShellModel, workdir: Path, *, name: str, length: float,
+                        c_theory: float, periods: float, ranks: int, poisson: bool = False,
+                        extra: str = "") -> tuple[float, dict]:
+    """Wave speed 4 L / T from the quarter-wave axial mode of a clamped-free model,
+    excited by the initial velocity sin(pi x / 2L); `extra` adds constraints."""
     period = 4.0 * length / c_theory
     dt = TIMESTEP_SAFETY * critical_timestep(model)
     steps = int(math.ceil(periods * period / dt))
     sample = max(int(period / dt / 200), 1)
     v0 = 1e-5 * c_theory
-    run = _common_setup(dt) + "\n".join([
+    run = _common_setup(dt, poisson=poisson) + extra + "\n".join([
         f"variable        vx atom {v0!r}*sin(PI*x/(2*{length!r}))",
         "velocity        mobile set v_vx 0 0",
         f"variable        tip equal xcm(loaded,x)-{length!r}",
         "variable        time equal time",
-        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file axial_wave.dat format ' %.17g'",
+        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file {name}.dat "
+        "format ' %.17g'",
         "thermo_style    custom step v_tip v_etotal",
         f"thermo          {max(steps // 20, 1)}",
         f"run             {steps}",
     ]) + "\n"
-    deck = write_case(model, workdir, name="axial_wave", run_block=run)
-    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "axial_wave.log")
-    t, u = _vibration_record(workdir, "axial_wave")
-    c = 4.0 * length / _crossing_period(t, u)
-    return Comparison(name=f"axial wave speed ({nx} nodes)", measured=c, theory=c_theory,
-                      unit="m/s", details={"timestep": dt, "steps": steps})
+    deck = write_case(model, workdir, name=name, run_block=run)
+    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log")
+    t, u = _vibration_record(workdir, name)
+    return 4.0 * length / _crossing_period(t, u), {"timestep": dt, "steps": steps}
 
 
 def plate_twist(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
@@ -441,25 +451,9 @@ def plate_wave_speed(*, workdir: Path, nx: int = 101, ny: int = 5, length: float
     dx = length / (nx - 1)
     model = plate(nx=nx, ny=ny, dx=dx, thickness=thickness, material=material)
     c_theory = theory.plate_wave_speed(material.E, material.nu, material.rho)
-    period = 4.0 * length / c_theory
-    dt = TIMESTEP_SAFETY * critical_timestep(model)
-    steps = int(math.ceil(periods * period / dt))
-    sample = max(int(period / dt / 200), 1)
-    v0 = 1e-5 * c_theory
-    run = _common_setup(dt, poisson=True) + "\n".join([
-        "fix             plane mobile setforce NULL 0.0 NULL",
-        f"variable        vx atom {v0!r}*sin(PI*x/(2*{length!r}))",
-        "velocity        mobile set v_vx 0 0",
-        f"variable        tip equal xcm(loaded,x)-{length!r}",
-        "variable        time equal time",
-        f"fix             record all ave/time {sample} 1 {sample} v_time v_tip file plate_wave.dat format ' %.17g'",
-        "thermo_style    custom step v_tip v_etotal",
-        f"thermo          {max(steps // 20, 1)}",
-        f"run             {steps}",
-    ]) + "\n"
-    deck = write_case(model, workdir, name="plate_wave", run_block=run)
-    run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "plate_wave.log")
-    t, u = _vibration_record(workdir, "plate_wave")
-    c = 4.0 * length / _crossing_period(t, u)
+    c, details = _quarter_wave_speed(model, workdir, name="plate_wave", length=length,
+                                     c_theory=c_theory, periods=periods, ranks=ranks,
+                                     poisson=True,
+                                     extra="fix             plane mobile setforce NULL 0.0 NULL\n")
     return Comparison(name=f"plate in-plane wave speed ({nx}x{ny} nodes)", measured=c,
-                      theory=c_theory, unit="m/s", details={"timestep": dt, "steps": steps})
+                      theory=c_theory, unit="m/s", details=details)
