@@ -299,9 +299,9 @@ void BondDEMShell::update_section(int i)
   const double E = youngs[i], h = thickness[i], db = width[i];
   const double G = E / (2.0 * (1.0 + poisson[i]));
   Section &s = section[i];
-  s.E = E;
-  s.h = h;
-  s.area = db * h;
+  s.law.E = E;
+  s.law.h = h;
+  s.law.area = db * h;
   s.nu = poisson[i];
   s.plane_stress = 1.0 / (1.0 - poisson[i] * poisson[i]);
   s.EA = E * db * h;
@@ -309,6 +309,8 @@ void BondDEMShell::update_section(int i)
   s.GJ = G * db * h * h * h / 6.0;
   s.EIb = E * db * h * h * h / 12.0;
   s.EIi = E * h * db * db * db / 12.0;
+  s.law.inv_EA = 1.0 / s.EA;
+  s.law.inv_EIb = 1.0 / s.EIb;
   s.zeta = zeta[i];
 }
 

@@ -26,7 +26,7 @@ namespace DEMShell {
 
 // Per bond type section constants; a bond's stiffness is constant / d0.
 struct Section {
-  double E, h, area; // Young's modulus, thickness, db h
+  LawSection law;    // what the plastic laws need
   double nu;         // Poisson ratio
   double plane_stress; // 1 / (1 - nu^2)
   double EA;      // E db h            -> kn = EA / d0                     (eq. 2)
@@ -159,7 +159,7 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
   const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
 
   if (pl.eps_f > 0.0) {
-    const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.h) * inv_d0;
+    const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h) * inv_d0;
     if (MODE != ELASTIC && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
     if (fibre >= pl.eps_f) {
       broken = true;
@@ -185,8 +185,8 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
     energy = 0.5 * (kn * u * stretch + kb * theta * th[1]);
   } else {
     const Resultants res = (MODE == PERFECT)
-        ? perfect_law(sec.E, sec.area, kb, sec.h, pl, d0, u, theta, ref)
-        : ludwik_law(sec.E, sec.area, kb, sec.h, pl, d0, u, theta, ref);
+        ? perfect_law(sec.law, pl, d0, inv_d0, kb, u, theta, ref)
+        : ludwik_law(sec.law, pl, d0, inv_d0, u, theta, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;

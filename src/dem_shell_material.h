@@ -109,46 +109,51 @@ struct Resultants {
   double normal, moment, energy;
 };
 
-// moment on the bending backbone at rotation t >= theta_y (eq. 10 times k_b t)
-inline double backbone_moment(double m_y, double theta_y, double t)
+// Section constants the laws need (set from the bond type, see dem_shell_kernel.h).
+struct LawSection {
+  double E, area, h;
+  double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
+};
+
+// rotation on the backbone less its elastic part, at backbone rotation t >= theta_y:
+// t - M(t)/k_b with M(t) = k_b theta_y (1.5 - 0.5 (theta_y / t)^2)  (eq. 10 times k_b t)
+inline double backbone_plastic_rotation(double theta_y, double t)
 {
-  return m_y * (1.5 - 0.5 * theta_y * theta_y / (t * t));
+  const double r = theta_y / t;
+  return t - theta_y * (1.5 - 0.5 * r * r);
 }
 
-inline Resultants perfect_law(double E, double area, double kb, double h, const Plasticity &pl,
-                              double d0, double stretch, double theta, double *hist)
+inline Resultants perfect_law(const LawSection &sec, const Plasticity &pl, double d0,
+                              double inv_d0, double kb, double stretch, double theta,
+                              double *hist)
 {
   Resultants res;
   // normal spring: radial return in nominal strain
-  const double eps = stretch / d0;
-  double sigma = E * (eps - hist[H_EPSP]);
+  const double eps = stretch * inv_d0;
+  double sigma = sec.E * (eps - hist[H_EPSP]);
   if (std::fabs(sigma) > pl.sigma_y * (1.0 + YIELD_TOLERANCE)) {
     const double s = sigma > 0.0 ? 1.0 : -1.0;
-    const double deps = (std::fabs(sigma) - pl.sigma_y) / E;
+    const double deps = (std::fabs(sigma) - pl.sigma_y) / sec.E;
     hist[H_EPSP] += s * deps;
     // the elastic law's own expression: re-evaluating this state gives the same stress
-    sigma = E * (eps - hist[H_EPSP]);
+    sigma = sec.E * (eps - hist[H_EPSP]);
   }
-  res.normal = sigma * area;
+  res.normal = sigma * sec.area;
 
-  // bending spring: trial moment, then the backbone rotation it would need
-  const double theta_y = 2.0 * pl.sigma_y * d0 / (E * h);
-  const double m_y = kb * theta_y;
-  double theta_star = hist[H_THETASTAR];
-  double moment = kb * (theta - hist[H_THETAP]);
-  // on the backbone k_b theta* = k_b theta_p* + M(theta*): the trial state reaches
-  // the backbone rotation theta_p* + |M_trial| / k_b, plastic if beyond theta*
-  const double theta_p_star = theta_star - backbone_moment(m_y, theta_y, theta_star) / kb;
-  const double theta_trial = theta_p_star + std::fabs(moment) / kb;
+  // bending spring: the trial state, elastic from the plastic rotation, reaches the
+  // backbone at theta_p* + |theta - theta_p| (theta_p* the backbone's plastic rotation
+  // at theta*); plastic if that is beyond theta*, and then on the backbone there
+  const double theta_y = 2.0 * pl.sigma_y / (sec.E * sec.h) * d0;
+  const double theta_star = hist[H_THETASTAR];
+  const double elastic = theta - hist[H_THETAP];
+  const double theta_trial = backbone_plastic_rotation(theta_y, theta_star) + std::fabs(elastic);
   if (theta_trial > theta_star * (1.0 + YIELD_TOLERANCE)) {
-    const double m_new = backbone_moment(m_y, theta_y, theta_trial);
-    const double s = moment > 0.0 ? 1.0 : -1.0;
-    hist[H_THETAP] = theta - s * m_new / kb;
+    const double s = elastic > 0.0 ? 1.0 : -1.0;
+    hist[H_THETAP] = theta - s * (theta_trial - backbone_plastic_rotation(theta_y, theta_trial));
     hist[H_THETASTAR] = theta_trial;
-    moment = kb * (theta - hist[H_THETAP]);
   }
-  res.moment = moment;
-  res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + moment * moment / kb);
+  res.moment = kb * (theta - hist[H_THETAP]);
+  res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
   return res;
 }
 
@@ -192,23 +197,23 @@ inline double ludwik_return(double E, const Plasticity &pl, double eps_true, dou
   return sigma;
 }
 
-inline Resultants ludwik_law(double E, double area, double kb, double h, const Plasticity &pl,
-                             double d0, double stretch, double theta, double *hist)
+inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
+                             double inv_d0, double stretch, double theta, double *hist)
 {
   double normal = 0.0, moment = 0.0;
   double *layer = hist + H_LAYERS;
   for (int k = 0; k < pl.nlayer; k++) {
-    const double z = pl.zeta[k] * h;
-    const double eps = (stretch + z * theta) / d0;
-    const double sigma_true = ludwik_return(E, pl, std::log1p(eps), layer + 2 * k);
+    const double z = pl.zeta[k] * sec.h;
+    const double eps = (stretch + z * theta) * inv_d0;
+    const double sigma_true = ludwik_return(sec.E, pl, std::log1p(eps), layer + 2 * k);
     const double sigma = sigma_true / (1.0 + eps);
     normal += pl.weight[k] * sigma;
     moment += pl.weight[k] * sigma * z;
   }
   Resultants res;
-  res.normal = normal * area;
-  res.moment = moment * area;
-  res.energy = 0.5 * (res.normal * res.normal * d0 / (E * area) + res.moment * res.moment / kb);
+  res.normal = normal * sec.area;
+  res.moment = moment * sec.area;
+  res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
   return res;
 }
 
