@@ -775,7 +775,9 @@ void BondDEMShell::eval(const std::vector<int> &list)
       break_bond(n, a, b);
       continue;
     }
-    if (nan_guard && !std::isfinite(fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2]))
+    const double checksum =
+        fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2];
+    if (nan_guard && !std::isfinite(checksum))
       error->one(FLERR,
                  "bond_style dem/shell: non-finite force or torque in the bond between atoms {} "
                  "and {} at step {} (stretch {}, positions ({} {} {}) and ({} {} {})); the time "
@@ -799,7 +801,6 @@ void BondDEMShell::eval(const std::vector<int> &list)
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
   }
-
 }
 
 /* ----------------------------------------------------------------------

@@ -65,3 +65,52 @@ def test_nan_guard_names_the_bond(tmp_path, guard):
     else:
         out = run_lammps(deck, cwd=tmp_path, check=False)
         assert "non-finite force" not in out.stdout + out.stderr
+
+
+@pytest.mark.stress
+def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path):
+    model = small_plate(nx=11, ny=11)                  # 10 mm square
+    omega = float(100.0 / (0.5 * np.sqrt(2) * 10e-3))  # rim (corner) speed 100 m/s
+    c = [float(v) for v in model.positions.mean(axis=0)]
+    run = "\n".join([
+        f"variable vx atom {-omega!r}*(y-{c[1]!r})",
+        f"variable vy atom {omega!r}*(x-{c[0]!r})",
+        "velocity all set v_vx v_vy 0",
+        f"set group all omega 0 0 {omega!r}",
+        f"timestep {0.5 * critical_timestep(model)!r}",
+        "fix integrate all nve/bpm/sphere",
+        "compute ekin all ke", "compute erot all erotate/sphere", "compute epot all pe",
+        "variable energy equal c_ekin+c_erot+c_epot",
+        "compute bl all bond/local b1",
+        "compute strain all reduce max c_bl inputs local",
+        "thermo_style custom step v_energy c_strain", "thermo_modify format float %.15g",
+        "thermo 5000", "run 100000"]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    t = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]
+    e = t["v_energy"]
+    # a spinning disc stretches by about (3 + nu)/8 rho (omega R)^2 / E: below
+    # rho v^2 / E = 3.9e-4 at the rim speed v; the plate keeps its shape
+    assert t["c_strain"].max() < 2690.0 * 100.0**2 / 69.7e9
+    assert np.abs(e - e[0]).max() < 1e-6 * e[0]
+
+
+@pytest.mark.stress
+def test_long_undamped_run_drifts_little(tmp_path):
+    """10^6 steps at half the estimated critical step: the energy, averaged over windows
+    of 10^4 steps (Verlet's bounded fluctuation averages out), drifts below 1e-4."""
+    model = small_plate(nx=8, ny=6)
+    run = "\n".join([
+        wavy_velocity_block(model, amplitude=0.01),
+        f"timestep {0.5 * critical_timestep(model)!r}",
+        "fix integrate all nve/bpm/sphere",
+        "compute ekin all ke", "compute erot all erotate/sphere", "compute epot all pe",
+        "variable energy equal c_ekin+c_erot+c_epot",
+        "fix window all ave/time 10 1000 10000 v_energy",
+        "thermo_style custom step f_window", "thermo_modify format float %.15g",
+        "thermo 10000", "run 1000000"]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    e = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]["f_window"][1:]
+    drift = abs(e[-10:].mean() - e[:10].mean()) / e[:10].mean()
+    print(f"energy drift over 10^6 steps (window means): {drift:.2e}; window spread "
+          f"{(e.max() - e.min()) / e.mean():.2e}")
+    assert drift < 1e-4
