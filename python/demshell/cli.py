@@ -51,6 +51,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="a coarse, short run to check the set-up")
     bench.add_argument("--timestep", type=float, help="time step (s); default half the estimated critical step")
     bench.add_argument("--mesh-study", action="store_true", help="paper resolution and two finer ones")
+    bench.add_argument("--self-contact", action="store_true",
+                       help="folds repel each other (pair_style bpm/spring); off as in the paper")
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
@@ -86,6 +88,8 @@ def _bench(args: argparse.Namespace) -> int:
         options.update(n_around=20, n_along=34, duration=0.2e-3)
     if args.timestep:
         options["timestep"] = args.timestep
+    if args.self_contact:
+        options["self_contact"] = True
     report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
                           progress=not args.no_progress)
     keys = ("elements", "ranks", "timestep_s", "wall_time_s", "folds", "fold_wavelength_mm",

@@ -31,6 +31,9 @@ class CylinderImpact:
     D - h = 16.4 mm). Material: Ludwik hardening sigma~ = 195 MPa + 142 MPa eps_p^0.2 with
     ``layers`` points through the thickness and Poisson coupling; the paper gives no
     fracture strain for this tube, so fracture is off unless ``fracture`` is set.
+    ``self_contact`` makes non-bonded particles repel within one wall thickness
+    (``pair_style bpm/spring``, ``special_bonds lj 0 1 1``: bonded neighbours excluded),
+    so that folds touching do not pass through each other; off by default, as in the paper.
     """
 
     n_around: int = 39
@@ -45,6 +48,7 @@ class CylinderImpact:
     layers: int = 9
     fracture: float | None = None
     poisson: bool = True
+    self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
     wall_mass: float = 0.055
     wall_speed: float = 60.0
     timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
@@ -114,7 +118,14 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
     dump_every = max(int(round(case.snapshot_interval / dt)), 1)
     half = 0.5 * case.thickness
     wall_z = case.length + half       # touching the top ring's contact surface
+    contact = [
+        "special_bonds   lj 0 1 1 coul 1 1 1",
+        "pair_style      bpm/spring",
+        # stiffness of a normal spring; contact within one wall thickness, damped lightly
+        f"pair_coeff      * * {case.material.E * case.thickness!r} {case.thickness!r} 0.0",
+    ] if case.self_contact else []
     run = "\n".join([
+        *contact,
         "group           mobile subtract all clamped",
         f"timestep        {dt!r}",
         "fix             integrate mobile nve/bpm/sphere",
