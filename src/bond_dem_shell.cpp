@@ -971,6 +971,15 @@ void BondDEMShell::read_restart_settings(FILE *fp)
 
 void BondDEMShell::write_data(FILE *fp)
 {
+  bool history = false;
+  for (int i = 1; i <= atom->nbondtypes; i++)
+    history = history || plasticity[i].mode != ELASTIC || plasticity[i].eps_f > 0.0;
+  if (history && comm->me == 0)
+    error->warning(FLERR,
+                   "write_data keeps the dem/shell bond coefficients but not the per-bond "
+                   "reference, plastic state or breakage (broken bonds are written as intact): "
+                   "a run read from this data file starts from the written geometry as virgin "
+                   "material; use write_restart to continue a run");
   for (int i = 1; i <= atom->nbondtypes; i++) {
     const Plasticity &pl = plasticity[i];
     std::string law;

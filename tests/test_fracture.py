@@ -80,7 +80,7 @@ def test_bonds_break_and_damage_is_reported(serial_run):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("ranks", [2, 4])
+@pytest.mark.parametrize("ranks", [2, 3, 4])     # 3: an uneven decomposition
 def test_same_bonds_break_at_the_same_steps_on_any_rank_count(serial_run, tmp_path, ranks):
     workdir, reference = serial_run
     t = thermo(pulled_strip(tmp_path, steps=3000), ranks)
@@ -154,3 +154,11 @@ def test_contact_after_break_is_optional(tmp_path, lammps_instance, contact):
         assert f[1][0] > 0 and f[0][0] < 0                 # pushed apart
     else:
         assert np.all(f == 0.0)
+
+
+def test_write_data_says_it_drops_the_plastic_state_and_breakage(tmp_path):
+    deck = pulled_strip(tmp_path, steps=1500)                # past the first breaks
+    deck.write_text(deck.read_text() + "write_data strip.data\n")
+    out = run_lammps(deck, cwd=tmp_path).stdout
+    assert "write_data keeps the dem/shell bond coefficients but not the per-bond" in out
+    assert "broken bonds are written as intact" in out
