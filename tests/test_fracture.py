@@ -162,3 +162,34 @@ def test_write_data_says_it_drops_the_plastic_state_and_breakage(tmp_path):
     out = run_lammps(deck, cwd=tmp_path).stdout
     assert "write_data keeps the dem/shell bond coefficients but not the per-bond" in out
     assert "broken bonds are written as intact" in out
+
+
+def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path):
+    """A heavy wall at 1000 m/s tears a clamped plate from its frame: no NaN, no lost atom,
+    no crash; the wall goes on nearly unslowed and the fragments fly ahead of it."""
+    model = small_plate(nx=21, ny=21)
+    index = np.arange(21 * 21).reshape(21, 21)
+    model.groups["frame"] = np.setdiff1d(index.ravel(), index[1:-1, 1:-1].ravel())
+    run = "\n".join([
+        "group mobile subtract all frame",
+        f"timestep {stable_dt(model)!r}",
+        "fix integrate mobile nve/bpm/sphere",
+        "fix poisson all dem/shell/poisson",
+        "fix wall mobile dem/shell/wall 0 0 0.00025 0 0 -1 mass 1.0 velocity 1000 radius 0.00025",
+        "compute nb all nbond/atom", "compute bonds all reduce sum c_nb",
+        "variable vz equal vcm(mobile,z)",
+        "thermo_style custom step f_wall[2] c_bonds atoms v_vz",
+        "thermo_modify format float %.10g lost error",
+        "thermo 500", "run 6000"]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    deck.write_text(deck.read_text().replace(
+        "0.0005 0.0005\n", f"0.0005 0.0005 {LUDWIK}\n").replace(
+        "0.0005 0.001\n", f"0.0005 0.001 {LUDWIK}\n"))
+    t = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]
+    assert np.all(t["Atoms"] == 21 * 21)
+    broken = (t["c_bonds"][0] - t["c_bonds"][-1]) / 2
+    assert broken >= 4 * 19                        # at least every link to the frame
+    assert t["f_wall[2]"][-1] > 990.0              # the wall goes on
+    assert t["v_vz"][-1] < -1000.0                 # the torn-out plate flies ahead of it
+    for key in ("f_wall[2]", "c_bonds", "v_vz"):
+        assert np.all(np.isfinite(t[key]))
