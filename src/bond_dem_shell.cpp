@@ -455,10 +455,8 @@ void BondDEMShell::map_history()
   int **bondlist = neighbor->bondlist;
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
-  const int bpa = atom->bond_per_atom;
   hist.assign(nbondlist, nullptr);
   hist_twin.assign(nbondlist, nullptr);
-  slot_entry.assign((size_t) nlocal * bpa, -1);
   for (auto &list : by_mode) list.clear();
 
   for (int n = 0; n < nbondlist; n++) {
@@ -466,9 +464,6 @@ void BondDEMShell::map_history()
     const int i1 = bondlist[n][0], i2 = bondlist[n][1];
     double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
     double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
-    double *base = atom->darray[store_index][0];
-    if (h1) slot_entry[(h1 - base) / nhistory] = 2 * n + (tag[i1] > tag[i2]);
-    if (h2) slot_entry[(h2 - base) / nhistory] = 2 * n + (tag[i2] > tag[i1]);
     if (!h1) std::swap(h1, h2);
     if (!h1)
       error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
@@ -640,8 +635,8 @@ template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
 
 /* ----------------------------------------------------------------------
    Poisson coupling, first pass: every bond's kinematics, then each atom's sums of its
-   links' strains and curvatures (local atoms in their own slot order with newton_bond
-   off; with newton_bond on ghost parts are added by reverse communication), then the
+   links' strains and curvatures, in the bonds' atom-ID-pair order (so the same on every
+   rank; with newton_bond on ghost parts are added by reverse communication), then the
    sums of ghost atoms by forward communication
 ------------------------------------------------------------------------- */
 
@@ -671,26 +666,16 @@ void BondDEMShell::poisson_pass()
     for (int k = 0; k < 3; k++) link[2 + k] = r[k] / kin.len;
   }
 
-  poisson_fix->clear(force->newton_bond ? nall : nlocal);
-  if (!force->newton_bond) {
-    const int bpa = atom->bond_per_atom;
-    for (int i = 0; i < nlocal; i++) {
-      const int *entry = &slot_entry[(size_t) i * bpa];
-      for (int m = 0; m < atom->num_bond[i]; m++) {
-        if (entry[m] < 0) continue;
-        const double *link = &link_buf[5 * (size_t) (entry[m] >> 1)];
-        poisson_fix->add(i, link + 2, link[0], link[1]);
-      }
-    }
-  } else {
-    for (int n = 0; n < nbondlist; n++) {
+  const int newton = force->newton_bond;
+  poisson_fix->clear(newton ? nall : nlocal);
+  for (const auto &list : by_mode)
+    for (const int n : list) {
       if (bondlist[n][2] <= 0) continue;
       const double *link = &link_buf[5 * (size_t) n];
-      poisson_fix->add(bondlist[n][0], link + 2, link[0], link[1]);
-      poisson_fix->add(bondlist[n][1], link + 2, link[0], link[1]);
+      for (const int i : {bondlist[n][0], bondlist[n][1]})
+        if (newton || i < nlocal) poisson_fix->add(i, link + 2, link[0], link[1]);
     }
-    comm->reverse_comm(poisson_fix);
-  }
+  if (newton) comm->reverse_comm(poisson_fix);
   comm->forward_comm(poisson_fix);
 }
 
@@ -820,10 +805,8 @@ void BondDEMShell::break_bond(int n, int a, int b)
     if (i >= nlocal) continue;
     const tagint partner = tag[i == a ? b : a];
     for (int m = 0; m < atom->num_bond[i]; m++)
-      if (atom->bond_atom[i][m] == partner && atom->bond_type[i][m] == type) {
+      if (atom->bond_atom[i][m] == partner && atom->bond_type[i][m] == type)
         atom->bond_type[i][m] = -type;
-        slot_entry[(size_t) i * atom->bond_per_atom + m] = -1;
-      }
   }
 }
 

@@ -34,8 +34,7 @@ class BondDEMShell : public Bond {
 
   // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
   double typical_normal_stiffness() const;
-  // estimated critical time step of the bonds (0 before the first run's setup)
-  double critical_timestep() const { return critical_dt; }
+  // "critical_timestep": the estimate of the last setup (0 before the first)
   void *extract(const char *, int &) override;
 
  protected:
@@ -47,10 +46,10 @@ class BondDEMShell : public Bond {
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
+  class Fix *update_special;  // LAMMPS' BPM fix that takes them out
   bool nan_guard;             // stop at the first bond whose force is not finite
   double critical_dt;         // Gershgorin estimate of the stable time step
   bool estimate_pending;      // estimate at the next setup force evaluation
-  class Fix *update_special;  // LAMMPS' BPM fix that takes them out
   int normal_index;
   std::string id_store;       // fix property/atom holding the per-bond history
   int store_index;
@@ -58,10 +57,8 @@ class BondDEMShell : public Bond {
 
   // history of each bondlist entry: owner copy and, when both atoms are local, twin
   std::vector<double *> hist, hist_twin;
-  // newton_bond off: bondlist entry feeding each local atom's bond slot (2n + end, end 1
-  // for the higher tag, -1 none), for the Poisson sums in the atom's own slot order
-  std::vector<int> slot_entry;
-  std::vector<int> by_mode[DEMShell::NMODES];    // bondlist entries of each material mode
+  // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
+  std::vector<int> by_mode[DEMShell::NMODES];
 
   // Poisson coupling: its fix, and each bond's kinematics and link data (strain,
   // curvature, direction) from the first pass
