@@ -30,8 +30,9 @@ install: $(INSTALLED)
 test: install
 	$(PY) -m pytest -ra
 
+# every test, the long stress ones too; robustness figures in results/stress
 test-all: install
-	$(PY) -m pytest -ra -m ""
+	DEMSHELL_STRESS_REPORT=results/stress $(PY) -m pytest -ra -m ""
 
 # the thin-cylinder impact benchmark at the paper's resolution on 2 ranks
 demo: install

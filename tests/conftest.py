@@ -81,3 +81,39 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      aw * bx + ax * bw + ay * bz - az * by,
                      aw * by - ax * bz + ay * bw + az * bx,
                      aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+# --- robustness report: tests that call `figure` are tabulated when DEMSHELL_STRESS_REPORT
+# names a folder (make test-all, demshell stress): stress.json and stress.md there
+
+_FIGURES = {}
+
+
+@pytest.fixture
+def figure(request):
+    """Record this test's headline figure: figure(value, unit, what)."""
+    def record(value, unit, what):
+        _FIGURES[request.node.nodeid] = {"figure": float(value), "unit": unit, "what": what}
+    return record
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call" and report.nodeid in _FIGURES:
+        _FIGURES[report.nodeid]["passed"] = report.passed
+
+
+def pytest_sessionfinish(session, exitstatus):
+    import json
+    import os
+
+    folder = os.environ.get("DEMSHELL_STRESS_REPORT")
+    if not folder or not _FIGURES:
+        return
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    records = [{"test": test, **values} for test, values in sorted(_FIGURES.items())]
+    (out / "stress.json").write_text(json.dumps(records, indent=2) + "\n")
+    lines = ["| test | figure | unit | what | passed |", "|---|---|---|---|---|"]
+    lines += [f"| {r['test']} | {r['figure']:.4g} | {r['unit']} | {r['what']} | "
+              f"{'yes' if r.get('passed') else 'no'} |" for r in records]
+    (out / "stress.md").write_text("\n".join(lines) + "\n")

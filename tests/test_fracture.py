@@ -81,7 +81,8 @@ def test_bonds_break_and_damage_is_reported(serial_run):
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("ranks", [2, 3, 4])     # 3: an uneven decomposition
-def test_same_bonds_break_at_the_same_steps_on_any_rank_count(serial_run, tmp_path, ranks):
+def test_same_bonds_break_at_the_same_steps_on_any_rank_count(serial_run, tmp_path, ranks,
+                                                              figure):
     workdir, reference = serial_run
     t = thermo(pulled_strip(tmp_path, steps=3000), ranks)
     np.testing.assert_array_equal(t["v_broken"], reference["v_broken"])
@@ -91,6 +92,7 @@ def test_same_bonds_break_at_the_same_steps_on_any_rank_count(serial_run, tmp_pa
         a = np.loadtxt(workdir / f"damage.{step}.txt", skiprows=9)
         b = np.loadtxt(tmp_path / f"damage.{step}.txt", skiprows=9)
         np.testing.assert_array_equal(a, b)
+    figure(ranks, "ranks", "broken-bond set and damage identical to the serial run")
 
 
 def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
@@ -164,7 +166,7 @@ def test_write_data_says_it_drops_the_plastic_state_and_breakage(tmp_path):
     assert "broken bonds are written as intact" in out
 
 
-def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path):
+def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path, figure):
     """A heavy wall at 1000 m/s tears a clamped plate from its frame: no NaN, no lost atom,
     no crash; the wall goes on nearly unslowed and the fragments fly ahead of it."""
     model = small_plate(nx=21, ny=21)
@@ -193,3 +195,4 @@ def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path):
     assert t["v_vz"][-1] < -1000.0                 # the torn-out plate flies ahead of it
     for key in ("f_wall[2]", "c_bonds", "v_vz"):
         assert np.all(np.isfinite(t[key]))
+    figure(broken, "bonds", "broken when a 1 kg wall at 1000 m/s tears a clamped plate free")

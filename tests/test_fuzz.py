@@ -67,11 +67,13 @@ def fuzz(tmp_path, count, seed):
     return outcomes
 
 
-def test_mutated_decks_never_crash(tmp_path):
+def test_mutated_decks_never_crash(tmp_path, figure):
     outcomes = fuzz(tmp_path, 60, seed=2026)
     assert outcomes["error"] > 0 and outcomes["ok"] > 0
+    figure(60, "decks", "mutated decks, none ended by a signal")
 
 
 @pytest.mark.stress
-def test_many_mutated_decks_never_crash(tmp_path):
+def test_many_mutated_decks_never_crash(tmp_path, figure):
     fuzz(tmp_path, 400, seed=7)
+    figure(400, "decks", "mutated decks, none ended by a signal")

@@ -42,10 +42,11 @@ def test_estimate_is_printed_and_matches_the_python_one(tmp_path):
     assert "WARNING: Time step" in warned and "exceeds the estimated critical time step" in warned
 
 
-def test_measured_stability_limit_is_within_a_factor_two(tmp_path):
+def test_measured_stability_limit_is_within_a_factor_two(tmp_path, figure):
     model = small_plate(nx=12, ny=10)
     assert stable(tmp_path, model, 1.0)      # the estimate is on the safe side ...
     assert not stable(tmp_path, model, 2.0)  # ... by less than a factor 2
+    figure(2.0, "x estimate", "time step that is unstable (the estimate itself is stable)")
 
 
 @pytest.mark.parametrize("guard", ["yes", "no"])
@@ -68,7 +69,7 @@ def test_nan_guard_names_the_bond(tmp_path, guard):
 
 
 @pytest.mark.stress
-def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path):
+def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path, figure):
     model = small_plate(nx=11, ny=11)                  # 10 mm square
     omega = float(100.0 / (0.5 * np.sqrt(2) * 10e-3))  # rim (corner) speed 100 m/s
     c = [float(v) for v in model.positions.mean(axis=0)]
@@ -92,10 +93,11 @@ def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path
     # rho v^2 / E = 3.9e-4 at the rim speed v; the plate keeps its shape
     assert t["c_strain"].max() < 2690.0 * 100.0**2 / 69.7e9
     assert np.abs(e - e[0]).max() < 1e-6 * e[0]
+    figure(np.abs(e - e[0]).max() / e[0], "relative", "energy change, plate spinning at 100 m/s rim speed")
 
 
 @pytest.mark.stress
-def test_long_undamped_run_drifts_little(tmp_path):
+def test_long_undamped_run_drifts_little(tmp_path, figure):
     """10^6 steps at half the estimated critical step: the energy, averaged over windows
     of 10^4 steps (Verlet's bounded fluctuation averages out), drifts below 1e-4."""
     model = small_plate(nx=8, ny=6)
@@ -114,3 +116,4 @@ def test_long_undamped_run_drifts_little(tmp_path):
     print(f"energy drift over 10^6 steps (window means): {drift:.2e}; window spread "
           f"{(e.max() - e.min()) / e.mean():.2e}")
     assert drift < 1e-4
+    figure(drift, "relative", "energy drift over 10^6 undamped steps")

@@ -56,7 +56,28 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
+
+    stress = commands.add_parser("stress", help="run the robustness tests and tabulate their figures")
+    stress.add_argument("--tests", type=Path, default=Path("tests"),
+                        help="the project's tests folder (default tests, from the repository root)")
+    stress.add_argument("--out", type=Path, default=Path("results/stress"), help="report folder")
+    stress.set_defaults(func=_stress)
     return parser
+
+
+def _stress(args: argparse.Namespace) -> int:
+    """pytest on every test, the `stress` ones too; the tests that report a figure are
+    tabulated into OUT/stress.json and OUT/stress.md (see tests/conftest.py)."""
+    import os
+    import subprocess
+
+    if not (args.tests / "conftest.py").exists():
+        raise ValueError(f"--tests {args.tests}: no conftest.py there; run from the repository root")
+    env = dict(os.environ, DEMSHELL_STRESS_REPORT=str(args.out.resolve()))
+    status = subprocess.call([sys.executable, "-m", "pytest", "-q", "-m", "", str(args.tests)],
+                             env=env)
+    print(f"report: {args.out / 'stress.md'}")
+    return status
 
 
 def _cylinder_resolution(elements: int) -> tuple[int, int]:
