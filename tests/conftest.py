@@ -43,6 +43,12 @@ def wavy_velocity_block(model: ShellModel, *, amplitude: float = 0.1) -> str:
     ]) + "\n"
 
 
+#: translational, rotational and potential energy, and their sum as v_<name>
+def energy_block(name: str = "energy") -> str:
+    return ("compute ekin all ke\ncompute erot all erotate/sphere\ncompute epot all pe\n"
+            f"variable {name} equal c_ekin+c_erot+c_epot\n")
+
+
 @pytest.fixture
 def lammps_instance():
     """Factory of in-process LAMMPS instances (closed after the test)."""

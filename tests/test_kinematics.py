@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from demshell.generate import ALUMINIUM_A6063_T6, ShellModel
-from conftest import (axis_angle_quat, make_case, quat_mul, rotation_matrix, small_plate,
-                      stable_dt)
+from conftest import (axis_angle_quat, energy_block, make_case, quat_mul,
+                      rotation_matrix, small_plate, stable_dt)
 
 
 def load(lmp_factory, deck):
@@ -181,10 +181,7 @@ def test_free_rigid_spin_conserves_energy(tmp_path):
         f"set group all omega {omega[0]!r} {omega[1]!r} {omega[2]!r}",
         f"timestep {dt!r}",
         "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke",
-        "compute erot all erotate/sphere",
-        "compute epot all pe",
-        "variable etotal equal c_ekin+c_erot+c_epot",
+        energy_block("etotal"),
         "thermo_style custom step c_ekin c_erot c_epot v_etotal",
         "thermo_modify format float %.17g",
         "thermo 2000",

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from demshell.runner import parse_thermo, run_lammps
-from conftest import make_case, small_plate, stable_dt, wavy_velocity_block
+from conftest import energy_block, make_case, small_plate, stable_dt, wavy_velocity_block
 
 THERMO = ("thermo_style custom step c_ekin c_erot c_epot v_etotal v_zc\n"
           "thermo_modify format float %.17g\n")
@@ -17,10 +17,7 @@ def dynamics_block(model, steps, *, fresh=True):
         wavy_velocity_block(model) if fresh else "",
         f"timestep {stable_dt(model)!r}",
         "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke",
-        "compute erot all erotate/sphere",
-        "compute epot all pe",
-        "variable etotal equal c_ekin+c_erot+c_epot",
+        energy_block("etotal"),
         "variable zc equal z[150]",
         THERMO,
         "thermo 100",

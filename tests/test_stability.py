@@ -8,7 +8,7 @@ import pytest
 
 from demshell.runner import LammpsError, parse_thermo, run_lammps
 from demshell.section import critical_timestep
-from conftest import make_case, small_plate, wavy_velocity_block
+from conftest import energy_block, make_case, small_plate, wavy_velocity_block
 
 
 def sweep_run(tmp_path, model, factor):
@@ -16,8 +16,7 @@ def sweep_run(tmp_path, model, factor):
         wavy_velocity_block(model, amplitude=0.01),
         f"timestep {critical_timestep(model) * factor!r}",
         "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke", "compute erot all erotate/sphere", "compute epot all pe",
-        "variable energy equal c_ekin+c_erot+c_epot",
+        energy_block(),
         "thermo_style custom step v_energy", "thermo_modify format float %.10g",
         "thermo 500", "run 5000"]) + "\n"
     deck = make_case(tmp_path / str(factor), model, run_block=run)
@@ -80,8 +79,7 @@ def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path
         f"set group all omega 0 0 {omega!r}",
         f"timestep {0.5 * critical_timestep(model)!r}",
         "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke", "compute erot all erotate/sphere", "compute epot all pe",
-        "variable energy equal c_ekin+c_erot+c_epot",
+        energy_block(),
         "compute bl all bond/local b1",
         "compute strain all reduce max c_bl inputs local",
         "thermo_style custom step v_energy c_strain", "thermo_modify format float %.15g",
@@ -105,8 +103,7 @@ def test_long_undamped_run_drifts_little(tmp_path, figure):
         wavy_velocity_block(model, amplitude=0.01),
         f"timestep {0.5 * critical_timestep(model)!r}",
         "fix integrate all nve/bpm/sphere",
-        "compute ekin all ke", "compute erot all erotate/sphere", "compute epot all pe",
-        "variable energy equal c_ekin+c_erot+c_epot",
+        energy_block(),
         "fix window all ave/time 10 1000 10000 v_energy",
         "thermo_style custom step f_window", "thermo_modify format float %.15g",
         "thermo 10000", "run 1000000"]) + "\n"
