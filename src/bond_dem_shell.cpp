@@ -60,7 +60,9 @@ inline double sphere_inertia(double mass, double radius)
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
-    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false), update_special(nullptr), nan_guard(true), critical_dt(0.0),
+    zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr),
+    frame_normal(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
+    update_special(nullptr), nan_guard(true), critical_dt(0.0),
     estimate_pending(false),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
     mapped_array(nullptr), mapped_nbondlist(-1), poisson_fix(nullptr)
@@ -84,6 +86,7 @@ BondDEMShell::~BondDEMShell()
     memory->destroy(width);
     memory->destroy(zeta);
     memory->destroy(r0_max);
+    memory->destroy(frame_normal);
     memory->sfree(section);
     memory->sfree(plasticity);
   }
@@ -102,11 +105,13 @@ void BondDEMShell::allocate()
   memory->create(width, np1, "bond:width");
   memory->create(zeta, np1, "bond:zeta");
   memory->create(r0_max, np1, "bond:r0_max");
+  memory->create(frame_normal, np1, 3, "bond:frame_normal");
   section = (Section *) memory->smalloc(np1 * sizeof(Section), "bond:section");
   plasticity = (Plasticity *) memory->smalloc(np1 * sizeof(Plasticity), "bond:plasticity");
   for (int i = 0; i < np1; i++) {
     setflag[i] = 0;
     r0_max[i] = 0.0;
+    frame_normal[i][0] = frame_normal[i][1] = frame_normal[i][2] = 0.0;
     plasticity[i] = Plasticity{};
   }
 }
@@ -144,6 +149,7 @@ void BondDEMShell::settings(int narg, char **arg)
 /* ----------------------------------------------------------------------
    bond_coeff T E nu h width [damping zeta] [plastic perfect yield|strain V]
               [plastic ludwik sigma_y K n] [layers N] [fracture eps_f|no]
+              [normal nx ny nz]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::coeff(int narg, char **arg)
@@ -163,6 +169,7 @@ void BondDEMShell::coeff(int narg, char **arg)
   const double h = utils::numeric(FLERR, arg[3], false, lmp);
   const double db = utils::numeric(FLERR, arg[4], false, lmp);
   double damping = 0.0;
+  double fixed_normal[3] = {0.0, 0.0, 0.0};    // zero: from the atoms' normals
 
   if (!(E > 0.0) || !std::isfinite(E))
     error->all(FLERR, "bond_coeff dem/shell: Young's modulus E = {} must be finite and > 0", E);
@@ -256,10 +263,27 @@ void BondDEMShell::coeff(int narg, char **arg)
         pl.eps_f = positive("fracture strain", arg[iarg + 1]);
       fracture_given = true;
       iarg += 2;
+    } else if (key == "normal") {
+      if (iarg + 3 >= narg)
+        utils::missing_cmd_args(FLERR, "bond_coeff dem/shell normal nx ny nz", error);
+      for (int k = 0; k < 3; k++) {
+        fixed_normal[k] = utils::numeric(FLERR, arg[iarg + 1 + k], false, lmp);
+        if (!std::isfinite(fixed_normal[k]))
+          error->all(FLERR, "bond_coeff dem/shell: normal component {} must be finite",
+                     arg[iarg + 1 + k]);
+      }
+      const double len = norm3(fixed_normal);
+      if (!(len > 0.0))
+        error->all(FLERR,
+                   "bond_coeff dem/shell: normal ({} {} {}) must be a non-zero vector (the "
+                   "shell normal of this type's bonds)",
+                   arg[iarg + 1], arg[iarg + 2], arg[iarg + 3]);
+      for (double &c : fixed_normal) c /= len;
+      iarg += 4;
     } else {
       error->all(FLERR,
                  "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
-                 "'layers' or 'fracture'",
+                 "'layers', 'fracture' or 'normal'",
                  key);
     }
   }
@@ -282,6 +306,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     thickness[i] = h;
     width[i] = db;
     zeta[i] = damping;
+    for (int k = 0; k < 3; k++) frame_normal[i][k] = fixed_normal[k];
     plasticity[i] = pl;
     update_section(i);
     setflag[i] = 1;
@@ -494,20 +519,24 @@ void BondDEMShell::map_history()
 void BondDEMShell::capture_reference(int type, int a, int b, double *ref, double *twin)
 {
   double **x = atom->x;
-  double **normal = atom->darray[normal_index];
   const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
   const double d0 = norm3(r);
   if (!(d0 > 0.0))
     error->one(FLERR, "bond_style dem/shell: bond between atoms {} and {} has zero length",
                atom->tag[a], atom->tag[b]);
-  const double la = norm3(normal[a]), lb = norm3(normal[b]);
+  // a type with its own normal (webs, stiffeners) ignores the atoms' shell normals
+  const bool own = norm3(frame_normal[type]) > 0.0;
+  double **normal = atom->darray[normal_index];
+  const double *normal_a = own ? frame_normal[type] : normal[a];
+  const double *normal_b = own ? frame_normal[type] : normal[b];
+  const double la = norm3(normal_a), lb = norm3(normal_b);
   if (!(la > 0.0) || !(lb > 0.0))
     error->one(FLERR,
                "bond_style dem/shell: atom {} has no shell normal (d2_{} is zero); every "
                "bonded atom needs a unit normal",
                atom->tag[la > 0.0 ? b : a], normal_name);
-  const double na[3] = {normal[a][0] / la, normal[a][1] / la, normal[a][2] / la};
-  const double nb[3] = {normal[b][0] / lb, normal[b][1] / lb, normal[b][2] / lb};
+  const double na[3] = {normal_a[0] / la, normal_a[1] / la, normal_a[2] / la};
+  const double nb[3] = {normal_b[0] / lb, normal_b[1] / lb, normal_b[2] / lb};
   double frame[4];
   if (!reference_frame(r, na, nb, frame))
     error->one(FLERR,
@@ -892,6 +921,7 @@ void BondDEMShell::write_restart(FILE *fp)
   fwrite(&zeta[1], sizeof(double), n, fp);
   fwrite(&r0_max[1], sizeof(double), n, fp);
   fwrite(&plasticity[1], sizeof(Plasticity), n, fp);
+  fwrite(&frame_normal[1][0], sizeof(double), 3 * n, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -908,6 +938,7 @@ void BondDEMShell::read_restart(FILE *fp)
     utils::sfread(FLERR, &zeta[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &r0_max[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &plasticity[1], sizeof(Plasticity), n, fp, nullptr, error);
+    utils::sfread(FLERR, &frame_normal[1][0], sizeof(double), 3 * n, fp, nullptr, error);
   }
   MPI_Bcast(&youngs[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&poisson[1], n, MPI_DOUBLE, 0, world);
@@ -916,6 +947,7 @@ void BondDEMShell::read_restart(FILE *fp)
   MPI_Bcast(&zeta[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&r0_max[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&plasticity[1], n * sizeof(Plasticity), MPI_BYTE, 0, world);
+  MPI_Bcast(&frame_normal[1][0], 3 * n, MPI_DOUBLE, 0, world);
   for (int i = 1; i <= n; i++) {
     update_section(i);
     setflag[i] = 1;
@@ -973,6 +1005,9 @@ void BondDEMShell::write_data(FILE *fp)
                         pl.n, pl.nlayer);
     if (pl.mode != ELASTIC || pl.eps_f > 0.0)
       law += pl.eps_f > 0.0 ? fmt::format(" fracture {:.17g}", pl.eps_f) : " fracture no";
+    if (norm3(frame_normal[i]) > 0.0)
+      law += fmt::format(" normal {:.17g} {:.17g} {:.17g}", frame_normal[i][0],
+                         frame_normal[i][1], frame_normal[i][2]);
     utils::print(fp, "{} {:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}{}\n", i, youngs[i],
                  poisson[i], thickness[i], width[i], zeta[i], law);
   }

@@ -43,6 +43,7 @@ class BondDEMShell : public Bond {
   DEMShell::Section *section;
   DEMShell::Plasticity *plasticity;
   double *r0_max;    // per type, largest reference length seen (ghost cutoff)
+  double **frame_normal;    // per type, shell normal of its bonds; zero: the atoms' normals
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)

@@ -30,7 +30,7 @@ def test_data_file_round_trips_mass_and_bond_types(tmp_path):
     m = plate(nx=4, ny=3, dx=1e-3, dy=2e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)
     info = write_data(m, tmp_path / "p.data")
     assert info["natoms"] == 12 and info["nbonds"] == 17
-    widths = sorted(w for _, w in info["bond_types"])
+    widths = sorted(t.width for t in info["bond_types"])
     assert set(np.round(widths, 12)) == {0.5e-3, 1e-3, 2e-3}
     text = (tmp_path / "p.data").read_text()
     atoms = text.split("Atoms # bpm/sphere\n\n")[1].split("\n\n")[0].splitlines()

@@ -150,7 +150,7 @@ def _generate_plate(args: argparse.Namespace) -> int:
     info = write_data(model, data_path)
     # The deck names the data file relative to itself: run LAMMPS in --out.
     write_deck(model, deck_path, data_file=data_path.name, bond_types=info["bond_types"])
-    widths = ", ".join(f"{t}:{w!r}" for t, w in info["bond_types"])
+    widths = ", ".join(f"{t.type}:{t.width!r}" for t in info["bond_types"])
     print(f"wrote {data_path} and {deck_path}")
     print(f"atoms {info['natoms']}, bonds {info['nbonds']}, bond types {len(info['bond_types'])} (type:width {widths})")
     return 0

@@ -12,12 +12,14 @@ import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 __all__ = [
     "ALUMINIUM_A2024_T4",
     "ALUMINIUM_A6063_T6",
+    "BondType",
     "Material",
     "ShellModel",
     "cylinder",
@@ -117,6 +119,16 @@ class ShellModel:
         Contact diameter of every node (m); defaults to the shortest bond.
     description : str, optional
         One-line description written into the generated files.
+    density_factors : numpy.ndarray, optional
+        (N,) factor on the material density of each node's tile (mass corrections
+        for structure the skin-only model leaves out); default 1.
+    stiffness_factors : numpy.ndarray, optional
+        (M,) factor on Young's modulus of each bond (stiffness corrections,
+        reinforcements); default 1.
+    bond_normals : numpy.ndarray, optional
+        (M, 3) shell normal of each bond's own section, for links whose strip is not
+        part of the surface the node normals describe (webs joining two skins); a zero
+        row, the default, takes the normal from the bond's two nodes.
     """
 
     positions: np.ndarray
@@ -129,6 +141,9 @@ class ShellModel:
     groups: dict[str, np.ndarray] = field(default_factory=dict)
     diameter: float | None = None
     description: str = ""
+    density_factors: np.ndarray | None = None
+    stiffness_factors: np.ndarray | None = None
+    bond_normals: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, dtype=float)
@@ -159,6 +174,15 @@ class ShellModel:
         if self.bond_widths.shape != (m,):
             raise ValueError(f"bond_widths must have shape ({m},), got {self.bond_widths.shape}")
         _check_positive_array("bond_widths", self.bond_widths)
+        self.density_factors = self._per_item("density_factors", self.density_factors, (n,), 1.0)
+        _check_positive_array("density_factors", self.density_factors)
+        self.stiffness_factors = self._per_item("stiffness_factors", self.stiffness_factors, (m,), 1.0)
+        _check_positive_array("stiffness_factors", self.stiffness_factors)
+        self.bond_normals = self._per_item("bond_normals", self.bond_normals, (m, 3), 0.0)
+        lengths = np.linalg.norm(self.bond_normals, axis=1)
+        own = lengths > 0.0
+        if not np.all(np.isfinite(self.bond_normals)) or not np.allclose(lengths[own], 1.0, rtol=0.0, atol=1e-9):
+            raise ValueError("bond_normals rows must be unit vectors or zero (normal from the nodes)")
         self.thickness = _positive_finite("thickness", self.thickness)
         if not isinstance(self.material, Material):
             raise ValueError(f"material must be a Material, got {self.material!r}")
@@ -175,10 +199,19 @@ class ShellModel:
             self.diameter = float(self.bond_lengths.min())
         self.diameter = _positive_finite("diameter", self.diameter)
 
+    @staticmethod
+    def _per_item(name: str, values: object, shape: tuple[int, ...], default: float) -> np.ndarray:
+        if values is None:
+            return np.full(shape, default)
+        values = np.asarray(values, dtype=float)
+        if values.shape != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {values.shape}")
+        return values
+
     @property
     def masses(self) -> np.ndarray:
         """(N,) mass of the shell tile carried by each node (kg)."""
-        return self.material.rho * self.areas * self.thickness
+        return self.material.rho * self.density_factors * self.areas * self.thickness
 
     @property
     def bond_lengths(self) -> np.ndarray:
@@ -381,21 +414,38 @@ def _edge_weights(n: int) -> np.ndarray:
     return w
 
 
-def _bond_type_table(widths: np.ndarray, tolerance: float) -> tuple[np.ndarray, list[tuple[int, float]]]:
-    """Assign one bond type per distinct width, numbered by increasing width.
+class BondType(NamedTuple):
+    """One bond type of a written model: the section and stiffness its bonds share."""
 
-    Widths within `tolerance` (relative) of the smallest width of a type join
-    that type; comparing against the type's first width, not the previous
-    one, stops slowly drifting widths from chaining into one type.
+    type: int
+    width: float                                  # section width (m)
+    stiffness_factor: float = 1.0                 # factor on Young's modulus
+    normal: tuple[float, float, float] | None = None  # own section normal, or from the nodes
+
+
+def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, list[BondType]]:
+    """Assign one bond type per distinct (width, stiffness factor, own normal).
+
+    Bonds are grouped by exact stiffness factor and normal first; within a group,
+    widths within `tolerance` (relative) of the smallest width of a type join that
+    type. Comparing against the type's first width, not the previous one, stops
+    slowly drifting widths from chaining into one type. Types are numbered by
+    group, then by increasing width.
     """
-    order = np.argsort(widths, kind="stable")
+    widths = model.bond_widths
+    keys = np.column_stack([model.stiffness_factors, model.bond_normals])
+    groups, group_of = np.unique(keys, axis=0, return_inverse=True)
     types = np.empty(widths.size, dtype=np.int64)
-    table: list[tuple[int, float]] = []
-    for k in order:
-        w = float(widths[k])
-        if not table or w - table[-1][1] > tolerance * w:
-            table.append((len(table) + 1, w))
-        types[k] = table[-1][0]
+    table: list[BondType] = []
+    for g, key in enumerate(groups):
+        normal = tuple(float(c) for c in key[1:]) if np.any(key[1:]) else None
+        members = np.flatnonzero(group_of.ravel() == g)
+        first = len(table)
+        for k in members[np.argsort(widths[members], kind="stable")]:
+            w = float(widths[k])
+            if len(table) == first or w - table[-1].width > tolerance * w:
+                table.append(BondType(len(table) + 1, w, float(key[0]), normal))
+            types[k] = table[-1].type
     return types, table
 
 
@@ -418,8 +468,7 @@ def write_data(model: ShellModel, path: str | Path, *, bond_type_tolerance: floa
     Returns
     -------
     dict
-        ``bond_types``: list of (type, width) by increasing width,
-        ``natoms`` and ``nbonds``.
+        ``bond_types``: list of :class:`BondType`, ``natoms`` and ``nbonds``.
 
     Raises
     ------
@@ -428,7 +477,7 @@ def write_data(model: ShellModel, path: str | Path, *, bond_type_tolerance: floa
     """
     if not (math.isfinite(bond_type_tolerance) and bond_type_tolerance >= 0.0):
         raise ValueError(f"bond_type_tolerance must be finite and >= 0, got {bond_type_tolerance!r}")
-    types, table = _bond_type_table(model.bond_widths, bond_type_tolerance)
+    types, table = _bond_type_table(model, bond_type_tolerance)
     natoms, nbonds = model.positions.shape[0], model.bonds.shape[0]
     sections = [
         _data_header(model, natoms, nbonds, len(table)),
@@ -489,7 +538,7 @@ def write_deck(
     path: str | Path,
     *,
     data_file: str | Path,
-    bond_types: Iterable[tuple[int, float]],
+    bond_types: Iterable[BondType],
     run_block: str = "",
     header: str = "",
 ) -> None:
@@ -507,8 +556,8 @@ def write_deck(
     data_file : str or pathlib.Path
         Data file path as LAMMPS should open it (relative to its working
         directory).
-    bond_types : iterable of (int, float)
-        (type, width) pairs, as returned in ``write_data(...)["bond_types"]``.
+    bond_types : iterable of BondType
+        As returned in ``write_data(...)["bond_types"]``.
     run_block : str, optional
         Commands appended at the end of the deck.
     header : str, optional
@@ -554,13 +603,16 @@ def _setup_block(model: ShellModel, data_file: str | Path) -> str:
     ]) + "\n"
 
 
-def _bond_block(model: ShellModel, bond_types: Iterable[tuple[int, float]]) -> str:
+def _bond_block(model: ShellModel, bond_types: Iterable[BondType]) -> str:
     m = model.material
     lines = ["bond_style      dem/shell"]
-    lines += [
-        f"bond_coeff      {int(t)} {_fmt(m.E)} {_fmt(m.nu)} {_fmt(model.thickness)} {_fmt(w)}"
-        for t, w in bond_types
-    ]
+    for bond_type in bond_types:
+        t = BondType(*bond_type)
+        line = (f"bond_coeff      {t.type} {_fmt(m.E * t.stiffness_factor)} {_fmt(m.nu)} "
+                f"{_fmt(model.thickness)} {_fmt(t.width)}")
+        if t.normal is not None:
+            line += " normal " + " ".join(_fmt(c) for c in t.normal)
+        lines.append(line)
     return "\n".join(lines) + "\n"
 
 

@@ -24,18 +24,21 @@ class BondStiffness:
     inplane: np.ndarray       # E h db^3 / (12 d0)
 
 
-def bond_stiffness(*, E: float, nu: float, thickness: float, width, d0) -> BondStiffness:
+def bond_stiffness(*, E, nu: float, thickness: float, width, d0) -> BondStiffness:
     """Spring constants of ``dem/shell`` bonds.
 
     Parameters
     ----------
-    E, nu : float
-        Young's modulus (Pa) and Poisson ratio.
+    E : float or array_like
+        Young's modulus (Pa), per bond if an array.
+    nu : float
+        Poisson ratio.
     thickness : float
         Shell thickness h (m).
     width, d0 : array_like
         Section width db and rest length of each bond (m).
     """
+    E = np.asarray(E, dtype=float)
     width = np.asarray(width, dtype=float)
     d0 = np.asarray(d0, dtype=float)
     G = E / (2.0 * (1.0 + nu))
@@ -59,7 +62,7 @@ def critical_timestep(model: ShellModel) -> float:
     over-estimate of omega_max, so the step is on the safe side.
     """
     m = model.material
-    k = bond_stiffness(E=m.E, nu=m.nu, thickness=model.thickness,
+    k = bond_stiffness(E=m.E * model.stiffness_factors, nu=m.nu, thickness=model.thickness,
                        width=model.bond_widths, d0=model.bond_lengths)
     mass = model.masses
     inertia = 0.1 * mass * model.diameter**2
