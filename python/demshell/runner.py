@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 # ``np`` is the MPI rank count in run_lammps, so numpy keeps its full name.
@@ -55,9 +56,10 @@ def _format_value(value: object) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None) -> list[str]:
+def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None,
+             launcher: Sequence[str] | None = None) -> list[str]:
     # absolute, because LAMMPS runs in its own working directory
-    cmd = [str(venv_bin() / "lmp"), "-in", str(Path(deck).resolve())]
+    cmd = [*(launcher or [str(venv_bin() / "lmp")]), "-in", str(Path(deck).resolve())]
     for name, value in variables.items():
         if not name or any(c.isspace() for c in name):
             raise ValueError(f"LAMMPS variable name must be non-empty without whitespace, got {name!r}")
@@ -88,6 +90,7 @@ def run_lammps(
     log: Path | None = None,
     timeout: float | None = None,
     check: bool = True,
+    launcher: Sequence[str] | None = None,
 ) -> subprocess.CompletedProcess:
     """Run ``lmp -in deck`` from the current virtual environment.
 
@@ -107,6 +110,9 @@ def run_lammps(
         Seconds before the run is killed.
     check : bool, optional
         Raise `LammpsError` on a nonzero exit status or an ``ERROR`` line.
+    launcher : sequence of str, optional
+        Command that starts one LAMMPS process in place of the environment's ``lmp``
+        (each rank runs it under ``mpirun``), for example a wrapper that measures it.
 
     Returns
     -------
@@ -126,8 +132,8 @@ def run_lammps(
     """
     if isinstance(np, bool) or not isinstance(np, numbers.Integral) or np < 1:
         raise ValueError(f"np must be an integer >= 1, got {np!r}")
-    cmd = _command(Path(deck), np, variables or {}, log)
-    for exe in [venv_bin() / "lmp"] + ([venv_bin() / "mpirun"] if np > 1 else []):
+    cmd = _command(Path(deck), np, variables or {}, log, launcher)
+    for exe in ([] if launcher else [venv_bin() / "lmp"]) + ([venv_bin() / "mpirun"] if np > 1 else []):
         if not exe.is_file():
             raise FileNotFoundError(f"{exe} not found; is LAMMPS installed in this environment?")
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,
