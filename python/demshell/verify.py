@@ -8,6 +8,7 @@ tests assert on these, and ``examples/cantilever_plate`` prints them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,15 +55,20 @@ class Comparison:
                 f"{self.theory:.6g} {self.unit}, error {100.0 * self.rel_error:+.3f} %")
 
 
-def write_case(model: ShellModel, workdir: Path, *, name: str, run_block: str) -> Path:
-    """Write ``name.data`` and ``name.in`` (model + run block) into `workdir`."""
+def write_case(model: ShellModel, workdir: Path, *, name: str, run_block: str,
+               header: str = "") -> Path:
+    """Write ``name.data`` and ``name.in`` (model, `header`, run block) into `workdir`."""
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     info = write_data(model, workdir / f"{name}.data")
     deck = workdir / f"{name}.in"
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
-               run_block=run_block)
+               header=header, run_block=run_block)
     return deck
+
+
+#: optional replacement of a case's dem/shell bonds: LAMMPS commands made from the model
+BondOverride = Callable[[ShellModel], str]
 
 
 def _strip_or_plate(*, nx, ny, length, width, thickness, material) -> ShellModel:
@@ -115,13 +121,15 @@ def _common_setup(dt: float, groups_integrated: str = "mobile", *, poisson: bool
 def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float = 20e-3,
                       width: float = 1e-3, thickness: float = 0.5e-3,
                       material: Material = ALUMINIUM_A6063_T6, poisson: bool = False,
-                      ranks: int = 1) -> Comparison:
+                      ranks: int = 1, bonds: BondOverride | None = None) -> Comparison:
     """Tip deflection of a cantilever under an end load, solved by damped dynamics.
 
     The load gives a deflection of 1e-4 L (linear range). Damping is mass-proportional
     (``fix viscous``, critical for the first mode, so every mode decays as exp(-omega1 t))
     plus the same rate on the spins, run for four first-mode periods. Theory: narrow beam
-    P L^3/(3 E I); the wide-plate value (1 - nu^2) times that is in ``details``.
+    P L^3/(3 E I); the wide-plate value (1 - nu^2) times that is in ``details``. `bonds`,
+    if given, returns commands that replace the dem/shell bonds (another bond style on the
+    same lattice, masses and time step; see :func:`demshell.perf.peer_bond_block`).
     """
     model, weight_sum, inertia, omega1 = _cantilever_model(
         nx=nx, ny=ny, length=length, width=width, thickness=thickness, material=material)
@@ -138,7 +146,8 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
         f"thermo          {every}",
         f"run             {steps}",
     ]) + "\n"
-    deck = write_case(model, workdir, name="cantilever_static", run_block=run)
+    deck = write_case(model, workdir, name="cantilever_static", run_block=run,
+                      header=bonds(model) if bonds else "")
     result = run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "cantilever_static.log")
     thermo = parse_thermo(result.stdout)[-1]
     tip = thermo["v_tip"]
@@ -184,12 +193,12 @@ def _vibration_record(workdir: Path, name: str) -> tuple[np.ndarray, np.ndarray]
 def cantilever_frequency(*, workdir: Path, nx: int = 21, length: float = 20e-3,
                          width: float = 1e-3, thickness: float = 0.5e-3,
                          material: Material = ALUMINIUM_A6063_T6, periods: float = 8.0,
-                         ranks: int = 1) -> Comparison:
+                         ranks: int = 1, bonds: BondOverride | None = None) -> Comparison:
     """First bending frequency of a cantilever strip from an undamped free vibration.
 
     Initial velocity in the static tip-load shape s^2 (3L - s) / (2 L^3) (mostly mode 1);
     the period comes from the upward crossings of the tip motion. Theory: Euler-Bernoulli
-    omega1 = 1.87510^2 sqrt(E I / (rho A L^4)).
+    omega1 = 1.87510^2 sqrt(E I / (rho A L^4)). `bonds` as in :func:`cantilever_static`.
     """
     model, _, inertia, omega1 = _cantilever_model(
         nx=nx, ny=1, length=length, width=width, thickness=thickness, material=material)
@@ -207,7 +216,8 @@ def cantilever_frequency(*, workdir: Path, nx: int = 21, length: float = 20e-3,
         f"thermo          {max(steps // 20, 1)}",
         f"run             {steps}",
     ]) + "\n"
-    deck = write_case(model, workdir, name="cantilever_frequency", run_block=run)
+    deck = write_case(model, workdir, name="cantilever_frequency", run_block=run,
+                      header=bonds(model) if bonds else "")
     run_lammps(deck, np=ranks, cwd=workdir, log=workdir / "cantilever_frequency.log")
     t, z = _vibration_record(workdir, "cantilever_frequency")
     omega = 2.0 * math.pi / _crossing_period(t, z)
