@@ -38,8 +38,11 @@ test-all: install
 demo: install
 	$(VENV)/bin/demshell bench cylinder --np 2
 
+# the cost suite (10^4-10^6 particles, serial and 2 ranks) and run time against error;
+# results/perf/perf.{json,md,png} and accuracy.{json,md,png}
 bench: install
 	$(VENV)/bin/demshell perf
+	$(VENV)/bin/demshell perf --accuracy
 
 clean:
 	rm -rf build results $(VENV)

@@ -36,12 +36,20 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", default="plate", help="base name of NAME.data and NAME.in (default plate)")
     p.set_defaults(func=_generate_plate)
 
-    perf = commands.add_parser("perf", help="cost per bond-step beside bpm/rotational and harmonic")
-    perf.add_argument("--quick", action="store_true", help="smaller lattice, fewer steps")
-    perf.add_argument("--n", type=int, help="nodes per side of the square plate (default 100)")
-    perf.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
+    perf = commands.add_parser("perf", help="cost per bond-step beside bpm/rotational and harmonic; "
+                               "--accuracy: run time against error")
+    perf.add_argument("--quick", action="store_true",
+                      help="10^4 and 10^5 particles only (with --accuracy: fewer resolutions)")
+    perf.add_argument("--sizes", type=int, nargs="+", metavar="N",
+                      help="nodes per side of the square plates (default 100 316 1000; quick 100 316)")
+    perf.add_argument("--ranks", type=int, nargs="+", default=[1, 2], metavar="NP",
+                      help="MPI rank counts (default 1 2)")
     perf.add_argument("--repeats", type=int, default=3, help="alternating repetitions (default 3)")
+    perf.add_argument("--accuracy", action="store_true",
+                      help="instead: cantilever and tube cases at increasing resolution, error "
+                           "against wall time (accuracy.json, accuracy.md, accuracy.png)")
     perf.add_argument("--out", type=Path, default=Path("results/perf"), help="output folder")
+    perf.add_argument("--no-progress", action="store_true", help="no progress output")
     perf.set_defaults(func=_perf)
 
     bench = commands.add_parser("bench", help="run an impact benchmark and write its report")
@@ -123,20 +131,41 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _perf(args: argparse.Namespace) -> int:
-    from demshell.perf import measure_bond_cost, write_report
+    if args.accuracy:
+        return _perf_accuracy(args)
+    from demshell.perf import QUICK_SIZES, SIZES, measure, write_perf_report
 
-    n = args.n or (50 if args.quick else 100)
-    steps = 200 if args.quick else 500
-    records = measure_bond_cost(workdir=args.out / "runs", n=n, steps=steps,
-                                repeats=args.repeats, ranks=args.np)
-    write_report(records, args.out / "perf.json")
+    sizes = tuple(args.sizes or (QUICK_SIZES if args.quick else SIZES))
+    records = measure(workdir=args.out / "runs", sizes=sizes, ranks=tuple(args.ranks),
+                      repeats=args.repeats, progress=not args.no_progress)
+    write_perf_report(records, args.out)
     for r in records:
-        label = f"{r.style}:{r.mode}" + ("+poisson" if r.poisson else "")
-        print(f"{label:28s} {r.particles:8d} particles {r.ranks} rank(s): "
-              f"{r.ns_per_bond_step:8.1f} ns/bond-step (spread {r.ns_spread[0]:.1f}-"
+        ratio = "" if r.ratio_to_bpm is None else f", x{r.ratio_to_bpm:.3f} of bpm/rotational"
+        print(f"{r.label:28s} {r.particles:8d} particles {r.ranks} rank(s): "
+              f"{r.ns_per_bond_step:8.1f} ns/bond-step ({r.ns_spread[0]:.1f}-"
               f"{r.ns_spread[1]:.1f}), {r.particle_steps_per_s:.3g} particle-steps/s, "
-              f"x{r.ratio_to_bpm:.3f} of bpm/rotational")
-    print(f"wrote {args.out / 'perf.json'}")
+              f"integrator {100 * r.integrator_share:.0f} %, "
+              f"{r.memory_per_particle_bytes:.0f} B/particle{ratio}")
+    print(f"wrote {args.out / 'perf.json'}, {args.out / 'perf.md'}, {args.out / 'perf.png'}")
+    return 0
+
+
+def _perf_accuracy(args: argparse.Namespace) -> int:
+    from demshell.accuracy import measure_accuracy, write_accuracy_report
+
+    records = measure_accuracy(workdir=args.out / "accuracy_runs", quick=args.quick,
+                               progress=not args.no_progress)
+    summaries = write_accuracy_report(records, args.out)
+    for r in records:
+        print(f"{r.case:22s} {r.style:15s} {r.resolution:10s} error {100 * r.error:+9.4f} % "
+              f"in {r.wall_time_s:7.2f} s")
+    for s in summaries:
+        bpm, dem = s["bpm_best"], s["dem_at_that_cost"]
+        at_cost = "none as cheap" if dem is None else f"{100 * dem['error']:+.4f} %"
+        print(f"{s['case']}: bpm/rotational best {100 * bpm['error']:+.4f} % at "
+              f"{bpm['wall_time_s']:.2f} s; dem/shell at that cost {at_cost}")
+    print(f"wrote {args.out / 'accuracy.json'}, {args.out / 'accuracy.md'}, "
+          f"{args.out / 'accuracy.png'}")
     return 0
 
 

@@ -1,46 +1,75 @@
-"""Cost per bond-step of ``dem/shell`` beside LAMMPS' ``bpm/rotational`` and ``harmonic``.
+"""Cost of ``dem/shell`` beside LAMMPS' ``bpm/rotational`` and ``harmonic`` (``demshell perf``).
 
-All styles run on the same square-plate lattice, in the same invocation, alternating
-style by style for several repetitions, so that the machine's drift hits all of them
-alike. The figure is the ``Bond`` row of LAMMPS' timing breakdown divided by bonds x
-steps; medians and the spread over the repetitions are reported.
+Every style runs on the same square-plate lattice (spacing 1 mm, h = 1 mm, A6063-T6, no
+pair style), in the same invocation, alternating variant by variant and rank count by rank
+count for several repetitions, so that the machine's drift hits all of them alike. Each
+run times a short motion (a small wavy velocity field, elastic range) after a few warm-up
+steps. From each run's LAMMPS log:
+
+* ``ns_per_bond_step``: the ``Bond`` row of the timing breakdown (average over ranks)
+  times the rank count, divided by bonds x steps: the core time of one bond evaluation.
+  Serial it is the plain Bond time per bond-step; under ``mpirun`` it stays comparable
+  with the serial figure (equal under perfect scaling), and bonds that straddle two ranks
+  (computed on both with ``newton_bond off``) show up as extra cost.
+* ``particle_steps_per_s``: particles x steps / loop time (wall clock, whole step).
+* ``integrator_share``: the ``Modify`` row over the loop time (``fix nve/bpm/sphere``, and
+  ``fix dem/shell/poisson``'s own work when it is on).
+* ``memory_per_particle_bytes``: the peak resident set size of the LAMMPS processes,
+  summed over ranks (each rank's binary reports its own ``ru_maxrss``, see
+  :mod:`demshell._peak_rss`), less the same variant's on a 10 x 10 plate, per particle
+  added: the marginal memory per particle, without the ~40 MB of executable, libraries and
+  fixed buffers that every process has.
+* ``ratio_to_bpm``: ``ns_per_bond_step`` over ``bpm/rotational``'s at the same size and
+  rank count, both medians of this invocation; ``whole_step_ratio_to_bpm`` the same for
+  ``particle_steps_per_s`` (above 1: faster than bpm/rotational).
+
+Medians over the repetitions are reported with their spread (min, max).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import platform
+import re
 import statistics
+import sys
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .generate import ALUMINIUM_A6063_T6, plate, write_data, write_deck
+import numpy as np
+
+from ._peak_rss import MARKER
+from .generate import ALUMINIUM_A6063_T6, ShellModel, _bond_type_table, plate, write_data, write_deck
 from .runner import run_lammps, timing_breakdown
 from .section import bond_stiffness, critical_timestep
 
-__all__ = ["BondCost", "measure_bond_cost", "write_report"]
+__all__ = ["PERFECT", "LUDWIK5", "PerfRecord", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
+           "measure", "peer_bond_block", "peak_rss_bytes", "steps_for", "timing_figures",
+           "write_perf_report"]
 
+#: nodes per side of the square plates: 10^4, ~10^5 and 10^6 particles
+SIZES = (100, 316, 1000)
+#: ``--quick``: 10^4 and ~10^5 particles
+QUICK_SIZES = (100, 316)
+#: particle-steps of one timed run (a fraction of a second to a few seconds here)
+PARTICLE_STEPS_PER_RUN = 3_000_000
+#: fewest timed steps of a run (the 10^6 plate)
+MIN_STEPS = 3
+#: untimed steps before the timed run (first touch of the arrays, caches)
+WARMUP_STEPS = 5
+#: nodes per side of the plate whose peak RSS is the per-process baseline
+BASELINE_N = 10
 
-@dataclass(frozen=True)
-class BondCost:
-    """Median cost of one bond style on one lattice."""
-
-    style: str
-    mode: str
-    poisson: bool
-    particles: int
-    bonds: int
-    ranks: int
-    steps: int
-    ns_per_bond_step: float
-    ns_spread: tuple[float, float]
-    particle_steps_per_s: float
-    ratio_to_bpm: float
+PERFECT = "plastic perfect stress 195e6 fracture no"
+LUDWIK5 = "plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One timed configuration: a bond style, and for dem/shell its material mode,
-    bond_coeff keywords and whether fix dem/shell/poisson is on."""
+    """One timed configuration: a bond style, and for ``dem/shell`` its material mode,
+    bond_coeff keywords and whether ``fix dem/shell/poisson`` is on."""
 
     style: str
     mode: str = "elastic"
@@ -49,79 +78,161 @@ class Variant:
 
     @property
     def label(self) -> str:
+        """``style:mode`` with ``+poisson`` when the fix is on."""
         return f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
 
 
-#: what `demshell perf` times; plastic modes here stay in their elastic range (small
+#: what ``demshell perf`` times; the plastic modes stay in their elastic range (small
 #: motion), so this is the cost of carrying the law, not of plastic flow
 VARIANTS = (
     Variant("dem/shell"),
     Variant("dem/shell", poisson=True),
-    Variant("dem/shell", "perfect", keywords="plastic perfect stress 195e6 fracture no"),
-    Variant("dem/shell", "ludwik5", keywords="plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"),
-    Variant("dem/shell", "ludwik9", keywords="plastic ludwik 195e6 142e6 0.2 layers 9 fracture no"),
+    Variant("dem/shell", "perfect", keywords=PERFECT),
+    Variant("dem/shell", "perfect", poisson=True, keywords=PERFECT),
+    Variant("dem/shell", "ludwik5", keywords=LUDWIK5),
+    Variant("dem/shell", "ludwik5", poisson=True, keywords=LUDWIK5),
     Variant("bpm/rotational"),
     Variant("harmonic"),
 )
 
 
-def _style_block(style: str, *, kn: float, ks: float, kt: float, kb: float, d0: float) -> str:
-    """Bond definitions replacing the deck's dem/shell ones for the peer styles."""
+@dataclass(frozen=True)
+class PerfRecord:
+    """Medians over the repetitions of one variant on one lattice and rank count."""
+
+    style: str
+    mode: str
+    poisson: bool
+    label: str
+    particles: int
+    bonds: int
+    ranks: int
+    steps: int
+    repeats: int
+    ns_per_bond_step: float
+    ns_spread: tuple[float, float]
+    particle_steps_per_s: float
+    particle_steps_spread: tuple[float, float]
+    integrator_share: float
+    peak_rss_bytes: int
+    memory_per_particle_bytes: float
+    ratio_to_bpm: float | None
+    whole_step_ratio_to_bpm: float | None
+
+
+def steps_for(particles: int, *, particle_steps: int = PARTICLE_STEPS_PER_RUN) -> int:
+    """Timed steps of a run on `particles` particles: about `particle_steps` in all.
+
+    Parameters
+    ----------
+    particles : int
+        Particles of the lattice, >= 1.
+    particle_steps : int, optional
+        Particle-steps of one run.
+
+    Returns
+    -------
+    int
+        ``particle_steps / particles`` rounded, at least `MIN_STEPS`.
+    """
+    if particles < 1 or particle_steps < 1:
+        raise ValueError(f"particles = {particles!r} and particle_steps = {particle_steps!r} "
+                         "must be >= 1")
+    return max(int(round(particle_steps / particles)), MIN_STEPS)
+
+
+def _type_rest_lengths(model: ShellModel) -> list[tuple[int, float, float, float]]:
+    """(type, width, stiffness factor, rest length) of every bond type `write_data` writes.
+
+    Raises
+    ------
+    ValueError
+        If the bonds of one type have different rest lengths (a peer style's constants
+        are per type and depend on d0).
+    """
+    types, table = _bond_type_table(model, 1e-9)   # write_data's default tolerance
+    lengths = model.bond_lengths
+    rows = []
+    for t in table:
+        d0 = lengths[types == t.type]
+        if float(np.ptp(d0)) > 1e-9 * float(d0.max()):
+            raise ValueError(f"bond type {t.type} (width {t.width!r}) has rest lengths from "
+                             f"{float(d0.min())!r} to {float(d0.max())!r}; a peer style needs "
+                             "one rest length per type")
+        rows.append((t.type, t.width, t.stiffness_factor, float(d0.mean())))
+    return rows
+
+
+def peer_bond_block(style: str, model: ShellModel) -> str:
+    """LAMMPS commands that replace a deck's ``dem/shell`` bonds by a peer style.
+
+    ``bpm/rotational`` gets, per bond type of width b and rest length d0, the springs of
+    ``dem/shell`` (:func:`demshell.section.bond_stiffness`): k_r = E b h / d0 (normal),
+    k_s = 2 G b h / d0 (shear, on the bond's transverse displacement relative to the mean
+    of the two particles' rotations, as dem/shell's), k_t = G b h^3 / (6 d0) (twist) and
+    k_b = E b h^3 / (12 d0) (dem/shell's out-of-plane bending; bpm/rotational has one
+    bending spring for both axes, so its in-plane bending spring is this too, instead of
+    E h b^3 / (12 d0)); no breaking, no damping. ``harmonic`` gets K = k_r / 2 (LAMMPS'
+    K includes the 1/2) and r0 = d0.
+
+    Parameters
+    ----------
+    style : str
+        ``"bpm/rotational"`` or ``"harmonic"``.
+    model : ShellModel
+        The model the deck was written from.
+
+    Returns
+    -------
+    str
+        ``special_bonds`` (bpm/rotational), ``bond_style`` and one ``bond_coeff`` per type.
+    """
+    m = model.material
+    rows = _type_rest_lengths(model)
     if style == "bpm/rotational":
-        return ("special_bonds lj 0 1 1 coul 1 1 1\n"
-                "bond_style bpm/rotational break no smooth no\n"
-                f"bond_coeff * {kn!r} {ks!r} {kt!r} {kb!r} 1 1 1 1 0 0 0 0\n")
+        lines = ["special_bonds   lj 0 1 1 coul 1 1 1",
+                 "bond_style      bpm/rotational break no smooth no"]
+        for t, width, factor, d0 in rows:
+            k = bond_stiffness(E=m.E * factor, nu=m.nu, thickness=model.thickness, width=width,
+                               d0=d0)
+            lines.append(f"bond_coeff      {t} {float(k.normal)!r} {float(k.shear)!r} "
+                         f"{float(k.twist)!r} {float(k.bending)!r} 1 1 1 1 0 0 0 0")
+        return "\n".join(lines) + "\n"
     if style == "harmonic":
-        return f"bond_style harmonic\nbond_coeff * {0.5 * kn!r} {d0!r}\n"
-    return ""
+        lines = ["bond_style      harmonic"]
+        for t, width, factor, d0 in rows:
+            k = bond_stiffness(E=m.E * factor, nu=m.nu, thickness=model.thickness, width=width,
+                               d0=d0)
+            lines.append(f"bond_coeff      {t} {0.5 * float(k.normal)!r} {d0!r}")
+        return "\n".join(lines) + "\n"
+    raise ValueError(f"style = {style!r}: expected 'bpm/rotational' or 'harmonic'")
 
 
 def _timed_run(steps: int, dt: float) -> str:
     return "\n".join([
-        "variable vz atom 0.05*sin(PI*x/0.01)*cos(PI*y/0.013)",
-        "velocity all set 0.01 -0.02 v_vz",
-        f"timestep {dt!r}",
-        "fix integrate all nve/bpm/sphere",
-        "thermo 0",
-        "run 10",          # setup and first-touch cost out of the timed run
-        f"run {steps}",
+        "variable        vz atom 0.05*sin(PI*x/0.01)*cos(PI*y/0.013)",
+        "velocity        all set 0.01 -0.02 v_vz",
+        f"timestep        {dt!r}",
+        "fix             integrate all nve/bpm/sphere",
+        "thermo          0",
+        f"run             {WARMUP_STEPS}",
+        f"run             {steps}",
     ]) + "\n"
 
 
-def measure_bond_cost(*, workdir: Path, n: int = 100, steps: int = 500, repeats: int = 3,
-                      ranks: int = 1, variants: tuple[Variant, ...] = VARIANTS) -> list[BondCost]:
-    """Time each variant on an n x n plate (spacing 1 mm, h = 1 mm, A6063-T6).
-
-    Parameters
-    ----------
-    workdir : pathlib.Path
-        Folder for the data file, decks and logs.
-    n : int
-        Nodes per side.
-    steps : int
-        Timed steps per run.
-    repeats : int
-        Alternating repetitions; medians are reported.
-    ranks : int
-        MPI ranks.
-    variants : tuple of Variant
-        What to time; a ``bpm/rotational`` variant gives the ratios.
-    """
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    d = 1e-3
-    model = plate(nx=n, ny=n, dx=d, thickness=1e-3, material=ALUMINIUM_A6063_T6)
-    info = write_data(model, workdir / "plate.data")
-    m = model.material
-    k = bond_stiffness(E=m.E, nu=m.nu, thickness=model.thickness, width=d, d0=d)
+def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
+                 steps: int) -> tuple[dict[Variant, Path], dict]:
+    """Data file of the n x n plate and one deck per variant in `folder`."""
+    folder.mkdir(parents=True, exist_ok=True)
+    model = plate(nx=n, ny=n, dx=1e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)
+    info = write_data(model, folder / "plate.data")
     dt = 0.5 * critical_timestep(model)
     decks = {}
     for variant in variants:
-        deck = workdir / f"perf_{variant.label.replace('/', '_').replace(':', '_').replace('+', '_')}.in"
-        header = _style_block(variant.style, kn=float(k.normal), ks=float(k.shear),
-                              kt=float(k.twist), kb=float(k.bending), d0=d)
+        header = "" if variant.style == "dem/shell" else peer_bond_block(variant.style, model)
         if variant.poisson:
-            header += "fix poisson all dem/shell/poisson\n"
+            header += "fix             poisson all dem/shell/poisson\n"
+        deck = folder / ("perf_" + re.sub(r"[^A-Za-z0-9]+", "_", variant.label) + ".in")
         write_deck(model, deck, data_file="plate.data", bond_types=info["bond_types"],
                    header=header, run_block=_timed_run(steps, dt))
         if variant.keywords:
@@ -129,29 +240,280 @@ def measure_bond_cost(*, workdir: Path, n: int = 100, steps: int = 500, repeats:
                      for line in deck.read_text().splitlines()]
             deck.write_text("\n".join(lines) + "\n")
         decks[variant] = deck
+    return decks, info
 
-    bond_ns: dict[Variant, list[float]] = {v: [] for v in variants}
-    total_s: dict[Variant, list[float]] = {v: [] for v in variants}
-    for _ in range(repeats):
-        for variant in variants:
-            out = run_lammps(decks[variant], np=ranks, cwd=workdir).stdout
-            timing = timing_breakdown(out)[-1]
-            bond_ns[variant].append(timing["Bond"] / (info["nbonds"] * steps) * 1e9)
-            total_s[variant].append(sum(timing.values()))
 
+_LOOP_TIME = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps", re.MULTILINE)
+
+
+def timing_figures(log_text: str, *, bonds: int, particles: int, steps: int,
+                   ranks: int) -> dict[str, float]:
+    """Cost figures of the last run in a LAMMPS log (see the module docstring).
+
+    Parameters
+    ----------
+    log_text : str
+        Screen output or log of the run.
+    bonds, particles : int
+        Bonds and particles of the whole system.
+    steps : int
+        Steps of the last run.
+    ranks : int
+        MPI ranks of the run.
+
+    Returns
+    -------
+    dict
+        ``ns_per_bond_step`` (Bond time, averaged over ranks, x ranks / (bonds x steps)),
+        ``particle_steps_per_s`` (particles x steps / loop time), ``integrator_share``
+        (Modify time / loop time), ``loop_time_s``.
+
+    Raises
+    ------
+    ValueError
+        If the log has no timing breakdown, or its last loop ran another number of steps
+        or ranks than given.
+    """
+    tables = timing_breakdown(log_text)
+    loops = _LOOP_TIME.findall(log_text)
+    if not tables or not loops:
+        raise ValueError("the log has no 'Loop time' line and timing breakdown")
+    loop, procs, loop_steps = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
+    if (procs, loop_steps) != (ranks, steps):
+        raise ValueError(f"the last run was {loop_steps} steps on {procs} procs, expected "
+                         f"{steps} steps on {ranks}")
+    table = tables[-1]
+    return {
+        "ns_per_bond_step": table["Bond"] * ranks / (bonds * steps) * 1e9,
+        "particle_steps_per_s": particles * steps / loop,
+        "integrator_share": table["Modify"] / loop,
+        "loop_time_s": loop,
+    }
+
+
+# not anchored: mpirun may forward the ranks' lines without the newline between them
+_RSS_LINE = re.compile(rf"{MARKER} (\d+) (\d+)")
+
+
+def peak_rss_bytes(stderr: str, *, ranks: int) -> int:
+    """Sum of the peak RSS lines that :mod:`demshell._peak_rss` printed, in bytes.
+
+    Raises
+    ------
+    ValueError
+        If there are not `ranks` such lines.
+    """
+    found = _RSS_LINE.findall(stderr)
+    if len(found) != ranks:
+        raise ValueError(f"found {len(found)} peak-RSS lines for {ranks} rank(s)")
+    return sum(int(kib) for _, kib in found) * 1024
+
+
+#: runs each rank's LAMMPS binary under the peak-RSS wrapper
+LAUNCHER = (sys.executable, "-m", "demshell._peak_rss")
+
+
+def _run(deck: Path, ranks: int) -> tuple[str, int]:
+    proc = run_lammps(deck, np=ranks, cwd=deck.parent, launcher=LAUNCHER)
+    return proc.stdout, peak_rss_bytes(proc.stderr, ranks=ranks)
+
+
+def _spread(values: list[float]) -> tuple[float, float]:
+    return (min(values), max(values))
+
+
+def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, ...] = (1, 2),
+            repeats: int = 3, variants: tuple[Variant, ...] = VARIANTS,
+            particle_steps: int = PARTICLE_STEPS_PER_RUN, progress: bool = True) -> list[PerfRecord]:
+    """Time every variant on n x n plates for every n in `sizes` and every rank count.
+
+    Parameters
+    ----------
+    workdir : pathlib.Path
+        Folder for the data files, decks and logs (one subfolder per size).
+    sizes : tuple of int
+        Nodes per side, each > `BASELINE_N`.
+    ranks : tuple of int
+        MPI rank counts.
+    repeats : int
+        Alternating repetitions; medians are reported.
+    variants : tuple of Variant
+        What to time; a ``bpm/rotational`` variant gives the ratios.
+    particle_steps : int
+        Particle-steps of one timed run (see :func:`steps_for`).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    list of PerfRecord
+        By size, rank count, then variant.
+    """
+    from tqdm import tqdm
+
+    if repeats < 1:
+        raise ValueError(f"repeats = {repeats!r} must be >= 1")
+    for n in sizes:
+        if n <= BASELINE_N:
+            raise ValueError(f"size {n!r} must exceed the {BASELINE_N} nodes per side of the "
+                             "memory baseline plate")
+    for r in ranks:
+        if r < 1:
+            raise ValueError(f"ranks {r!r} must be >= 1")
+    workdir = Path(workdir)
+    base_steps = MIN_STEPS
+    base_decks, base_info = _write_decks(BASELINE_N, workdir / f"n{BASELINE_N}", variants,
+                                         base_steps)
+    total = len(variants) * len(ranks) * (1 + repeats * len(sizes))
+    records = []
+    with tqdm(total=total, unit="run", disable=not progress) as bar:
+        baseline = {}
+        for r in ranks:
+            for v in variants:
+                bar.set_postfix_str(f"baseline {v.label} np {r}")
+                baseline[v, r] = _run(base_decks[v], r)[1]
+                bar.update()
+        for n in sizes:
+            steps = steps_for(n * n, particle_steps=particle_steps)
+            decks, info = _write_decks(n, workdir / f"n{n}", variants, steps)
+            samples: dict[tuple[Variant, int], list[tuple[dict, int]]] = {
+                (v, r): [] for v in variants for r in ranks}
+            for _ in range(repeats):
+                for r in ranks:
+                    for v in variants:
+                        bar.set_postfix_str(f"{info['natoms']} particles {v.label} np {r}")
+                        out, rss = _run(decks[v], r)
+                        samples[v, r].append((timing_figures(
+                            out, bonds=info["nbonds"], particles=info["natoms"], steps=steps,
+                            ranks=r), rss))
+                        bar.update()
+            for r in ranks:
+                records += _records(samples, r, variants, info, steps, repeats,
+                                    baseline, base_info["natoms"])
+    return records
+
+
+def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, steps: int,
+             repeats: int, baseline: dict, base_particles: int) -> list[PerfRecord]:
+    """PerfRecords of one size and rank count from the runs' figures and peak RSS."""
+    median = {}
+    for v in variants:
+        figures = [f for f, _ in samples[v, r]]
+        median[v] = {key: statistics.median(f[key] for f in figures) for key in figures[0]}
     peers = [v for v in variants if v.style == "bpm/rotational"]
-    bpm = statistics.median(bond_ns[peers[0]]) if peers else float("nan")
-    return [BondCost(style=v.style, mode=v.mode, poisson=v.poisson, particles=info["natoms"],
-                     bonds=info["nbonds"], ranks=ranks, steps=steps,
-                     ns_per_bond_step=statistics.median(bond_ns[v]),
-                     ns_spread=(min(bond_ns[v]), max(bond_ns[v])),
-                     particle_steps_per_s=info["natoms"] * steps / statistics.median(total_s[v]),
-                     ratio_to_bpm=statistics.median(bond_ns[v]) / bpm)
-            for v in variants]
+    bpm = median[peers[0]] if peers else None
+    out = []
+    for v in variants:
+        figures = [f for f, _ in samples[v, r]]
+        rss = int(statistics.median(s for _, s in samples[v, r]))
+        added = info["natoms"] - base_particles
+        out.append(PerfRecord(
+            style=v.style, mode=v.mode, poisson=v.poisson, label=v.label,
+            particles=info["natoms"], bonds=info["nbonds"], ranks=r, steps=steps,
+            repeats=repeats,
+            ns_per_bond_step=median[v]["ns_per_bond_step"],
+            ns_spread=_spread([f["ns_per_bond_step"] for f in figures]),
+            particle_steps_per_s=median[v]["particle_steps_per_s"],
+            particle_steps_spread=_spread([f["particle_steps_per_s"] for f in figures]),
+            integrator_share=median[v]["integrator_share"],
+            peak_rss_bytes=rss,
+            memory_per_particle_bytes=(rss - baseline[v, r]) / added,
+            ratio_to_bpm=median[v]["ns_per_bond_step"] / bpm["ns_per_bond_step"] if bpm else None,
+            whole_step_ratio_to_bpm=(median[v]["particle_steps_per_s"]
+                                     / bpm["particle_steps_per_s"]) if bpm else None))
+    return out
 
 
-def write_report(records: list[BondCost], path: Path) -> None:
-    """Write the records as a JSON list."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n")
+def _fmt_ratio(x: float | None, digits: int = 2) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def _markdown(records: list[PerfRecord]) -> str:
+    lines = [
+        "# Cost per bond-step: dem/shell beside bpm/rotational and harmonic",
+        "",
+        f"`demshell perf`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
+        f"({os.cpu_count()} cores). Square plates, 1 mm spacing, no pair style, "
+        "`fix nve/bpm/sphere`; medians over "
+        f"{records[0].repeats if records else 0} alternating repetitions (min–max in brackets).",
+        "",
+        "| variant | particles | ranks | steps | ns per bond-step | × bpm | particle-steps/s "
+        "| whole step × bpm | integrator share | memory per particle |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        lines.append(
+            f"| {r.label} | {r.particles} | {r.ranks} | {r.steps} | {r.ns_per_bond_step:.1f} "
+            f"({r.ns_spread[0]:.1f}–{r.ns_spread[1]:.1f}) | {_fmt_ratio(r.ratio_to_bpm)} "
+            f"| {r.particle_steps_per_s:.3g} ({r.particle_steps_spread[0]:.3g}–"
+            f"{r.particle_steps_spread[1]:.3g}) | {_fmt_ratio(r.whole_step_ratio_to_bpm)} "
+            f"| {100 * r.integrator_share:.0f} % | {r.memory_per_particle_bytes:.0f} B |")
+    serial = {(r.label, r.particles): r for r in records if r.ranks == 1}
+    speedups = [(r, serial[r.label, r.particles]) for r in records
+                if r.ranks > 1 and (r.label, r.particles) in serial]
+    if speedups:
+        lines += ["", "Throughput on several ranks over serial (particle-steps per second):", "",
+                  "| variant | particles | ranks | speed-up |", "|---|---|---|---|"]
+        lines += [f"| {r.label} | {r.particles} | {r.ranks} | "
+                  f"{r.particle_steps_per_s / s.particle_steps_per_s:.2f} |" for r, s in speedups]
+    lines += [
+        "",
+        "ns per bond-step: the Bond row of LAMMPS' timing breakdown (average over ranks) × "
+        "ranks / (bonds × steps), i.e. core time per bond evaluation (on several ranks equal "
+        "to serial under perfect scaling; bonds straddling two ranks are computed on both). "
+        "particle-steps/s: particles × steps / loop time (whole step, wall clock). "
+        "Integrator share: Modify row / loop time (includes fix dem/shell/poisson when on). "
+        "Memory per particle: peak RSS of the LAMMPS processes summed over ranks, less the "
+        f"same variant's on a {BASELINE_N} × {BASELINE_N} plate, per particle added.",
+        "",
+        "![ns per bond-step](perf.png)",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _plot(records: list[PerfRecord], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rank_counts = sorted({r.ranks for r in records})
+    labels = list(dict.fromkeys(r.label for r in records))
+    fig, axes = plt.subplots(1, len(rank_counts), figsize=(6 * len(rank_counts), 4.5),
+                             sharey=True, squeeze=False)
+    for ax, ranks in zip(axes[0], rank_counts):
+        for label in labels:
+            rows = sorted((r for r in records if r.ranks == ranks and r.label == label),
+                          key=lambda r: r.particles)
+            x = [r.particles for r in rows]
+            y = np.array([r.ns_per_bond_step for r in rows])
+            err = np.array([[v - r.ns_spread[0] for v, r in zip(y, rows)],
+                            [r.ns_spread[1] - v for v, r in zip(y, rows)]])
+            peer = label.startswith("bpm/rotational")
+            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label,
+                        color="k" if peer else None, ls="--" if peer else "-",
+                        lw=2.5 if peer else 1.2)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("particles")
+        ax.set_title("serial" if ranks == 1 else f"mpirun -np {ranks}")
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("ns per bond-step (core time)")
+    axes[0][-1].legend(fontsize=7, loc="best")
+    fig.suptitle("bond cost per variant and size (bpm/rotational dashed, the reference)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_perf_report(records: list[PerfRecord], out: Path) -> None:
+    """Write ``perf.json`` (the records as a list), ``perf.md`` (table) and ``perf.png``
+    (ns per bond-step against size, one line per variant, a panel per rank count)."""
+    if not records:
+        raise ValueError("no records to report")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "perf.json").write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n")
+    (out / "perf.md").write_text(_markdown(records))
+    _plot(records, out / "perf.png")
