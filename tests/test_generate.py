@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from demshell.generate import ALUMINIUM_A6063_T6, Material, plate, write_data
+from demshell.generate import ALUMINIUM_A6063_T6, Material, ShellModel, plate, write_data, write_deck
 from demshell.runner import venv_bin
 
 
@@ -64,3 +64,37 @@ def test_cli_generates_a_plate_and_reports_errors(tmp_path):
                           "--thickness", "5e-4", "--out", str(tmp_path)], capture_output=True, text=True)
     assert bad.returncode == 2
     assert "demshell: error: dx must be finite and > 0" in bad.stderr
+
+
+def test_factors_and_bond_normals_make_their_own_types(tmp_path):
+    m = plate(nx=3, ny=2, dx=1e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)
+    factors = np.ones(len(m.bonds))
+    factors[0] = 50.0
+    normals = np.zeros((len(m.bonds), 3))
+    normals[1] = [0.0, 1.0, 0.0]
+    density = np.full(len(m.positions), 3.0)
+    model = ShellModel(positions=m.positions, normals=m.normals, areas=m.areas, bonds=m.bonds,
+                       bond_widths=m.bond_widths, thickness=m.thickness, material=m.material,
+                       density_factors=density, stiffness_factors=factors, bond_normals=normals)
+    assert np.allclose(model.masses, 3.0 * m.masses, rtol=1e-15)
+    info = write_data(model, tmp_path / "f.data")
+    by_key = {(t.stiffness_factor, t.normal) for t in info["bond_types"]}
+    assert (50.0, None) in by_key and (1.0, (0.0, 1.0, 0.0)) in by_key
+    write_deck(model, tmp_path / "f.in", data_file="f.data", bond_types=info["bond_types"])
+    coeffs = [line.split() for line in (tmp_path / "f.in").read_text().splitlines()
+              if line.startswith("bond_coeff")]
+    assert any(float(c[2]) == 50.0 * ALUMINIUM_A6063_T6.E for c in coeffs)
+    assert any(c[-4:] == ["normal", "0.0", "1.0", "0.0"] for c in coeffs)
+
+
+@pytest.mark.parametrize("field,value,message", [
+    ("density_factors", np.zeros(6), "density_factors must be finite and > 0"),
+    ("stiffness_factors", np.ones(3), r"stiffness_factors must have shape \(7,\)"),
+    ("bond_normals", np.full((7, 3), 0.5), "bond_normals rows must be unit vectors or zero"),
+])
+def test_bad_factors(field, value, message):
+    m = plate(nx=3, ny=2, dx=1e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)
+    with pytest.raises(ValueError, match=message):
+        ShellModel(positions=m.positions, normals=m.normals, areas=m.areas, bonds=m.bonds,
+                   bond_widths=m.bond_widths, thickness=m.thickness, material=m.material,
+                   **{field: value})

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from demshell.generate import ALUMINIUM_A6063_T6, ShellModel
+from demshell.runner import LammpsError, run_lammps
 from conftest import (axis_angle_quat, energy_block, make_case, quat_mul,
                       rotation_matrix, small_plate, stable_dt)
 
@@ -315,3 +316,40 @@ def test_bond_damping_ratio(tmp_path, zeta):
     decrement = np.log(gap[peaks[0]] / gap[peaks[1]])
     expected = 2 * np.pi * zeta / np.sqrt(1 - zeta**2)
     assert decrement == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.parametrize("axis,component", [([1.0, 0.0, 0.0], 2), ([0.0, 1.0, 0.0], 1),
+                                            ([0.0, 0.0, 1.0], 0)])
+def test_type_normal_sets_the_frame_of_a_web_link(tmp_path, lammps_instance, axis, component):
+    """A link along z between two particles whose normals lie along it (a web between two
+    skins) has no frame from its particles; 'normal 1 0 0' gives e3 = x, e2 = -y: a turn
+    about x is in-plane bending, about y out-of-plane bending, about z twist."""
+    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + [0.0, 0.0, 1e-3]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    model.bond_normals = np.array([[1.0, 0.0, 0.0]])
+    deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
+    assert "normal 1.0 0.0 0.0" in deck.read_text()
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    _, _, q, _, _ = arrays(lmp)
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    angle = 2e-3
+    q[order[1]] = axis_angle_quat(axis, angle)
+    lmp.command("compute bl all bond/local b4 b5 b6")
+    lmp.command("run 0 post no")
+    rot = np.array(lmp.numpy.extract_compute("bl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)).ravel()
+    expected = np.zeros(3)
+    expected[component] = -angle if component == 1 else angle   # e2 = -y
+    assert rot == pytest.approx(expected, abs=1e-12)
+
+
+def test_link_along_its_particles_normals_needs_a_type_normal(tmp_path):
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + [0.0, 0.0, 1e-3]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    deck = make_case(tmp_path, model, run_block="run 0\n")
+    with pytest.raises(LammpsError, match="leave no shell normal orthogonal to the bond"):
+        run_lammps(deck, cwd=deck.parent)
