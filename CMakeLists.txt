@@ -23,7 +23,14 @@ set(DEMSHELL_LAMMPS "wheel" CACHE STRING "Where LAMMPS comes from: wheel or sour
 set_property(CACHE DEMSHELL_LAMMPS PROPERTY STRINGS wheel source)
 set(DEMSHELL_LAMMPS_VERSION "22 Jul 2025" CACHE STRING
     "LAMMPS version string recorded in the plugin info (must match the LAMMPS it is loaded into)")
-option(DEMSHELL_NATIVE "Optimise for the build machine (-march=native)" OFF)
+# the wheel build is made where it runs (make install); a cluster build may be made on a
+# login node for other compute nodes, so there it is opt-in
+if(DEMSHELL_LAMMPS STREQUAL "wheel")
+  set(DEMSHELL_NATIVE_DEFAULT ON)
+else()
+  set(DEMSHELL_NATIVE_DEFAULT OFF)
+endif()
+option(DEMSHELL_NATIVE "Optimise for the build machine (-march=native)" ${DEMSHELL_NATIVE_DEFAULT})
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 if(DEMSHELL_LAMMPS STREQUAL "wheel")
@@ -38,7 +45,8 @@ add_library(demshellplugin MODULE
   src/demshell_plugin.cpp
   src/bond_dem_shell.cpp
   src/fix_dem_shell_poisson.cpp
-  src/fix_dem_shell_wall.cpp)
+  src/fix_dem_shell_wall.cpp
+  src/fix_nve_dem_shell.cpp)
 target_include_directories(demshellplugin PRIVATE src)
 target_link_libraries(demshellplugin PRIVATE demshell::lammps)
 target_compile_definitions(demshellplugin PRIVATE

@@ -96,35 +96,39 @@ struct Kinematics {
   double tan4[3];    // tan(|theta|/4) theta/|theta|, for the exact shear torques
 };
 
-inline void bond_kinematics(const double *ref, const double *r, const double *qa,
-                            const double *qb, Kinematics &k)
+DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double *__restrict r,
+                            const double *__restrict qa, const double *__restrict qb,
+                            Kinematics &__restrict k)
 {
   double fa_q[4], fb_q[4], qr[4];
   qmul(qa, ref + REF_PA, fa_q);
   qmul(qb, ref + REF_PB, fb_q);
   qconjmul(fa_q, fb_q, qr);
-  if (qr[0] < 0.0) {
-    qr[0] = -qr[0];
-    qr[1] = -qr[1];
-    qr[2] = -qr[2];
-    qr[3] = -qr[3];
-  }
+  // the relative rotation with w >= 0 (q and -q are the same rotation)
+  const double sign = std::copysign(1.0, qr[0]);
+  const double w = sign * qr[0];
+  const double v[3] = {sign * qr[1], sign * qr[2], sign * qr[3]};
 
-  // rotation vector; its components are the same in Fa and in the mid frame
-  k.arc = 0.5 * quat_log(qr, k.th);
+  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular because w >= 0;
+     theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|) */
+  const double inv = 1.0 / (1.0 + w);
+  for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
+  const double factor = 4.0 * inv * atan_ratio(dot3(k.tan4, k.tan4));
+  for (int c = 0; c < 3; ++c) k.th[c] = factor * v[c];
+  k.arc = 0.5 * factor;
 
-  // half rotation sqrt(qr) = (1 + qr) / |1 + qr|, |1 + qr|^2 = 2 (1 + w) for a unit qr;
-  // regular because w >= 0. tan(|theta|/4) n = v / (1 + w) comes with it.
-  const double inv = 1.0 / (1.0 + qr[0]);
-  const double scale = std::sqrt(0.5 * inv);
-  for (int c = 0; c < 3; ++c) k.tan4[c] = qr[c + 1] * inv;
-  const double qh[4] = {(1.0 + qr[0]) * scale, qr[1] * scale, qr[2] * scale, qr[3] * scale};
-  double fm_q[4];
-  qmul(fa_q, qh, fm_q);
-  quat_to_mat(fm_q, k.R);
+  /* mid frame Fa sqrt(qr), sqrt(qr) = (1 + qr) / |1 + qr|: the matrix of the unnormalised
+     p = Fa (1 + qr) is |p|^2 = 2 (1 + w) times the rotation, so no square root is needed */
+  const double one_plus[4] = {1.0 + w, v[0], v[1], v[2]};
+  double p[4];
+  qmul(fa_q, one_plus, p);
+  quat_to_mat(p, k.R);
+  const double scale = 0.5 * inv;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) k.R[a][c] *= scale;
 
   for (int c = 0; c < 3; ++c) k.rl[c] = k.R[0][c] * r[0] + k.R[1][c] * r[1] + k.R[2][c] * r[2];
-  k.len = std::sqrt(k.rl[0] * k.rl[0] + k.rl[1] * k.rl[1] + k.rl[2] * k.rl[2]);
+  k.len = norm3(r);
 }
 
 // Poisson coupling (fix dem/shell/poisson): mean strain and curvature of the links
@@ -142,7 +146,7 @@ struct Transverse {
    sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
    fibre strain reaches the fracture strain sets broken and exerts nothing. */
 template <int MODE, bool DAMP, bool STATE, bool POISSON>
-inline double bond_response(const Section &sec, const Plasticity &pl, double *ref,
+DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
                             const Kinematics &kin, const double *r, const Transverse *tr,
                             const Motion *ma, const Motion *mb, double *fb, double *ta,
                             double *tb, BondState *state, bool &broken)
@@ -250,8 +254,7 @@ inline double bond_response(const Section &sec, const Plasticity &pl, double *re
      arc = (|theta|/2)/sin(|theta|/2) times m across it (inverse Jacobian of the
      rotation-vector map, which with the mid frame has no skew part) */
   {
-    const double t2 = th[0] * th[0] + th[1] * th[1] + th[2] * th[2];
-    const double g = t2 < 1e-6 ? 1.0 / 24.0 + t2 * (7.0 / 5760.0) : (kin.arc - 1.0) / t2;
+    const double g = arc_excess(th[0] * th[0] + th[1] * th[1] + th[2] * th[2], kin.arc);
     const double tm = g * (th[0] * m1 + th[1] * m2 + th[2] * m3);
     m1 = kin.arc * m1 - tm * th[0];
     m2 = kin.arc * m2 - tm * th[1];

@@ -9,6 +9,13 @@
 
 #include <cmath>
 
+// the per-bond kernels are called once per bond and step: always inline them
+#if defined(__GNUC__)
+#define DEMSHELL_INLINE inline __attribute__((always_inline))
+#else
+#define DEMSHELL_INLINE inline
+#endif
+
 namespace DEMShell {
 
 inline double dot3(const double *a, const double *b)
@@ -103,29 +110,26 @@ inline void frame_to_quat(const double *e1, const double *e2, const double *e3, 
   qnormalize(q);
 }
 
-/* Rotation vector of a unit quaternion with w >= 0: theta = 2 atan2(|v|, w) v/|v|.
-   For small angles the series of atan(t)/t (t = |v|/w <= 0.05, error < 1e-17) is exact
-   to round-off and avoids atan2; acos(w) would lose half the digits there. Returns
-   theta/|v| = 2 (|theta|/2) / sin(|theta|/2). */
-inline double quat_log(const double *q, double *theta)
+/* atan(t)/t of t^2 = t2: a series for t <= 0.05 (error < 2e-17), exact to round-off
+   and without atan there, the library call above */
+inline double atan_ratio(double t2)
 {
-  const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-  const double w = q[0];
-  double factor;
-  if (s2 <= 0.0025 * w * w) {
-    const double inv_w = 1.0 / w;
-    const double t2 = s2 * inv_w * inv_w;
-    const double series =
-        1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0))));
-    factor = 2.0 * series * inv_w;
-  } else {
-    const double s = std::sqrt(s2);
-    factor = 2.0 * std::atan2(s, w) / s;
+  if (t2 <= 0.0025)
+    return 1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0))));
+  const double t = std::sqrt(t2);
+  return std::atan(t) / t;
+}
+
+/* (arc - 1) / |theta|^2 with arc = (|theta|/2) / sin(|theta|/2): a series in x = |theta|/2
+   for |theta| <= 0.2 (truncation < 1e-16 of the result), the closed form above */
+inline double arc_excess(double theta2, double arc)
+{
+  if (theta2 <= 0.04) {
+    const double x2 = 0.25 * theta2;
+    return 0.25 * (1.0 / 6.0 + x2 * (7.0 / 360.0 + x2 * (31.0 / 15120.0 + x2 *
+                   (127.0 / 604800.0 + x2 * (73.0 / 3421440.0 + x2 * (1414477.0 / 653837184000.0))))));
   }
-  theta[0] = factor * q[1];
-  theta[1] = factor * q[2];
-  theta[2] = factor * q[3];
-  return factor;
+  return (arc - 1.0) / theta2;
 }
 
 }    // namespace DEMShell

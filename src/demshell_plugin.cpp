@@ -7,6 +7,7 @@
 #include "bond_dem_shell.h"
 #include "fix_dem_shell_poisson.h"
 #include "fix_dem_shell_wall.h"
+#include "fix_nve_dem_shell.h"
 #include "lammps.h"
 
 using namespace LAMMPS_NS;
@@ -29,6 +30,11 @@ void *fix_dem_shell_poisson_creator(void *lmp, int argc, char **argv)
 void *fix_dem_shell_wall_creator(void *lmp, int argc, char **argv)
 {
   return new FixDEMShellWall(static_cast<LAMMPS *>(lmp), argc, argv);
+}
+
+void *fix_nve_dem_shell_creator(void *lmp, int argc, char **argv)
+{
+  return new FixNVEDEMShell(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 const char AUTHOR[] = "demshell developers";
@@ -57,5 +63,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell/wall";
   plugin.info = "planar rigid wall with mass (or fixed) in penalty contact with particles";
   plugin.creator.v2 = &fix_dem_shell_wall_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.name = "nve/dem/shell";
+  plugin.info = "velocity Verlet for bpm/sphere particles with exact rotation of the step";
+  plugin.creator.v2 = &fix_nve_dem_shell_creator;
   register_plugin(&plugin, lmp);
 }
