@@ -674,35 +674,29 @@ void BondDEMShell::poisson_pass()
   double **x = atom->x, **quat = atom->quat;
   const tagint *tag = atom->tag;
   int **bondlist = neighbor->bondlist;
-  const int nbondlist = neighbor->nbondlist;
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  kin_buf.resize(nbondlist);
-  link_buf.assign(5 * (size_t) nbondlist, 0.0);
-
-  for (int n = 0; n < nbondlist; n++) {
-    const int type = bondlist[n][2];
-    if (type <= 0) continue;
-    int a = bondlist[n][0], b = bondlist[n][1];
-    if (tag[a] > tag[b]) std::swap(a, b);
-    double *ref = hist[n];
-    if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
-    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    Kinematics &kin = kin_buf[n];
-    bond_kinematics(ref, r, quat[a], quat[b], kin);
-    double *link = &link_buf[5 * (size_t) n];
-    link[0] = (kin.len - ref[REF_D0]) / ref[REF_D0];
-    link[1] = kin.th[1] / ref[REF_D0];
-    for (int k = 0; k < 3; k++) link[2 + k] = r[k] / kin.len;
-  }
-
   const int newton = force->newton_bond;
+  kin_buf.resize(neighbor->nbondlist);
   poisson_fix->clear(newton ? nall : nlocal);
+
+  // one sweep in the canonical order of the mode lists, so that every rank sums the
+  // same terms in the same order
   for (const auto &list : by_mode)
     for (const int n : list) {
-      if (bondlist[n][2] <= 0) continue;
-      const double *link = &link_buf[5 * (size_t) n];
-      for (const int i : {bondlist[n][0], bondlist[n][1]})
-        if (newton || i < nlocal) poisson_fix->add(i, link + 2, link[0], link[1]);
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
+      int a = bondlist[n][0], b = bondlist[n][1];
+      if (tag[a] > tag[b]) std::swap(a, b);
+      double *ref = hist[n];
+      if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
+      const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+      Kinematics &kin = kin_buf[n];
+      bond_kinematics(ref, r, quat[a], quat[b], kin);
+      const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / kin.len;
+      const double eps = (kin.len - ref[REF_D0]) * inv_d0, kappa = kin.th[1] * inv_d0;
+      const double t[3] = {r[0] * inv_len, r[1] * inv_len, r[2] * inv_len};
+      if (newton || a < nlocal) poisson_fix->add(a, t, eps, kappa);
+      if (newton || b < nlocal) poisson_fix->add(b, t, eps, kappa);
     }
   if (newton) comm->reverse_comm(poisson_fix);
   comm->forward_comm(poisson_fix);
@@ -771,7 +765,9 @@ void BondDEMShell::eval(const std::vector<int> &list)
     const Kinematics *kin = &kin_here;
     if (POISSON) {
       kin = &kin_buf[n];
-      tr = transverse(a, b, &link_buf[5 * (size_t) n + 2]);
+      const double inv_len = 1.0 / kin->len;
+      const double t[3] = {r[0] * inv_len, r[1] * inv_len, r[2] * inv_len};
+      tr = transverse(a, b, t);
     } else {
       bond_kinematics(ref, r, quat[a], quat[b], kin_here);
     }

@@ -61,11 +61,9 @@ class BondDEMShell : public Bond {
   // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
   std::vector<int> by_mode[DEMShell::NMODES];
 
-  // Poisson coupling: its fix, and each bond's kinematics and link data (strain,
-  // curvature, direction) from the first pass
+  // Poisson coupling: its fix, and each bond's kinematics from the first pass
   class FixDEMShellPoisson *poisson_fix;
   std::vector<DEMShell::Kinematics> kin_buf;
-  std::vector<double> link_buf;
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;

@@ -22,6 +22,7 @@
 #ifndef DEMSHELL_MATERIAL_H
 #define DEMSHELL_MATERIAL_H
 
+#include <algorithm>
 #include <cmath>
 
 namespace DEMShell {
@@ -197,6 +198,13 @@ inline double ludwik_return(double E, const Plasticity &pl, double eps_true, dou
   return sigma;
 }
 
+/* Nominal fibre strain below which a fibre counts as crushed: it keeps the state and
+   stress it has there. The true strain ln(1 + eps) and the nominal stress
+   sigma / (1 + eps) have no limit at zero length, where links end up when folds pass
+   through each other (no self-contact); their growing stiffness would also outrun any
+   time step on the way. */
+constexpr double CRUSH_STRAIN = -0.5;
+
 inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
                              double inv_d0, double stretch, double theta, double *hist)
 {
@@ -204,7 +212,7 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
   double *layer = hist + H_LAYERS;
   for (int k = 0; k < pl.nlayer; k++) {
     const double z = pl.zeta[k] * sec.h;
-    const double eps = (stretch + z * theta) * inv_d0;
+    const double eps = std::max((stretch + z * theta) * inv_d0, CRUSH_STRAIN);
     const double sigma_true = ludwik_return(sec.E, pl, std::log1p(eps), layer + 2 * k);
     const double sigma = sigma_true / (1.0 + eps);
     normal += pl.weight[k] * sigma;

@@ -196,3 +196,30 @@ def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path, figur
     for key in ("f_wall[2]", "c_bonds", "v_vz"):
         assert np.all(np.isfinite(t[key]))
     figure(broken, "bonds", "broken when a 1 kg wall at 1000 m/s tears a clamped plate free")
+
+
+@pytest.mark.stress
+def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
+    """The paper's tube hit at five times its speed, with fracture: folds pass through
+    each other (no self-contact) and links are crushed past half their length, where the
+    fibres hold their crushed state (CRUSH_STRAIN) instead of reaching ln(0)."""
+    from demshell.scenes import CylinderImpact, write_cylinder_case
+
+    case = CylinderImpact(wall_speed=300.0, fracture=0.2, duration=1.5e-4)
+    files = write_cylinder_case(case, tmp_path)
+    deck = files.deck.read_text().replace(
+        "compute         epot all pe",
+        "compute         epot all pe\ncompute         nb all nbond/atom\n"
+        "compute         bonds all reduce sum c_nb")
+    deck = deck.replace("c_plastic\n", "c_plastic c_bonds atoms\n", 1)
+    files.deck.write_text(deck.replace("thermo_modify   format float %.10g norm no",
+                                       "thermo_modify   format float %.10g norm no lost error"))
+    t = parse_thermo(run_lammps(files.deck, np=2, cwd=tmp_path).stdout)[-1]
+    assert t["Step"][-1] == files.steps                 # ran to the end
+    assert np.all(t["Atoms"] == case.elements)
+    for key in ("f_wall[1]", "f_wall[3]", "c_plastic"):
+        assert np.all(np.isfinite(t[key]))
+    crush = case.length + 0.5 * case.thickness - t["f_wall[1]"][-1]
+    assert crush > 0.03                                 # the wall went deep into the tube
+    broken = (t["c_bonds"][0] - t["c_bonds"][-1]) / 2
+    figure(crush * 1e3, "mm", f"crushed at 300 m/s without NaN ({broken:.0f} bonds broken)")
