@@ -53,14 +53,16 @@ def _build_parser() -> argparse.ArgumentParser:
     perf.set_defaults(func=_perf)
 
     bench = commands.add_parser("bench", help="run an impact benchmark and write its report")
-    bench.add_argument("case", choices=["cylinder"], help="which scene")
+    bench.add_argument("case", choices=["cylinder", "aircraft"], help="which scene")
     bench.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
     bench.add_argument("--elements", type=int, help="about this many elements (square cells)")
     bench.add_argument("--quick", action="store_true", help="a coarse, short run to check the set-up")
-    bench.add_argument("--timestep", type=float, help="time step (s); default half the estimated critical step")
-    bench.add_argument("--mesh-study", action="store_true", help="paper resolution and two finer ones")
+    bench.add_argument("--timestep", type=float,
+                       help="time step (s); default half the estimated critical step (aircraft: the "
+                            "paper's is 1e-5)")
+    bench.add_argument("--mesh-study", action="store_true", help="cylinder: paper resolution and two finer ones")
     bench.add_argument("--self-contact", action="store_true",
-                       help="folds repel each other (pair_style bpm/spring); off as in the paper")
+                       help="cylinder: folds repel each other (pair_style bpm/spring); off as in the paper")
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
@@ -99,11 +101,39 @@ def _cylinder_resolution(elements: int) -> tuple[int, int]:
     return n_around, max(int(round(elements / n_around)), 3)
 
 
+def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
+    from demshell.aircraft import spacing_for_elements
+    from demshell.bench import run_aircraft
+    from demshell.scenes import AircraftCrash
+
+    if args.mesh_study or args.self_contact:
+        raise ValueError("--mesh-study and --self-contact are options of the cylinder scene")
+    options = {}
+    if args.elements:
+        options["spacing"] = spacing_for_elements(args.elements)
+    if args.quick:
+        options.update(spacing=2.0, duration=0.02, snapshot_interval=0.005)
+    if args.timestep:
+        options["timestep"] = args.timestep
+    report = run_aircraft(AircraftCrash(**options), ranks=args.np, out=out, progress=not args.no_progress)
+    first = report["first_failure"]
+    for key in ("elements", "ranks", "timestep_s", "critical_timestep_estimate_s", "wall_time_s",
+                "total_mass_kg", "lower_fuselage_factor", "broken_bonds", "energy_residual"):
+        print(f"{key:30s} {report[key]}")
+    if first:
+        print(f"{'first failure':30s} t = {first['time_s']!r} s, {first['node_regions']}, "
+              f"{first['distance_behind_nose_m'][0]:.2f}-{first['distance_behind_nose_m'][1]:.2f} m behind the nose")
+    print(f"report: {out / 'report.md'}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from demshell.bench import cylinder_mesh_study, run_cylinder
     from demshell.scenes import CylinderImpact
 
     out = args.out or Path("results") / args.case
+    if args.case == "aircraft":
+        return _bench_aircraft(args, out)
     if args.mesh_study:
         rows = cylinder_mesh_study(ranks=args.np, out=out.with_name(out.name + "_mesh"),
                                    progress=not args.no_progress)

@@ -8,13 +8,17 @@ A scene writes ``<name>.data`` and ``<name>.in`` into a folder; the deck runs di
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from .aircraft import DEFAULT_SPACING, AircraftModel, aircraft
 from .generate import ALUMINIUM_A6063_T6, Material, cylinder, write_data, write_deck
 from .section import critical_timestep
 
-__all__ = ["CylinderImpact", "CaseFiles", "write_cylinder_case", "THERMO_COLUMNS"]
+__all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CylinderImpact",
+           "CaseFiles", "PAPER_AIRCRAFT_TIMESTEP", "write_aircraft_case", "write_cylinder_case",
+           "THERMO_COLUMNS"]
 
 #: thermo columns of the impact decks, in order
 THERMO_COLUMNS = ("step", "time", "wall_position", "wall_velocity", "wall_force", "contacts",
@@ -158,3 +162,158 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
     deck.write_text("\n".join(lines) + "\n")
     return CaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
                      steps=steps, thermo_every=thermo_every, critical_timestep=dt_crit)
+
+
+#: the paper's time step of the aircraft crash (Table 2)
+PAPER_AIRCRAFT_TIMESTEP = 1.0e-5
+
+#: thermo columns of the aircraft deck: the impact columns, then broken bonds, the
+#: centre-of-mass velocity along x and the wall force averaged over each thermo interval
+AIRCRAFT_THERMO_COLUMNS = THERMO_COLUMNS + ("broken_bonds", "vcm_x", "wall_force_mean")
+
+
+@dataclass(frozen=True)
+class AircraftCrash:
+    """The paper's aircraft crash (section 3, Tables 1-2): the simplified Boeing 777-200 of
+    :func:`demshell.aircraft.aircraft` (126 t) flies at 80 m/s into a fixed rigid wall in
+    front of its nose, to 0.8 s.
+
+    A2024-T4 skin, elastic-perfectly-plastic (yield strain 0.0046, so the yield stress
+    scales with each bond's stiffness factor) with fracture at 0.20, no Poisson coupling
+    and no damping in the bonds (the paper's first model), no gravity, no self-contact
+    (as in the paper: crushed parts pass through each other). The wall is a frictionless
+    penalty plane (`fix dem/shell/wall`, fixed) touching the nose tip's contact sphere at
+    t = 0 (``wall_gap`` further away); its stiffness defaults to the membrane stiffness of
+    a square fuselage cell, E x 3.67 x h per contact, which keeps the contact far below
+    the bonds' frequencies (the fix's own default, the stiffest bond type, is the x50 wing
+    root's). The time step defaults to ``TIMESTEP_SAFETY`` of the estimated critical step;
+    :data:`PAPER_AIRCRAFT_TIMESTEP` (10 us) is the paper's.
+    """
+
+    spacing: float = DEFAULT_SPACING   # node spacing of the generator (m): the resolution
+    speed: float = 80.0
+    duration: float = 0.8
+    timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
+    yield_strain: float = 0.0046
+    fracture: float | None = 0.20
+    lower_fuselage_density: float | None = None   # None: solved for 126 t (see aircraft())
+    wall_gap: float = 0.0              # between the nose's contact sphere and the wall (m)
+    wall_stiffness: float | None = None
+    wall_damping: float = 0.2
+    snapshot_interval: float = 0.05    # simulated time between shape dumps (s)
+    damage_interval: float = 1e-3      # ... between dumps of the damaged nodes (s)
+    thermo_interval: float = 1e-4      # ... between thermo rows (s)
+
+    def __post_init__(self) -> None:
+        for name in ("spacing", "speed", "duration", "yield_strain", "snapshot_interval",
+                     "damage_interval", "thermo_interval"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0")
+        for name in ("timestep", "wall_stiffness"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} must be finite and > 0 (or None for the default)")
+        if not (math.isfinite(self.wall_gap) and self.wall_gap >= 0):
+            raise ValueError(f"wall_gap = {self.wall_gap!r} must be finite and >= 0")
+        if not (math.isfinite(self.wall_damping) and self.wall_damping >= 0):
+            raise ValueError(f"wall_damping = {self.wall_damping!r} must be finite and >= 0")
+        if self.fracture is not None and not self.fracture > self.yield_strain:
+            raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
+                             f"{self.yield_strain!r}")
+
+    def model(self) -> AircraftModel:
+        """The aircraft this crash uses."""
+        return aircraft(spacing=self.spacing, lower_fuselage_density=self.lower_fuselage_density)
+
+
+@dataclass(frozen=True)
+class AircraftCaseFiles(CaseFiles):
+    """What :func:`write_aircraft_case` wrote, with the model and the wall's position."""
+
+    model: AircraftModel
+    wall_x: float
+    timestep_warning: str | None
+
+
+def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircraft") -> AircraftCaseFiles:
+    """Write the aircraft crash's data file and deck into `folder`.
+
+    The deck runs from `folder` (``mpirun -np 2 lmp -in aircraft.in``) and writes
+    ``shape.<step>.dump`` (id x y z) every ``snapshot_interval``, ``damage.dump`` (id and
+    broken bonds of every node that lost one) every ``damage_interval``, ``final.dump`` and
+    ``final_damage.dump`` at the end, and thermo rows of :data:`AIRCRAFT_THERMO_COLUMNS`.
+    A time step above the estimated critical one is kept but warned about (and returned
+    in ``timestep_warning``).
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    plane = case.model()
+    model = plane.shell
+    info = write_data(model, folder / f"{name}.data")
+    dt_crit = critical_timestep(model)
+    dt = case.timestep or TIMESTEP_SAFETY * dt_crit
+    warning = None
+    if dt > dt_crit:
+        warning = (f"time step {dt!r} s exceeds the estimated critical time step {dt_crit!r} s "
+                   f"({dt / dt_crit:.3g} of it); the estimate is an upper bound of the frequencies, "
+                   "so the run may still be stable, but it is not guaranteed")
+        warnings.warn(warning, stacklevel=2)
+    steps = int(math.ceil(case.duration / dt - 1e-9))
+    thermo_every = max(int(round(case.thermo_interval / dt)), 1)
+    dump_every = max(int(round(case.snapshot_interval / dt)), 1)
+    damage_every = max(int(round(case.damage_interval / dt)), 1)
+    radius = 0.5 * model.diameter
+    wall_x = float(model.positions[:, 0].max()) + radius + case.wall_gap
+    stiffness = case.wall_stiffness or model.material.E * plane.geometry["fuselage_stiffness"] * model.thickness
+    run = "\n".join([
+        f"timestep        {dt!r}",
+        f"velocity        all set {case.speed!r} 0.0 0.0",
+        "fix             integrate all nve/bpm/sphere",
+        f"fix             wall all dem/shell/wall {wall_x!r} 0.0 0.0 -1.0 0.0 0.0 "
+        f"stiffness {stiffness!r} damping {case.wall_damping!r}",
+        f"fix             wall_mean all ave/time 1 {thermo_every} {thermo_every} f_wall[3]",
+        "compute         ekin all ke",
+        "compute         erot all erotate/sphere",
+        "compute         epot all pe",
+        "compute         bondstate all bond/local b11",
+        "compute         plastic all reduce sum c_bondstate inputs local",
+        # broken bonds per node (bonds at the start less bonds now) and in all
+        "compute         nb all nbond/atom",
+        "fix             nb0 all store/state 0 c_nb",
+        "variable        lost atom f_nb0-c_nb",
+        "compute         nb_now all reduce sum c_nb",
+        "compute         nb_start all reduce sum f_nb0",
+        "variable        broken equal (c_nb_start-c_nb_now)/2",
+        "variable        vcm_x equal vcm(all,x)",
+        "thermo_style    custom step time f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] "
+        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic v_broken v_vcm_x f_wall_mean",
+        "thermo_modify   format float %.10g norm no",
+        f"thermo          {thermo_every}",
+        f"dump            shape all custom {dump_every} shape.*.dump id x y z",
+        "dump_modify     shape sort id format float %.10g",
+        f"dump            damage all custom {damage_every} damage.dump id v_lost",
+        "dump_modify     damage sort id thresh v_lost > 0",
+        "compute         pairs all property/local batom1 batom2 btype",
+        f"run             {steps}",
+        "write_dump      all custom final.dump id x y z modify sort id format float %.10g",
+        "write_dump      all custom final_damage.dump id v_lost modify sort id",
+        # the bonds left intact, to name the broken ones
+        "write_dump      all local final_bonds.dump index c_pairs[1] c_pairs[2] c_pairs[3]",
+    ]) + "\n"
+    deck = folder / f"{name}.in"
+    header = "\n".join([
+        f"# aircraft crash: {plane.elements} nodes, {plane.total_mass!r} kg, {case.speed!r} m/s into a "
+        f"fixed wall at x = {wall_x!r}, {steps} steps of {dt!r} s",
+        f"# estimated critical time step {dt_crit!r} s",
+    ])
+    write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
+               header=header, run_block=run)
+    fracture = "no" if case.fracture is None else repr(case.fracture)
+    law = f"plastic perfect strain {case.yield_strain!r} fracture {fracture}"
+    lines = [line + " " + law if line.startswith("bond_coeff") else line
+             for line in deck.read_text().splitlines()]
+    deck.write_text("\n".join(lines) + "\n")
+    return AircraftCaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
+                             steps=steps, thermo_every=thermo_every, critical_timestep=dt_crit,
+                             model=plane, wall_x=wall_x, timestep_warning=warning)
