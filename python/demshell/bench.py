@@ -19,7 +19,8 @@ from .scenes import (AIRCRAFT_THERMO_COLUMNS, PAPER_AIRCRAFT_TIMESTEP, THERMO_CO
                      CylinderImpact, write_aircraft_case, write_cylinder_case)
 
 __all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_mesh_study",
-           "read_damage_frames", "read_dump_positions", "run_aircraft", "run_cylinder"]
+           "aircraft_report", "read_damage_frames", "read_dump_positions", "run_aircraft",
+           "run_cylinder"]
 
 
 @dataclass(frozen=True)
@@ -516,7 +517,13 @@ def run_aircraft(case: AircraftCrash | None = None, *, ranks: int = 2,
     log = run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
                                progress=progress, log=files.folder / "log.lammps",
                                status=(AIRCRAFT_THERMO_COLUMNS.index("broken_bonds"), "{:.0f} broken"))
-    wall_time = time.perf_counter() - start
+    return aircraft_report(case, files, log, wall_time=time.perf_counter() - start, ranks=ranks, out=out)
+
+
+def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, ranks: int, out: Path) -> dict:
+    """Analyse a finished aircraft run (its case folder `files.folder`, screen output or log
+    `log`) and write ``report.json``, ``report.md`` and the pictures into `out`."""
+    out = Path(out)
     thermo = _thermo_table(log, AIRCRAFT_THERMO_COLUMNS)
     plane = files.model
     # shape dumps in time order, ending with the final state at the last step

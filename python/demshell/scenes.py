@@ -202,7 +202,7 @@ class AircraftCrash:
     wall_damping: float = 0.2
     snapshot_interval: float = 0.05    # simulated time between shape dumps (s)
     damage_interval: float = 1e-3      # ... between dumps of the damaged nodes (s)
-    thermo_interval: float = 1e-4      # ... between thermo rows (s)
+    thermo_interval: float = 2e-4      # ... between thermo rows (s)
 
     def __post_init__(self) -> None:
         for name in ("spacing", "speed", "duration", "yield_strain", "snapshot_interval",
@@ -267,6 +267,9 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
     wall_x = float(model.positions[:, 0].max()) + radius + case.wall_gap
     stiffness = case.wall_stiffness or model.material.E * plane.geometry["fuselage_stiffness"] * model.thickness
     run = "\n".join([
+        # equal atoms per rank at the start, and again as the wreck piles up at the wall
+        "balance         1.0 shift xy 20 1.02",
+        f"fix             balance all balance {dump_every} 1.05 shift xy 20 1.02",
         f"timestep        {dt!r}",
         f"velocity        all set {case.speed!r} 0.0 0.0",
         "fix             integrate all nve/bpm/sphere",
