@@ -45,6 +45,7 @@ add_library(demshellplugin MODULE
   src/demshell_plugin.cpp
   src/bond_dem_shell.cpp
   src/fix_dem_shell_poisson.cpp
+  src/fix_dem_shell_history.cpp
   src/fix_dem_shell_wall.cpp
   src/fix_nve_dem_shell.cpp)
 target_include_directories(demshellplugin PRIVATE src)

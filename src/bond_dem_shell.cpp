@@ -10,6 +10,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_dem_shell_history.h"
 #include "fix_dem_shell_poisson.h"
 #include "fix.h"
 #include "force.h"
@@ -65,7 +66,8 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     update_special(nullptr), nan_guard(true), critical_dt(0.0),
     estimate_pending(false),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
-    mapped_array(nullptr), mapped_nbondlist(-1), poisson_fix(nullptr)
+    mapped_array(nullptr), mapped_nbondlist(-1), history_mapped(false), history_dirty(false),
+    history_sync(nullptr), poisson_fix(nullptr)
 {
   partial_flag = 1;
   writedata = 1;
@@ -399,6 +401,12 @@ void BondDEMShell::init_style()
   if (!modify->get_fix_by_id(id_store))
     modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
                                 utils::lowercase(id_store), ncols));
+  const std::string id_sync = id_store + "_SYNC";
+  history_sync = dynamic_cast<FixDEMShellHistorySync *>(modify->get_fix_by_id(id_sync));
+  if (!history_sync)
+    history_sync = dynamic_cast<FixDEMShellHistorySync *>(
+        modify->add_fix(id_sync + " all DEMSHELL_HISTORY_SYNC"));
+  history_sync->bond = this;
   store_index = atom->find_custom(utils::lowercase(id_store).c_str(), flag, cols);
   if (store_index < 0 || flag != 1 || cols != ncols)
     error->all(FLERR,
@@ -470,33 +478,25 @@ double *BondDEMShell::find_slot(int i, tagint partner)
 }
 
 /* ----------------------------------------------------------------------
-   history of each bondlist entry; the twin is the partner's copy when both atoms are
-   local (newton_bond off stores a bond with both atoms), kept identical on every write
+   history rows of the bondlist entries, read from the per-atom slots into a dense array
+   in evaluation order; with newton_bond off a bond whose atoms are both local has two
+   slots on this rank, which write_back_history keeps identical
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::map_history()
 {
+  // the sync fix wrote the rows back before the atoms moved; the old slots may be gone
+  if (history_mapped && history_dirty)
+    error->one(FLERR, "bond_style dem/shell: per-bond history was not written back before the "
+                      "neighbor lists were rebuilt (is fix {}_SYNC missing?)", id_store);
   const int nbondlist = neighbor->nbondlist;
   int **bondlist = neighbor->bondlist;
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
   hist.assign(nbondlist, nullptr);
-  hist_twin.assign(nbondlist, nullptr);
   for (auto &list : by_mode) list.clear();
-
-  for (int n = 0; n < nbondlist; n++) {
-    if (bondlist[n][2] <= 0) continue;
-    const int i1 = bondlist[n][0], i2 = bondlist[n][1];
-    double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
-    double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
-    if (!h1) std::swap(h1, h2);
-    if (!h1)
-      error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
-                 tag[i1], tag[i2]);
-    hist[n] = h1;
-    hist_twin[n] = h2;
-    by_mode[plasticity[bondlist[n][2]].mode].push_back(n);
-  }
+  for (int n = 0; n < nbondlist; n++)
+    if (bondlist[n][2] > 0) by_mode[plasticity[bondlist[n][2]].mode].push_back(n);
 
   // evaluate bonds in the order of their atom-ID pairs: each atom then sums its bonds in
   // the same order on every rank that owns it (newton_bond off holds all of them), so
@@ -507,16 +507,65 @@ void BondDEMShell::map_history()
   };
   for (auto &list : by_mode)
     std::sort(list.begin(), list.end(), [&](int p, int q) { return key(p) < key(q); });
+
+  size_t rows = 0;
+  for (const auto &list : by_mode) rows += list.size();
+  dense.resize(rows * nhistory);
+  slot_first.resize(rows);
+  slot_second.resize(rows);
+  size_t row = 0;
+  for (const auto &list : by_mode)
+    for (const int n : list) {
+      const int i1 = bondlist[n][0], i2 = bondlist[n][1];
+      double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
+      double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
+      if (!h1) std::swap(h1, h2);
+      if (!h1)
+        error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
+                   tag[i1], tag[i2]);
+      double *dest = &dense[row * nhistory];
+      std::memcpy(dest, h1, sizeof(double) * nhistory);
+      hist[n] = dest;
+      slot_first[row] = h1;
+      slot_second[row] = h2;
+      row++;
+    }
+  history_mapped = true;
+  history_dirty = false;
   mapped_ncalls = neighbor->ncalls;
   mapped_array = atom->darray[store_index];
   mapped_nbondlist = nbondlist;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::write_back_history()
+{
+  if (!history_mapped || !history_dirty) return;
+  const size_t rows = slot_first.size();
+  const size_t bytes = sizeof(double) * nhistory;
+  for (size_t row = 0; row < rows; row++) {
+    const double *src = &dense[row * nhistory];
+    std::memcpy(slot_first[row], src, bytes);
+    if (slot_second[row]) std::memcpy(slot_second[row], src, bytes);
+  }
+  history_dirty = false;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::release_history()
+{
+  write_back_history();
+  history_mapped = false;
+  mapped_ncalls = -1;
 }
 
 /* ----------------------------------------------------------------------
    reference state of bond a-b (a = lower tag), captured once at first evaluation
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::capture_reference(int type, int a, int b, double *ref, double *twin)
+void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
 {
   double **x = atom->x;
   const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
@@ -547,7 +596,6 @@ void BondDEMShell::capture_reference(int type, int a, int b, double *ref, double
   for (int k = NREF; k < nhistory; k++) ref[k] = 0.0;
   const Plasticity &pl = plasticity[type];
   if (pl.mode == PERFECT) ref[H_THETASTAR] = 2.0 * pl.sigma_y * d0 / (youngs[type] * thickness[type]);
-  if (twin) std::memcpy(twin, ref, sizeof(double) * nhistory);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -564,6 +612,7 @@ void BondDEMShell::compute(int eflag, int vflag)
   const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0) | (poisson_fix ? 4 : 0);
   if (poisson_fix) poisson_pass();
 
+  history_dirty = true;
   if (!by_mode[ELASTIC].empty()) eval_mode<ELASTIC>(damp, flags);
   if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
   if (!by_mode[LUDWIK].empty()) eval_mode<LUDWIK>(damp, flags);
@@ -688,7 +737,7 @@ void BondDEMShell::poisson_pass()
       int a = bondlist[n][0], b = bondlist[n][1];
       if (tag[a] > tag[b]) std::swap(a, b);
       double *ref = hist[n];
-      if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
+      if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
       const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
       Kinematics &kin = kin_buf[n];
       bond_kinematics(ref, r, quat[a], quat[b], kin);
@@ -745,8 +794,6 @@ void BondDEMShell::eval(const std::vector<int> &list)
   const tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   int **bondlist = neighbor->bondlist;
-  const int nplastic = nhistory - H_WORK;
-
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
 
@@ -757,7 +804,7 @@ void BondDEMShell::eval(const std::vector<int> &list)
     // the same arithmetic on every rank, whatever the order in the bond list
     if (tag[a] > tag[b]) std::swap(a, b);
     double *ref = hist[n];
-    if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref, hist_twin[n]);
+    if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin_here;
@@ -779,8 +826,6 @@ void BondDEMShell::eval(const std::vector<int> &list)
     const double ebond = bond_response<MODE, DAMP, false, POISSON>(
         section[type], plasticity[type], ref, *kin, r, &tr, &ma, &mb, fb, ta, tb, nullptr,
         broken);
-    if (MODE != ELASTIC && hist_twin[n])
-      std::memcpy(hist_twin[n] + H_WORK, ref + H_WORK, sizeof(double) * nplastic);
     if (broken) {
       break_bond(n, a, b);
       continue;
@@ -846,6 +891,8 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
   for (int k = 0; k < NEXTRA; k++) svector[k] = 0.0;
   if (type <= 0) return 0.0;
 
+  // the slots hold the state of the last evaluation once the dense rows are back
+  write_back_history();
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
   double *ref = (i < nlocal) ? find_slot(i, tag[j]) : nullptr;
@@ -1014,6 +1061,9 @@ void BondDEMShell::write_data(FILE *fp)
 double BondDEMShell::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += 2.0 * hist.capacity() * sizeof(double *);
+  bytes += (double) (hist.capacity() + slot_first.capacity() + slot_second.capacity()) *
+      sizeof(double *);
+  bytes += (double) dense.capacity() * sizeof(double);
+  bytes += (double) kin_buf.capacity() * sizeof(DEMShell::Kinematics);
   return bytes;
 }

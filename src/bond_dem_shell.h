@@ -34,6 +34,10 @@ class BondDEMShell : public Bond {
 
   // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
   double typical_normal_stiffness() const;
+  // copy the dense history back to the per-atom slots (before they are used)
+  void write_back_history();
+  // write back and drop the mapping (end of a run: atoms may change before the next)
+  void release_history();
   // "critical_timestep": the estimate of the last setup (0 before the first)
   void *extract(const char *, int &) override;
 
@@ -56,8 +60,13 @@ class BondDEMShell : public Bond {
   int store_index;
   int nhistory;               // doubles per bond slot
 
-  // history of each bondlist entry: owner copy and, when both atoms are local, twin
-  std::vector<double *> hist, hist_twin;
+  /* history: between neighbour-list builds a dense array in evaluation order (hist[n]
+     points at bondlist entry n's row); the per-atom slots it is read from and written back
+     to (the second when both atoms are local: newton_bond off keeps a bond at both) */
+  std::vector<double> dense;
+  std::vector<double *> hist, slot_first, slot_second;
+  bool history_mapped, history_dirty;
+  class FixDEMShellHistorySync *history_sync;
   // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
   std::vector<int> by_mode[DEMShell::NMODES];
 
@@ -72,7 +81,7 @@ class BondDEMShell : public Bond {
   void update_section(int);
   void map_history();
   double *find_slot(int, tagint);
-  void capture_reference(int, int, int, double *, double *);
+  void capture_reference(int, int, int, double *);
   void break_bond(int, int, int);
   void estimate_r0_max();
   void estimate_critical_timestep();

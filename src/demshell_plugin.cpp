@@ -5,6 +5,7 @@
 #include "lammpsplugin_api.h"
 
 #include "bond_dem_shell.h"
+#include "fix_dem_shell_history.h"
 #include "fix_dem_shell_poisson.h"
 #include "fix_dem_shell_wall.h"
 #include "fix_nve_dem_shell.h"
@@ -37,6 +38,11 @@ void *fix_nve_dem_shell_creator(void *lmp, int argc, char **argv)
   return new FixNVEDEMShell(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
+void *fix_dem_shell_history_sync_creator(void *lmp, int argc, char **argv)
+{
+  return new FixDEMShellHistorySync(static_cast<LAMMPS *>(lmp), argc, argv);
+}
+
 const char AUTHOR[] = "demshell developers";
 }    // namespace
 
@@ -63,6 +69,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell/wall";
   plugin.info = "planar rigid wall with mass (or fixed) in penalty contact with particles";
   plugin.creator.v2 = &fix_dem_shell_wall_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.name = "DEMSHELL_HISTORY_SYNC";
+  plugin.info = "internal: writes bond_style dem/shell's per-bond history back to the atoms";
+  plugin.creator.v2 = &fix_dem_shell_history_sync_creator;
   register_plugin(&plugin, lmp);
 
   plugin.name = "nve/dem/shell";

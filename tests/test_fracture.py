@@ -121,6 +121,30 @@ def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
                                atol=1e-10 * np.abs(reference["c_pull"]).max())
 
 
+def test_restart_file_written_during_the_run_continues_exactly(serial_run, tmp_path):
+    """A restart file written by the 'restart' command in the middle of a run, while
+    bonds break, carries the per-bond state of that step."""
+    workdir, reference = serial_run
+    first = pulled_strip(tmp_path, steps=3000)
+    first.write_text(first.read_text().replace("run 3000", "restart 1750 mid.*.restart\nrun 3000"))
+    thermo(first)
+    broken_before = reference["v_broken"][list(reference["Step"]).index(1750)]
+    assert broken_before > 0                           # written in mid-fracture
+    second = tmp_path / "second.in"
+    second.write_text("read_restart mid.1750.restart\n"
+                      "fix normals all property/atom d2_normal 3 ghost yes\n"
+                      "comm_modify vel yes cutoff 0.003\n"
+                      + run_block(strip_model(), 1250, continuation=True))
+    t2 = thermo(second)
+    rows = len(t2["v_broken"])
+    # the continuation counts breaks from its own start
+    np.testing.assert_array_equal(t2["v_broken"], reference["v_broken"][-rows:] - broken_before)
+    final = np.loadtxt(tmp_path / "damage.3000.txt", skiprows=9)
+    straight = np.loadtxt(workdir / "damage.3000.txt", skiprows=9)
+    same = [0, 1, 3, 4, 5]                             # id, bonds left, x y z (not damage)
+    np.testing.assert_array_equal(final[:, same], straight[:, same])
+
+
 @pytest.mark.parametrize("contact", ["yes", "no"])
 def test_contact_after_break_is_optional(tmp_path, lammps_instance, contact):
     """bond_style dem/shell contact yes: a broken pair leaves the special lists (LAMMPS'

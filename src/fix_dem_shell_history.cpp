@@ -1,0 +1,61 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   fix DEMSHELL_HISTORY_SYNC, see fix_dem_shell_history.h.
+------------------------------------------------------------------------- */
+
+#include "fix_dem_shell_history.h"
+
+#include "bond_dem_shell.h"
+#include "error.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+/* ---------------------------------------------------------------------- */
+
+FixDEMShellHistorySync::FixDEMShellHistorySync(LAMMPS *_lmp, int narg, char **arg) :
+    Fix(_lmp, narg, arg), bond(nullptr)
+{
+  if (narg != 3)
+    error->all(FLERR, "fix DEMSHELL_HISTORY_SYNC is internal to bond_style dem/shell");
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDEMShellHistorySync::setmask()
+{
+  // LAMMPS rebuilds neighbor lists on every step that writes a restart file, so
+  // pre_exchange also covers restart output during a run
+  return PRE_EXCHANGE | MIN_PRE_EXCHANGE;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellHistorySync::setup_pre_exchange()
+{
+  if (bond) bond->write_back_history();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellHistorySync::pre_exchange()
+{
+  if (bond) bond->write_back_history();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellHistorySync::min_pre_exchange()
+{
+  if (bond) bond->write_back_history();
+}
+
+/* ----------------------------------------------------------------------
+   between runs atoms may be created, deleted or reordered: write back and forget the
+   mapping, which the next run rebuilds
+------------------------------------------------------------------------- */
+
+void FixDEMShellHistorySync::post_run()
+{
+  if (bond) bond->release_history();
+}
