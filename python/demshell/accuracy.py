@@ -200,12 +200,14 @@ def _cylinder(workdir: Path, resolutions: Sequence[tuple[int, int]],
                          out=workdir / "cylinder" / f"{n_around}x{n_along}", progress=False)
         reference = r["abramowicz_jones_N"]
         fold_reference = 2.0 * r["theory"]["alexander_half_length_mm"]
+        wavelength = r["fold_wavelength_mm"]          # nan below two folds: JSON null
         records.append(AccuracyRecord(
             case="cylinder_mean_force", style="dem/shell", poisson=True,
             resolution=f"{n_around}x{n_along}", particles=r["elements"], ranks=CYLINDER_RANKS,
             measured=r["mean_force_N"], reference=reference, unit="N",
             error=(r["mean_force_N"] - reference) / reference, wall_time_s=r["wall_time_s"],
-            details={"folds": r["folds"], "fold_wavelength_mm": r["fold_wavelength_mm"],
+            details={"folds": r["folds"],
+                     "fold_wavelength_mm": wavelength if math.isfinite(wavelength) else None,
                      "fold_wavelength_reference_mm": fold_reference,
                      "abramowicz_jones_effective_N": r["theory"]["abramowicz_jones_effective_N"],
                      "crush_mm": r["crush_mm"], "steps": r["steps"],
@@ -331,7 +333,8 @@ def write_accuracy_report(records: Sequence[AccuracyRecord], out: Path) -> list[
     out.mkdir(parents=True, exist_ok=True)
     summaries = [s for s in (equal_cost(records, case) for case in _cases(records)) if s]
     (out / "accuracy.json").write_text(json.dumps(
-        {"records": [asdict(r) for r in records], "equal_cost": summaries}, indent=2) + "\n")
+        {"records": [asdict(r) for r in records], "equal_cost": summaries}, indent=2,
+        allow_nan=False) + "\n")
     (out / "accuracy.md").write_text(_markdown(records, summaries))
     _plot(records, out / "accuracy.png")
     return summaries

@@ -514,6 +514,7 @@ def write_perf_report(records: list[PerfRecord], out: Path) -> None:
         raise ValueError("no records to report")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "perf.json").write_text(json.dumps([asdict(r) for r in records], indent=2) + "\n")
+    (out / "perf.json").write_text(json.dumps([asdict(r) for r in records], indent=2,
+                                             allow_nan=False) + "\n")
     (out / "perf.md").write_text(_markdown(records))
     _plot(records, out / "perf.png")
