@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from . import verify
-from .perf import peer_bond_block
+from .perf import peer_bond_block, plugin_provenance
 
 __all__ = ["AccuracyRecord", "CANTILEVER_NODES", "CYLINDER_RESOLUTIONS", "PLATE_NODES",
            "QUICK_CANTILEVER_NODES", "QUICK_CYLINDER_RESOLUTIONS", "QUICK_PLATE_NODES",
@@ -251,7 +251,8 @@ def _markdown(records: Sequence[AccuracyRecord], summaries: list[dict]) -> str:
         "# Run time against error: dem/shell beside bpm/rotational",
         "",
         f"`demshell perf --accuracy`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
-        f"({os.cpu_count()} cores). Wall time of each LAMMPS run (one run each, noisy).",
+        f"({os.cpu_count()} cores), {plugin_provenance()}. Wall time of each LAMMPS run "
+        "(one run each, noisy).",
         "",
         "| case | style | resolution | particles | ranks | measured | reference | error "
         "| wall time | Pareto |",

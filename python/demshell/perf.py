@@ -46,8 +46,8 @@ from .runner import run_lammps, timing_breakdown
 from .section import bond_stiffness, critical_timestep
 
 __all__ = ["PERFECT", "LUDWIK5", "PerfRecord", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
-           "measure", "peer_bond_block", "peak_rss_bytes", "steps_for", "timing_figures",
-           "write_perf_report"]
+           "measure", "peak_rss_bytes", "peer_bond_block", "plugin_provenance", "steps_for",
+           "timing_figures", "write_perf_report"]
 
 #: nodes per side of the square plates: 10^4, ~10^5 and 10^6 particles
 SIZES = (100, 316, 1000)
@@ -424,6 +424,21 @@ def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, s
     return out
 
 
+def plugin_provenance() -> str:
+    """Which ``demshellplugin.so`` the runs used: its hash and build time (the kernel
+    changes between commits, and the installed plugin need not match the work tree)."""
+    import hashlib
+
+    from ._plugin import PLUGIN_DIR
+
+    path = PLUGIN_DIR / "demshellplugin.so"
+    if not path.is_file():
+        return f"{path} not found"
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
+    built = time.strftime("%Y-%m-%d %H:%M", time.localtime(path.stat().st_mtime))
+    return f"demshellplugin.so sha256 {digest}, built {built}"
+
+
 def _fmt_ratio(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
@@ -433,7 +448,8 @@ def _markdown(records: list[PerfRecord]) -> str:
         "# Cost per bond-step: dem/shell beside bpm/rotational and harmonic",
         "",
         f"`demshell perf`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
-        f"({os.cpu_count()} cores). Square plates, 1 mm spacing, no pair style, "
+        f"({os.cpu_count()} cores), {plugin_provenance()}. Square plates, 1 mm spacing, "
+        "no pair style, "
         "`fix nve/bpm/sphere`; medians over "
         f"{records[0].repeats if records else 0} alternating repetitions (min–max in brackets).",
         "",
