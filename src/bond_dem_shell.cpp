@@ -329,6 +329,7 @@ void BondDEMShell::update_section(int i)
   s.law.E = E;
   s.law.h = h;
   s.law.area = db * h;
+  s.law.yield_curvature = 2.0 * plasticity[i].sigma_y / (E * h);
   s.nu = poisson[i];
   s.plane_stress = 1.0 / (1.0 - poisson[i] * poisson[i]);
   s.EA = E * db * h;
@@ -595,7 +596,7 @@ void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
   make_reference(d0, frame, atom->quat[a], atom->quat[b], ref);
   for (int k = NREF; k < nhistory; k++) ref[k] = 0.0;
   const Plasticity &pl = plasticity[type];
-  if (pl.mode == PERFECT) ref[H_THETASTAR] = 2.0 * pl.sigma_y * d0 / (youngs[type] * thickness[type]);
+  if (pl.mode == PERFECT) ref[H_THETASTAR] = section[type].law.yield_curvature * d0;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -58,12 +58,13 @@ enum {
   H_EPSP = 15,         // PERFECT: plastic strain of the normal spring
   H_THETAP = 16,       // PERFECT: plastic bending rotation
   H_THETASTAR = 17,    // PERFECT: backbone rotation reached (theta_y when virgin)
+  H_BACKBONE_P = 18,   // PERFECT: backbone's plastic rotation at H_THETASTAR (0 when virgin)
   H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress
 };
 
 inline int history_size(int mode, int nlayer)
 {
-  if (mode == PERFECT) return H_THETASTAR + 1;
+  if (mode == PERFECT) return H_BACKBONE_P + 1;
   if (mode == LUDWIK) return H_LAYERS + 2 * nlayer;
   return 9;
 }
@@ -114,6 +115,7 @@ struct Resultants {
 struct LawSection {
   double E, area, h;
   double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
+  double yield_curvature;    // perfect: 2 sigma_y / (E h), theta_y = yield_curvature d0
 };
 
 // rotation on the backbone less its elastic part, at backbone rotation t >= theta_y:
@@ -144,14 +146,15 @@ inline Resultants perfect_law(const LawSection &sec, const Plasticity &pl, doubl
   // bending spring: the trial state, elastic from the plastic rotation, reaches the
   // backbone at theta_p* + |theta - theta_p| (theta_p* the backbone's plastic rotation
   // at theta*); plastic if that is beyond theta*, and then on the backbone there
-  const double theta_y = 2.0 * pl.sigma_y / (sec.E * sec.h) * d0;
   const double theta_star = hist[H_THETASTAR];
   const double elastic = theta - hist[H_THETAP];
-  const double theta_trial = backbone_plastic_rotation(theta_y, theta_star) + std::fabs(elastic);
+  const double theta_trial = hist[H_BACKBONE_P] + std::fabs(elastic);
   if (theta_trial > theta_star * (1.0 + YIELD_TOLERANCE)) {
     const double s = elastic > 0.0 ? 1.0 : -1.0;
-    hist[H_THETAP] = theta - s * (theta_trial - backbone_plastic_rotation(theta_y, theta_trial));
+    const double plastic = backbone_plastic_rotation(sec.yield_curvature * d0, theta_trial);
+    hist[H_THETAP] = theta - s * (theta_trial - plastic);
     hist[H_THETASTAR] = theta_trial;
+    hist[H_BACKBONE_P] = plastic;
   }
   res.moment = kb * (theta - hist[H_THETAP]);
   res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
