@@ -15,7 +15,7 @@ from demshell.section import bond_stiffness
 PERF_FIELDS = {"style": str, "mode": str, "poisson": bool, "label": str, "particles": int,
                "bonds": int, "ranks": int, "steps": int, "repeats": int,
                "ns_per_bond_step": float, "ns_spread": list, "particle_steps_per_s": float,
-               "particle_steps_spread": list, "integrator_share": float,
+               "particle_steps_spread": list, "plugin": str, "integrator_share": float,
                "peak_rss_bytes": int, "memory_per_particle_bytes": float}
 
 
@@ -45,6 +45,7 @@ def test_perf_records_and_report(tmp_path):
     assert (tmp_path / "out" / "perf.png").stat().st_size > 0
     table = (tmp_path / "out" / "perf.md").read_text()
     assert "| dem/shell:elastic | 256 | 2 |" in table and "speed-up" in table
+    assert row["plugin"].startswith("demshellplugin.so sha256 ") and row["plugin"] in table
 
 
 #: a timing table as LAMMPS prints it (2 ranks)
@@ -130,6 +131,13 @@ def _record(style, error, wall, resolution="r"):
                                    resolution=resolution, particles=10, ranks=1,
                                    measured=1.0 + error, reference=1.0, unit="m", error=error,
                                    wall_time_s=wall)
+
+
+def test_plugin_builds_are_named_and_a_rebuild_is_flagged():
+    assert perf.describe_builds(["a", "a"]) == "a"
+    assert perf.describe_builds(["", ""]) == "plugin build not recorded"
+    assert perf.describe_builds(["a; b", "a"]).endswith(": a; b")
+    assert "several plugin builds" in perf.describe_builds(["a", "b"])
 
 
 def test_equal_cost_and_the_accuracy_report(tmp_path):

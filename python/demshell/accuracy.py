@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from . import verify
-from .perf import peer_bond_block, plugin_provenance
+from .perf import describe_builds, peer_bond_block, plugin_provenance
 
 __all__ = ["AccuracyRecord", "CANTILEVER_NODES", "CYLINDER_RESOLUTIONS", "PLATE_NODES",
            "QUICK_CANTILEVER_NODES", "QUICK_CYLINDER_RESOLUTIONS", "QUICK_PLATE_NODES",
@@ -76,6 +76,7 @@ class AccuracyRecord:
     error: float                 # (measured - reference) / reference
     wall_time_s: float
     details: dict = field(default_factory=dict)
+    plugin: str = ""             # the plugin build the run loaded (perf.plugin_provenance)
 
 
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -138,10 +139,12 @@ def equal_cost(records: Sequence[AccuracyRecord], case: str) -> dict | None:
             "dem_lower": bool(at_cost is not None and abs(at_cost.error) < abs(bpm.error))}
 
 
-def _timed(call: Callable[[], verify.Comparison]) -> tuple[verify.Comparison, float]:
+def _timed(call: Callable[[], verify.Comparison]) -> tuple[verify.Comparison, float, str]:
+    """The comparison, the wall time and the plugin build of one run."""
+    plugin = plugin_provenance()
     start = time.perf_counter()
     result = call()
-    return result, time.perf_counter() - start
+    return result, time.perf_counter() - start, plugin
 
 
 def _bpm_bonds(model) -> str:
@@ -157,12 +160,13 @@ def _cantilever(workdir: Path, nodes: Sequence[int], report: Callable[[str], Non
             for case, run in (("cantilever_static", verify.cantilever_static),
                               ("cantilever_frequency", verify.cantilever_frequency)):
                 report(f"{case} {style} {nx} nodes")
-                c, wall = _timed(lambda: run(workdir=folder, nx=nx, bonds=bonds))
+                c, wall, plugin = _timed(lambda: run(workdir=folder, nx=nx, bonds=bonds))
                 records.append(AccuracyRecord(
                     case=case, style=style, poisson=False, resolution=f"{nx} nodes",
                     particles=nx, ranks=1, measured=c.measured, reference=c.theory,
                     unit=c.unit, error=c.rel_error, wall_time_s=wall,
-                    details={"timestep_s": c.details["timestep"], "steps": c.details["steps"]}))
+                    details={"timestep_s": c.details["timestep"], "steps": c.details["steps"]},
+                    plugin=plugin))
     return records
 
 
@@ -175,7 +179,7 @@ def _plate(workdir: Path, nodes: Sequence[int], report: Callable[[str], None]) -
             peer = style == "bpm/rotational"
             folder = workdir / "plate" / f"{style.replace('/', '_')}_{nx}x{ny}"
             report(f"plate_static {style} {nx}x{ny}")
-            c, wall = _timed(lambda: verify.cantilever_static(
+            c, wall, plugin = _timed(lambda: verify.cantilever_static(
                 workdir=folder, nx=nx, ny=ny, length=length, width=PLATE_ASPECT * length,
                 poisson=not peer, bonds=_bpm_bonds if peer else None))
             wide = c.details["wide_theory"]
@@ -184,7 +188,7 @@ def _plate(workdir: Path, nodes: Sequence[int], report: Callable[[str], None]) -
                 particles=nx * ny, ranks=1, measured=c.measured, reference=wide, unit=c.unit,
                 error=(c.measured - wide) / wide, wall_time_s=wall,
                 details={"narrow_beam_theory": c.theory, "timestep_s": c.details["timestep"],
-                         "steps": c.details["steps"]}))
+                         "steps": c.details["steps"]}, plugin=plugin))
     return records
 
 
@@ -196,6 +200,7 @@ def _cylinder(workdir: Path, resolutions: Sequence[tuple[int, int]],
     records = []
     for n_around, n_along in resolutions:
         report(f"cylinder {n_around}x{n_along}")
+        plugin = plugin_provenance()
         r = run_cylinder(CylinderImpact(n_around=n_around, n_along=n_along), ranks=CYLINDER_RANKS,
                          out=workdir / "cylinder" / f"{n_around}x{n_along}", progress=False)
         reference = r["abramowicz_jones_N"]
@@ -211,7 +216,7 @@ def _cylinder(workdir: Path, resolutions: Sequence[tuple[int, int]],
                      "fold_wavelength_reference_mm": fold_reference,
                      "abramowicz_jones_effective_N": r["theory"]["abramowicz_jones_effective_N"],
                      "crush_mm": r["crush_mm"], "steps": r["steps"],
-                     "timestep_s": r["timestep_s"]}))
+                     "timestep_s": r["timestep_s"]}, plugin=plugin))
     return records
 
 
@@ -251,7 +256,8 @@ def _markdown(records: Sequence[AccuracyRecord], summaries: list[dict]) -> str:
         "# Run time against error: dem/shell beside bpm/rotational",
         "",
         f"`demshell perf --accuracy`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
-        f"({os.cpu_count()} cores), {plugin_provenance()}. Wall time of each LAMMPS run "
+        f"({os.cpu_count()} cores), {describe_builds(r.plugin for r in records)}. Wall time of each "
+        "LAMMPS run "
         "(one run each, noisy).",
         "",
         "| case | style | resolution | particles | ranks | measured | reference | error "

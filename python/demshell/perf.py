@@ -35,6 +35,7 @@ import re
 import statistics
 import sys
 import time
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -46,8 +47,8 @@ from .runner import run_lammps, timing_breakdown
 from .section import bond_stiffness, critical_timestep
 
 __all__ = ["PERFECT", "LUDWIK5", "PerfRecord", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
-           "measure", "peak_rss_bytes", "peer_bond_block", "plugin_provenance", "steps_for",
-           "timing_figures", "write_perf_report"]
+           "describe_builds", "measure", "peak_rss_bytes", "peer_bond_block",
+           "plugin_provenance", "steps_for", "timing_figures", "write_perf_report"]
 
 #: nodes per side of the square plates: 10^4, ~10^5 and 10^6 particles
 SIZES = (100, 316, 1000)
@@ -118,6 +119,7 @@ class PerfRecord:
     memory_per_particle_bytes: float
     ratio_to_bpm: float | None
     whole_step_ratio_to_bpm: float | None
+    plugin: str          # the plugin build(s) the runs loaded (see plugin_provenance)
 
 
 def steps_for(particles: int, *, particle_steps: int = PARTICLE_STEPS_PER_RUN) -> int:
@@ -313,9 +315,11 @@ def peak_rss_bytes(stderr: str, *, ranks: int) -> int:
 LAUNCHER = (sys.executable, "-m", "demshell._peak_rss")
 
 
-def _run(deck: Path, ranks: int) -> tuple[str, int]:
+def _run(deck: Path, ranks: int) -> tuple[str, int, str]:
+    """Screen output, peak RSS (bytes) and plugin build of one run."""
+    plugin = plugin_provenance()
     proc = run_lammps(deck, np=ranks, cwd=deck.parent, launcher=LAUNCHER)
-    return proc.stdout, peak_rss_bytes(proc.stderr, ranks=ranks)
+    return proc.stdout, peak_rss_bytes(proc.stderr, ranks=ranks), plugin
 
 
 def _spread(values: list[float]) -> tuple[float, float]:
@@ -376,16 +380,16 @@ def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, 
         for n in sizes:
             steps = steps_for(n * n, particle_steps=particle_steps)
             decks, info = _write_decks(n, workdir / f"n{n}", variants, steps)
-            samples: dict[tuple[Variant, int], list[tuple[dict, int]]] = {
+            samples: dict[tuple[Variant, int], list[tuple[dict, int, str]]] = {
                 (v, r): [] for v in variants for r in ranks}
             for _ in range(repeats):
                 for r in ranks:
                     for v in variants:
                         bar.set_postfix_str(f"{info['natoms']} particles {v.label} np {r}")
-                        out, rss = _run(decks[v], r)
+                        out, rss, plugin = _run(decks[v], r)
                         samples[v, r].append((timing_figures(
                             out, bonds=info["nbonds"], particles=info["natoms"], steps=steps,
-                            ranks=r), rss))
+                            ranks=r), rss, plugin))
                         bar.update()
             for r in ranks:
                 records += _records(samples, r, variants, info, steps, repeats,
@@ -395,17 +399,17 @@ def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, 
 
 def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, steps: int,
              repeats: int, baseline: dict, base_particles: int) -> list[PerfRecord]:
-    """PerfRecords of one size and rank count from the runs' figures and peak RSS."""
+    """PerfRecords of one size and rank count from the runs' figures, peak RSS and builds."""
     median = {}
     for v in variants:
-        figures = [f for f, _ in samples[v, r]]
+        figures = [f for f, _, _ in samples[v, r]]
         median[v] = {key: statistics.median(f[key] for f in figures) for key in figures[0]}
     peers = [v for v in variants if v.style == "bpm/rotational"]
     bpm = median[peers[0]] if peers else None
     out = []
     for v in variants:
-        figures = [f for f, _ in samples[v, r]]
-        rss = int(statistics.median(s for _, s in samples[v, r]))
+        figures = [f for f, _, _ in samples[v, r]]
+        rss = int(statistics.median(s for _, s, _ in samples[v, r]))
         added = info["natoms"] - base_particles
         out.append(PerfRecord(
             style=v.style, mode=v.mode, poisson=v.poisson, label=v.label,
@@ -420,13 +424,15 @@ def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, s
             memory_per_particle_bytes=(rss - baseline[v, r]) / added,
             ratio_to_bpm=median[v]["ns_per_bond_step"] / bpm["ns_per_bond_step"] if bpm else None,
             whole_step_ratio_to_bpm=(median[v]["particle_steps_per_s"]
-                                     / bpm["particle_steps_per_s"]) if bpm else None))
+                                     / bpm["particle_steps_per_s"]) if bpm else None,
+            plugin="; ".join(sorted({p for _, _, p in samples[v, r]}))))
     return out
 
 
 def plugin_provenance() -> str:
-    """Which ``demshellplugin.so`` the runs used: its hash and build time (the kernel
-    changes between commits, and the installed plugin need not match the work tree)."""
+    """Which ``demshellplugin.so`` is installed now: its hash and build time (the kernel
+    changes between commits, the installed plugin need not match the work tree, and a
+    shared environment may be reinstalled during a long measurement)."""
     import hashlib
 
     from ._plugin import PLUGIN_DIR
@@ -439,6 +445,18 @@ def plugin_provenance() -> str:
     return f"demshellplugin.so sha256 {digest}, built {built}"
 
 
+def describe_builds(plugins: Iterable[str]) -> str:
+    """The plugin builds of a report's records (their ``plugin`` fields), with a warning
+    when there are several."""
+    builds = sorted({b for p in plugins for b in p.split("; ") if b})
+    if not builds:
+        return "plugin build not recorded"
+    if len(builds) == 1:
+        return builds[0]
+    return ("**several plugin builds (reinstalled during the measurement; each record names "
+            "its own)**: " + "; ".join(builds))
+
+
 def _fmt_ratio(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
@@ -448,8 +466,8 @@ def _markdown(records: list[PerfRecord]) -> str:
         "# Cost per bond-step: dem/shell beside bpm/rotational and harmonic",
         "",
         f"`demshell perf`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
-        f"({os.cpu_count()} cores), {plugin_provenance()}. Square plates, 1 mm spacing, "
-        "no pair style, "
+        f"({os.cpu_count()} cores), {describe_builds(r.plugin for r in records)}. Square plates, "
+        "1 mm spacing, no pair style, "
         "`fix nve/bpm/sphere`; medians over "
         f"{records[0].repeats if records else 0} alternating repetitions (min–max in brackets).",
         "",
