@@ -395,7 +395,8 @@ def _region_colours(plane) -> np.ndarray:
 
 
 def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final_lost: np.ndarray,
-                    broken: np.ndarray, first: dict | None, ke0: float, residual: np.ndarray) -> dict[str, str]:
+                    broken: np.ndarray, first: dict | None, ke0: float, residual: np.ndarray,
+                    trusted: float) -> dict[str, str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -405,31 +406,42 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
     t = thermo["time"]
     plots = {}
 
+    def untrusted(ax) -> None:
+        if trusted < t[-1]:
+            ax.axvspan(trusted, t[-1], color="0.9", zorder=0, label="energy balance lost")
+
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t, thermo["wall_force"] * 1e-6, lw=0.4, color="0.7", label="instantaneous")
+    untrusted(ax)
+    ax.plot(t, thermo["wall_force"] * 1e-6, lw=0.4, color="0.6", label="instantaneous")
     ax.plot(t, thermo["wall_force_mean"] * 1e-6, lw=1.0, label="mean over each thermo interval")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("wall force (MN)")
     ax.set_title("aircraft crash: force on the rigid wall")
-    ax.legend()
+    ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "wall_force.png", dpi=120)
     plt.close(fig)
     plots["wall_force"] = "wall_force.png"
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for key, label in (("kinetic", "kinetic"), ("plastic_work", "plastic (dissipated)"),
-                       ("elastic", "elastic"), ("contact_loss", "contact loss"),
-                       ("contact_energy", "contact spring"), ("rotational", "rotational")):
-        ax.plot(t, thermo[key] * 1e-6, label=label)
-    ax.plot(t, residual * ke0 * 1e-6, "k--", label="residual (not accounted)")
-    if first:
-        ax.axvline(first["time_s"], color="r", lw=0.6, label="first fracture")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("energy (MJ)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for ax, limited in zip(axes, (False, True)):
+        untrusted(ax)
+        for key, label in (("kinetic", "kinetic"), ("plastic_work", "plastic (dissipated)"),
+                           ("elastic", "elastic"), ("contact_loss", "contact loss"),
+                           ("contact_energy", "contact spring"), ("rotational", "rotational")):
+            ax.plot(t, thermo[key] * 1e-6, label=label)
+        ax.plot(t, residual * ke0 * 1e-6, "k--", label="residual (not accounted)")
+        if first:
+            ax.axvline(first["time_s"], color="r", lw=0.6, label="first fracture")
+        if limited:
+            ax.set_ylim(-0.1 * ke0 * 1e-6, 1.1 * ke0 * 1e-6)
+            ax.set_xlim(0.0, min(t[-1], 2.0 * trusted))
+            ax.set_title("the same, within the initial kinetic energy", fontsize=9)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("energy (MJ)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "energy.png", dpi=120)
     plt.close(fig)
@@ -474,27 +486,32 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
     plt.close(fig)
     plots["deformation"] = "deformation.png"
 
-    # damage on the undeformed airframe: broken bonds per node, first failures circled
+    # damage on the undeformed airframe while the energy balance holds and at the end
     p0 = plane.shell.positions
-    fig, axes = plt.subplots(2, 1, figsize=(10, 10), gridspec_kw={"height_ratios": [3, 1]})
-    for ax, (a, b, label) in zip(axes, ((0, 1, "y (m)"), (0, 2, "z (m)"))):
-        ax.scatter(p0[:, a], p0[:, b], s=2, c="0.85")
-        hit = final_lost > 0
-        sc = ax.scatter(p0[hit, a], p0[hit, b], s=8, c=final_lost[hit], cmap="inferno_r", vmin=0)
-        for k in broken:
-            i, j = plane.shell.bonds[k]
-            ax.plot(p0[[i, j], a], p0[[i, j], b], color="red", lw=0.6)
-        if first:
-            _, ids, _ = next(f for f in damage_frames if f[1].size)
-            ax.scatter(p0[ids - 1, a], p0[ids - 1, b], s=60, facecolors="none", edgecolors="blue",
-                       label=f"first damage ({first['damage_frame_time_s']:.3f} s)")
-            ax.legend(loc="lower left", fontsize=8)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m, undeformed; nose at right)")
-        ax.set_ylabel(label)
+    damage_steps = np.array([step for step, _, _ in damage_frames])
+    early = np.zeros(plane.elements)
+    k = int(np.searchsorted(damage_steps * files.timestep, trusted, side="right")) - 1
+    if k >= 0:
+        early[damage_frames[k][1] - 1] = damage_frames[k][2]
+    fig, axes = plt.subplots(2, 2, figsize=(16, 9), gridspec_kw={"height_ratios": [3, 1]})
+    vmax = max(final_lost.max(), 1.0)
+    for col, (lost, title) in enumerate(((early, f"while the energy balance holds (to t = {trusted:.3f} s)"),
+                                         (final_lost, f"at t = {t[-1]:.3f} s"))):
+        for ax, (b, label) in zip(axes[:, col], ((1, "y (m)"), (2, "z (m)"))):
+            ax.scatter(p0[:, 0], p0[:, b], s=2, c="0.85")
+            hit = lost > 0
+            sc = ax.scatter(p0[hit, 0], p0[hit, b], s=8, c=lost[hit], cmap="inferno_r", vmin=0, vmax=vmax)
+            if first is not None and (col == 1 or first["damage_frame_time_s"] <= trusted):
+                _, ids, _ = next(f for f in damage_frames if f[1].size)
+                ax.scatter(p0[ids - 1, 0], p0[ids - 1, b], s=60, facecolors="none", edgecolors="blue",
+                           label=f"first damage ({first['damage_frame_time_s']:.3f} s)")
+                ax.legend(loc="lower left", fontsize=8)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (m, undeformed; nose at right)")
+            ax.set_ylabel(label)
+        axes[0, col].set_title(f"{int((lost > 0).sum())} nodes lost bonds, {title}", fontsize=10)
     fig.colorbar(sc, ax=axes, label="broken bonds per node", shrink=0.6)
-    axes[0].set_title(f"broken bonds at the end ({len(broken)}), drawn in red on the undeformed airframe")
-    fig.savefig(out / "damage_map.png", dpi=110)
+    fig.savefig(out / "damage_map.png", dpi=100)
     plt.close(fig)
     plots["damage_map"] = "damage_map.png"
     return plots
@@ -545,6 +562,8 @@ def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, r
     before = float(residual[intact][-1]) if intact.any() else float("nan")
     # energy created or lost beyond 1 % of the initial: the run is not to be trusted from then
     off = np.flatnonzero(np.abs(residual) > 0.01)
+    trusted = float(thermo["time"][off[0] - 1]) if off.size else float(thermo["time"][-1])
+    window = thermo["time"] <= trusted
     dt_thermo = np.diff(thermo["time"], prepend=0.0)
     impulse = float(np.sum(thermo["wall_force_mean"] * dt_thermo))
     momentum = plane.total_mass * case.speed
@@ -579,6 +598,15 @@ def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, r
         "energy_residual": float(residual[-1]),
         "energy_residual_before_fracture": before,
         "energy_balance_lost_at_s": float(thermo["time"][off[0]]) if off.size else None,
+        "trusted_until_s": trusted,
+        "trusted_window": {
+            "broken_bonds": int(round(thermo["broken_bonds"][window][-1])),
+            "kinetic_fraction_left": float(thermo["kinetic"][window][-1] / ke0),
+            "plastic_work_J": float(thermo["plastic_work"][window][-1]),
+            "peak_mean_wall_force_N": float(thermo["wall_force_mean"][window].max()),
+            "mean_wall_force_N": float(np.mean(thermo["wall_force_mean"][window])),
+            "centre_of_mass_speed_m_s": float(thermo["vcm_x"][window][-1]),
+        },
         "peak_wall_force_N": float(thermo["wall_force"].max()),
         "peak_mean_wall_force_N": float(thermo["wall_force_mean"].max()),
         "wall_impulse_Ns": impulse,
@@ -591,7 +619,7 @@ def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, r
         "geometry": plane.geometry,
     }
     report["plots"] = _aircraft_plots(out, thermo, files, frames, damage_frames, final_lost, broken,
-                                      first, ke0, residual)
+                                      first, ke0, residual, trusted)
     (out / "report.json").write_text(json.dumps(report, indent=2, default=float) + "\n")
     (out / "report.md").write_text(_aircraft_markdown(report))
     return report
@@ -601,6 +629,7 @@ def _aircraft_markdown(r: dict) -> str:
     e = r["energy_J"]
     g = r["geometry"]
     f = r["first_failure"]
+    w = r["trusted_window"]
     if f:
         where = (f"at t = {f['time_s'] * 1e3:.2f} ms (first damage dump {f['damage_frame_time_s'] * 1e3:.1f} ms): "
                  f"{f['nodes']} nodes, regions {f['node_regions']}, broken bonds there {f['bond_regions']}, "
@@ -633,6 +662,15 @@ def _aircraft_markdown(r: dict) -> str:
         f"{r['initial_momentum_Ns'] / 1e6:.2f} MN s |",
         f"| centre-of-mass speed at the end | {r['final_centre_of_mass_speed_m_s']:.2f} m/s |",
         f"| tail end travel | {r['tail_end_travel_m']:.2f} m |",
+        "",
+        f"While the energy balance holds (to t = {r['trusted_until_s']:.4f} s): "
+        f"{w['broken_bonds']} broken bonds, {w['kinetic_fraction_left']:.1%} of the kinetic energy left, "
+        f"{w['plastic_work_J'] / 1e6:.1f} MJ dissipated plastically, wall force {w['mean_wall_force_N'] / 1e6:.1f} MN "
+        f"on average and {w['peak_mean_wall_force_N'] / 1e6:.1f} MN at most, centre of mass at "
+        f"{w['centre_of_mass_speed_m_s']:.1f} m/s."
+        + ("" if r["energy_balance_lost_at_s"] is None else
+           " The figures above for the whole run, and what fails first if it comes later, are "
+           "not results of the model."),
         "",
         "Geometry: fuselage 64.0 x 6.0 m (nose {nose_length} m, tail cone {tail_length} m), span "
         "{span} m, wing root chord {wing_root_chord} m, tip {wing_tip_chord} m, skins "
