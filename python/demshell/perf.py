@@ -12,7 +12,7 @@ steps. From each run's LAMMPS log:
   with the serial figure (equal under perfect scaling), and bonds that straddle two ranks
   (computed on both with ``newton_bond off``) show up as extra cost.
 * ``particle_steps_per_s``: particles x steps / loop time (wall clock, whole step).
-* ``integrator_share``: the ``Modify`` row over the loop time (``fix nve/bpm/sphere``, and
+* ``integrator_share``: the ``Modify`` row over the loop time (the variant's integrator, and
   ``fix dem/shell/poisson``'s own work when it is on).
 * ``memory_per_particle_bytes``: the peak resident set size of the LAMMPS processes,
   summed over ranks (each rank's binary reports its own ``ru_maxrss``, see
@@ -67,26 +67,41 @@ PERFECT = "plastic perfect stress 195e6 fracture no"
 LUDWIK5 = "plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"
 
 
+def _default_integrator(style: str) -> str:
+    return "nve/dem/shell" if style == "dem/shell" else "nve/bpm/sphere"
+
+
 @dataclass(frozen=True)
 class Variant:
     """One timed configuration: a bond style, and for ``dem/shell`` its material mode,
-    bond_coeff keywords and whether ``fix dem/shell/poisson`` is on."""
+    bond_coeff keywords and whether ``fix dem/shell/poisson`` is on; the integrator
+    (``fix nve/dem/shell`` for dem/shell, the stock ``fix nve/bpm/sphere`` for the
+    peers, as each is used)."""
 
     style: str
     mode: str = "elastic"
     poisson: bool = False
     keywords: str = ""
+    integrator: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.integrator:
+            object.__setattr__(self, "integrator", _default_integrator(self.style))
 
     @property
     def label(self) -> str:
-        """``style:mode`` with ``+poisson`` when the fix is on."""
-        return f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
+        """``style:mode`` with ``+poisson`` when the fix is on and ``@integrator`` when it
+        is not the style's default."""
+        return (f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
+                + ("" if self.integrator == _default_integrator(self.style)
+                   else f"@{self.integrator}"))
 
 
 #: what ``demshell perf`` times; the plastic modes stay in their elastic range (small
 #: motion), so this is the cost of carrying the law, not of plastic flow
 VARIANTS = (
     Variant("dem/shell"),
+    Variant("dem/shell", integrator="nve/bpm/sphere"),   # the whole step with the stock one
     Variant("dem/shell", poisson=True),
     Variant("dem/shell", "perfect", keywords=PERFECT),
     Variant("dem/shell", "perfect", poisson=True, keywords=PERFECT),
@@ -104,6 +119,7 @@ class PerfRecord:
     style: str
     mode: str
     poisson: bool
+    integrator: str
     label: str
     particles: int
     bonds: int
@@ -210,12 +226,12 @@ def peer_bond_block(style: str, model: ShellModel) -> str:
     raise ValueError(f"style = {style!r}: expected 'bpm/rotational' or 'harmonic'")
 
 
-def _timed_run(steps: int, dt: float) -> str:
+def _timed_run(steps: int, dt: float, integrator: str) -> str:
     return "\n".join([
         "variable        vz atom 0.05*sin(PI*x/0.01)*cos(PI*y/0.013)",
         "velocity        all set 0.01 -0.02 v_vz",
         f"timestep        {dt!r}",
-        "fix             integrate all nve/bpm/sphere",
+        f"fix             integrate all {integrator}",
         "thermo          0",
         f"run             {WARMUP_STEPS}",
         f"run             {steps}",
@@ -236,7 +252,7 @@ def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
             header += "fix             poisson all dem/shell/poisson\n"
         deck = folder / ("perf_" + re.sub(r"[^A-Za-z0-9]+", "_", variant.label) + ".in")
         write_deck(model, deck, data_file="plate.data", bond_types=info["bond_types"],
-                   header=header, run_block=_timed_run(steps, dt))
+                   header=header, run_block=_timed_run(steps, dt, variant.integrator))
         if variant.keywords:
             lines = [line + " " + variant.keywords if line.startswith("bond_coeff") else line
                      for line in deck.read_text().splitlines()]
@@ -412,7 +428,8 @@ def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, s
         rss = int(statistics.median(s for _, s, _ in samples[v, r]))
         added = info["natoms"] - base_particles
         out.append(PerfRecord(
-            style=v.style, mode=v.mode, poisson=v.poisson, label=v.label,
+            style=v.style, mode=v.mode, poisson=v.poisson, integrator=v.integrator,
+            label=v.label,
             particles=info["natoms"], bonds=info["nbonds"], ranks=r, steps=steps,
             repeats=repeats,
             ns_per_bond_step=median[v]["ns_per_bond_step"],
@@ -468,7 +485,8 @@ def _markdown(records: list[PerfRecord]) -> str:
         f"`demshell perf`, {time.strftime('%Y-%m-%d %H:%M')}, {platform.node()} "
         f"({os.cpu_count()} cores), {describe_builds(r.plugin for r in records)}. Square plates, "
         "1 mm spacing, no pair style, "
-        "`fix nve/bpm/sphere`; medians over "
+        "`fix nve/dem/shell` for dem/shell (`@nve/bpm/sphere`: the stock integrator), "
+        "`fix nve/bpm/sphere` for the peers; medians over "
         f"{records[0].repeats if records else 0} alternating repetitions (min–max in brackets).",
         "",
         "| variant | particles | ranks | steps | ns per bond-step | × bpm | particle-steps/s "
