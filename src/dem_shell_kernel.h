@@ -93,6 +93,7 @@ struct Kinematics {
   double rl[3];      // bond vector in the mid frame
   double len;        // |r|
   double arc;        // (|theta|/2) / sin(|theta|/2), for the exact spring torques
+  double excess;     // (arc - 1) / |theta|^2, the same
   double tan4[3];    // tan(|theta|/4) theta/|theta|, for the exact shear torques
 };
 
@@ -113,7 +114,11 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
      theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|) */
   const double inv = 1.0 / (1.0 + w);
   for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
-  const double factor = 4.0 * inv * atan_ratio(dot3(k.tan4, k.tan4));
+  const double x = dot3(k.tan4, k.tan4);
+  double ratio;
+  // |theta|^2 = 16 x ratio^2
+  quarter_angle_series(x, 16.0 * x, ratio, k.excess);
+  const double factor = 4.0 * inv * ratio;
   for (int c = 0; c < 3; ++c) k.th[c] = factor * v[c];
   k.arc = 0.5 * factor;
 
@@ -254,7 +259,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
      arc = (|theta|/2)/sin(|theta|/2) times m across it (inverse Jacobian of the
      rotation-vector map, which with the mid frame has no skew part) */
   {
-    const double g = arc_excess(th[0] * th[0] + th[1] * th[1] + th[2] * th[2], kin.arc);
+    const double g = kin.excess;
     const double tm = g * (th[0] * m1 + th[1] * m2 + th[2] * m3);
     m1 = kin.arc * m1 - tm * th[0];
     m2 = kin.arc * m2 - tm * th[1];

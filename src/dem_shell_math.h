@@ -110,26 +110,26 @@ inline void frame_to_quat(const double *e1, const double *e2, const double *e3, 
   qnormalize(q);
 }
 
-/* atan(t)/t of t^2 = t2: a series for t <= 0.05 (error < 2e-17), exact to round-off
-   and without atan there, the library call above */
-inline double atan_ratio(double t2)
+/* Rotation of angle theta about n in the quarter-angle form t = tan(theta/4) n, x = |t|^2:
+   atan(|t|)/|t| and (arc - 1)/theta^2 with arc = (theta/2)/sin(theta/2) = (1 + x) atan(|t|)/|t|.
+   For theta <= 0.2 (x <= 0.0025) both are power series in x, truncated below 2e-17 of
+   their value and evaluated by Estrin's scheme so that the two short chains run side by
+   side; the closed form of the excess loses digits there by cancellation. Beyond, the
+   library atan and the closed form. */
+inline void quarter_angle_series(double x, double theta2_of_ratio_sq, double &ratio,
+                                 double &excess)
 {
-  if (t2 <= 0.0025)
-    return 1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 / 11.0))));
-  const double t = std::sqrt(t2);
-  return std::atan(t) / t;
-}
-
-/* (arc - 1) / |theta|^2 with arc = (|theta|/2) / sin(|theta|/2): a series in x = |theta|/2
-   for |theta| <= 0.2 (truncation < 1e-16 of the result), the closed form above */
-inline double arc_excess(double theta2, double arc)
-{
-  if (theta2 <= 0.04) {
-    const double x2 = 0.25 * theta2;
-    return 0.25 * (1.0 / 6.0 + x2 * (7.0 / 360.0 + x2 * (31.0 / 15120.0 + x2 *
-                   (127.0 / 604800.0 + x2 * (73.0 / 3421440.0 + x2 * (1414477.0 / 653837184000.0))))));
+  if (x <= 0.0025) {
+    const double x2 = x * x, x4 = x2 * x2;
+    ratio = (1.0 - x * (1.0 / 3.0)) + x2 * (1.0 / 5.0 - x * (1.0 / 7.0)) +
+        x4 * (1.0 / 9.0 - x * (1.0 / 11.0));
+    excess = (1.0 / 24.0 + x * (7.0 / 360.0)) + x2 * (-1.0 / 210.0 + x * (67.0 / 28350.0)) +
+        x4 * (-197.0 / 133650.0 + x * (439441.0 / 425675250.0));
+    return;
   }
-  return (arc - 1.0) / theta2;
+  const double t = std::sqrt(x);
+  ratio = std::atan(t) / t;
+  excess = ((1.0 + x) * ratio - 1.0) / (theta2_of_ratio_sq * ratio * ratio);
 }
 
 }    // namespace DEMShell
