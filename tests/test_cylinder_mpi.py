@@ -47,6 +47,7 @@ import pytest
 
 from demshell.bench import read_dump_positions
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder
+from demshell.perf import plugin_provenance
 from demshell.runner import parse_thermo, run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
 
@@ -188,8 +189,8 @@ def continuation_deck(folder: Path, restart: Path, first: int, steps: int, *,
 class Run:
     """One run's records, read from its folder and screen output."""
 
-    def __init__(self, folder: Path, stdout: str, seconds: float, ranks: int):
-        self.folder, self.seconds, self.ranks = folder, seconds, ranks
+    def __init__(self, folder: Path, stdout: str, seconds: float, ranks: int, build: str):
+        self.folder, self.seconds, self.ranks, self.build = folder, seconds, ranks, build
         wall = np.loadtxt(folder / "wall.txt", ndmin=2)
         self.steps = wall[:, 0].astype(int)
         self.force = wall[:, 1]
@@ -221,10 +222,21 @@ class Run:
         return int(self.thermo_steps[np.nonzero(self.broken == 0)[0][-1]])
 
 
+def same_build(run_lammps_call):
+    """Run `run_lammps_call()` and return (its result, the plugin build it ran); fail
+    plainly if the plugin was reinstalled meanwhile (compared runs must share a build)."""
+    build = plugin_provenance()
+    result = run_lammps_call()
+    if plugin_provenance() != build:
+        pytest.fail(f"the plugin was reinstalled during a run ({build} -> "
+                    f"{plugin_provenance()}): rerun the test")
+    return result, build
+
+
 def run(deck: Path, ranks: int) -> Run:
     start = time.perf_counter()
-    out = run_lammps(deck, np=ranks, cwd=deck.parent)
-    return Run(deck.parent, out.stdout, time.perf_counter() - start, ranks)
+    out, build = same_build(lambda: run_lammps(deck, np=ranks, cwd=deck.parent))
+    return Run(deck.parent, out.stdout, time.perf_counter() - start, ranks, build)
 
 
 def compare(reference: Run, other: Run) -> dict:
@@ -264,6 +276,9 @@ def assert_identical(reference: Run, other: Run, what: str) -> dict:
     dump, and the final positions and velocities bit for bit. The wall force itself may
     differ in its last bits: fix dem/shell/wall sums its contacts per rank, then across
     ranks (MPI_Allreduce), so the rounding of the sum depends on how atoms are spread."""
+    if reference.build != other.build:
+        pytest.fail(f"{what}: the runs used different plugin builds ({reference.build}; "
+                    f"{other.build}): rerun the test")
     found = compare(reference, other)
     where = (f"{what}: first wall-force difference at step {found['first_force_step']} "
              f"({found['force_steps_differing']} steps differ), largest "
@@ -408,9 +423,9 @@ def test_explicit_wall_stiffness_is_the_default_one(runs):
 # --- the paper's tube (39 x 68, no fracture) on 1 and 2 ranks ---------------------------
 
 def paper_tube_positions(folder: Path, ranks: int, *, steps: int | None,
-                         dump_every: int | None) -> tuple[list[tuple[str, np.ndarray]], float]:
+                         dump_every: int | None) -> tuple[list[tuple[str, np.ndarray]], str]:
     """Run the default CylinderImpact (for `steps`, or until the wall stops), dumps at
-    full precision; positions of every dump read with MDAnalysis, and the run's seconds."""
+    full precision; positions of every dump read with MDAnalysis, and the plugin build."""
     files = write_cylinder_case(CylinderImpact(), folder)
     text = files.deck.read_text().replace("%.10g", "%.17g")
     if steps is not None:
@@ -418,17 +433,17 @@ def paper_tube_positions(folder: Path, ranks: int, *, steps: int | None,
     if dump_every is not None:
         text = re.sub(r"^(dump\s+shape all custom )\d+", rf"\g<1>{dump_every}", text, flags=re.M)
     files.deck.write_text(text)
-    start = time.perf_counter()
-    run_lammps(files.deck, np=ranks, cwd=folder)
-    seconds = time.perf_counter() - start
+    _, build = same_build(lambda: run_lammps(files.deck, np=ranks, cwd=folder))
     dumps = sorted(folder.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))
     dumps.append(folder / "final.dump")
-    return [(p.name, read_dump_positions(p)) for p in dumps], seconds
+    return [(p.name, read_dump_positions(p)) for p in dumps], build
 
 
 def check_paper_tube(tmp_path, *, steps, dump_every, figure=None):
-    serial, _ = paper_tube_positions(tmp_path / "1", 1, steps=steps, dump_every=dump_every)
-    parallel, _ = paper_tube_positions(tmp_path / "2", 2, steps=steps, dump_every=dump_every)
+    serial, build = paper_tube_positions(tmp_path / "1", 1, steps=steps, dump_every=dump_every)
+    parallel, other = paper_tube_positions(tmp_path / "2", 2, steps=steps, dump_every=dump_every)
+    if build != other:
+        pytest.fail(f"the runs used different plugin builds ({build}; {other}): rerun the test")
     assert [name for name, _ in serial] == [name for name, _ in parallel]
     assert len(serial) >= 3
     start = cylinder(material=ALUMINIUM_A6063_T6).positions
