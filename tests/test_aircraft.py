@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from demshell.aircraft import (BOND_REGIONS, NODE_REGIONS, PAPER_ELEMENTS, PAPER_LOWER_FUSELAGE_FACTOR,
-                               aircraft)
+                               aircraft, spacing_for_elements)
 from demshell.runner import parse_thermo, run_lammps, venv_bin
 from demshell.scenes import AIRCRAFT_THERMO_COLUMNS, AircraftCrash, write_aircraft_case
 
@@ -169,6 +169,12 @@ def test_impossible_aircraft_are_refused(kwargs, message):
     with pytest.raises(ValueError) as err:
         aircraft(**kwargs)
     assert message in str(err.value)
+
+
+def test_resolution_for_an_element_count():
+    assert aircraft(spacing=spacing_for_elements(700)).elements == pytest.approx(700, rel=0.05)
+    with pytest.raises(ValueError, match="elements must be >= 300, got 100"):
+        spacing_for_elements(100)
 
 
 def test_crash_deck_contents_and_timestep_warning(tmp_path):

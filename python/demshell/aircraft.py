@@ -659,19 +659,19 @@ def spacing_for_elements(elements: int, **geometry) -> float:
     """
     elements = _integer("elements", elements, 300)
 
-    def count(h: float) -> int:
-        return aircraft(spacing=h, **geometry).elements
+    counts: dict[float, int] = {}
+
+    def miss(h: float) -> int:
+        if h not in counts:
+            counts[h] = aircraft(spacing=h, **geometry).elements
+        return abs(counts[h] - elements)
 
     # the count scales as 1/spacing^2 about the default
-    guess = DEFAULT_SPACING * math.sqrt(count(DEFAULT_SPACING) / elements)
+    guess = DEFAULT_SPACING * math.sqrt(aircraft(spacing=DEFAULT_SPACING, **geometry).elements / elements)
     low, high = 0.7 * guess, 1.4 * guess
-    best = min((low, high, guess), key=lambda h: abs(count(h) - elements))
-    for _ in range(30):
+    for _ in range(20):
         mid = 0.5 * (low + high)
-        n = count(mid)
-        if abs(n - elements) < abs(count(best) - elements):
-            best = mid
-        if n == elements:
+        if miss(mid) == 0:
             break
-        low, high = (mid, high) if n > elements else (low, mid)
-    return best
+        low, high = (mid, high) if counts[mid] > elements else (low, mid)
+    return min(counts, key=miss)
