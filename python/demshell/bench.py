@@ -401,6 +401,7 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     plane = files.model
     t = thermo["time"]
@@ -501,6 +502,9 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
             ax.scatter(p0[:, 0], p0[:, b], s=2, c="0.85")
             hit = lost > 0
             sc = ax.scatter(p0[hit, 0], p0[hit, b], s=8, c=lost[hit], cmap="inferno_r", vmin=0, vmax=vmax)
+            if col == 1:     # the broken bonds themselves
+                ends = p0[plane.shell.bonds[broken]][:, :, [0, b]]
+                ax.add_collection(LineCollection(ends, colors="red", linewidths=0.5))
             if first is not None and (col == 1 or first["damage_frame_time_s"] <= trusted):
                 _, ids, _ = next(f for f in damage_frames if f[1].size)
                 ax.scatter(p0[ids - 1, 0], p0[ids - 1, b], s=60, facecolors="none", edgecolors="blue",
@@ -509,7 +513,8 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
             ax.set_aspect("equal")
             ax.set_xlabel("x (m, undeformed; nose at right)")
             ax.set_ylabel(label)
-        axes[0, col].set_title(f"{int((lost > 0).sum())} nodes lost bonds, {title}", fontsize=10)
+        axes[0, col].set_title(f"{int((lost > 0).sum())} nodes lost bonds, {title}"
+                               + (f"; {len(broken)} broken bonds in red" if col else ""), fontsize=10)
     fig.colorbar(sc, ax=axes, label="broken bonds per node", shrink=0.6)
     fig.savefig(out / "damage_map.png", dpi=100)
     plt.close(fig)
