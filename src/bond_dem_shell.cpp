@@ -861,7 +861,8 @@ void BondDEMShell::eval(const std::vector<int> &list)
 
 /* ----------------------------------------------------------------------
    bond n (atoms a, b) breaks: it stops acting now, on every rank that holds it (each
-   evaluates it identically), and leaves the bond lists at the next rebuild
+   evaluates it identically), keeps a negative type until the next neighbor-list build
+   and is then removed from the atoms (remove_broken_bonds)
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::break_bond(int n, int a, int b)
@@ -878,6 +879,64 @@ void BondDEMShell::break_bond(int n, int a, int b)
     for (int m = 0; m < atom->num_bond[i]; m++)
       if (atom->bond_atom[i][m] == partner && atom->bond_type[i][m] == type)
         atom->bond_type[i][m] = -type;
+  }
+  broken_pending.push_back({tag[a], tag[b], update->ntimestep});
+}
+
+/* ----------------------------------------------------------------------
+   before atoms migrate: bonds broken in earlier steps leave the atoms' bond lists, as in
+   LAMMPS' BPM styles, so that restart and data files (which write turned-off bonds as
+   intact) and the special lists rebuilt from them no longer hold them. A bond broken in
+   this very step stays: a run resumed at this step re-evaluates it from the same state,
+   breaks it again and so takes the same step the same way (it enters the Poisson sums
+   of the step it breaks in).
+------------------------------------------------------------------------- */
+
+void BondDEMShell::remove_broken_bonds()
+{
+  if (force->newton_bond) return;    // breakage needs newton_bond off (init_style)
+  const bigint now = update->ntimestep;
+  bigint removed = 0;
+  std::vector<BrokenBond> keep;
+  for (const BrokenBond &bond : broken_pending) {
+    if (bond.step >= now) {
+      keep.push_back(bond);
+      continue;
+    }
+    for (const auto &[self, partner] : {std::make_pair(bond.first, bond.second),
+                                        std::make_pair(bond.second, bond.first)}) {
+      const int i = atom->map(self);
+      if (i < 0 || i >= atom->nlocal) continue;
+      remove_slot(i, partner);
+      removed++;
+    }
+  }
+  broken_pending.swap(keep);
+  // newton_bond off keeps each bond with both of its atoms
+  bigint total = 0;
+  MPI_Allreduce(&removed, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  atom->nbonds -= total / 2;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::remove_slot(int i, tagint partner)
+{
+  int *num = atom->num_bond;
+  int **type = atom->bond_type;
+  tagint **partners = atom->bond_atom;
+  for (int m = 0; m < num[i]; m++) {
+    if (partners[i][m] != partner || type[i][m] >= 0) continue;
+    // the last slot fills the hole, with its history
+    const int last = num[i] - 1;
+    if (m != last) {
+      type[i][m] = type[i][last];
+      partners[i][m] = partners[i][last];
+      double *slots = atom->darray[store_index][i];
+      std::memcpy(slots + m * nhistory, slots + last * nhistory, sizeof(double) * nhistory);
+    }
+    num[i] = last;
+    return;
   }
 }
 
@@ -1036,9 +1095,9 @@ void BondDEMShell::write_data(FILE *fp)
   if (history && comm->me == 0)
     error->warning(FLERR,
                    "write_data keeps the dem/shell bond coefficients but not the per-bond "
-                   "reference, plastic state or breakage (broken bonds are written as intact): "
-                   "a run read from this data file starts from the written geometry as virgin "
-                   "material; use write_restart to continue a run");
+                   "reference or plastic state (and bonds broken in the last step are written "
+                   "as intact): a run read from this data file starts from the written "
+                   "geometry as virgin material; use write_restart to continue a run");
   for (int i = 1; i <= atom->nbondtypes; i++) {
     const Plasticity &pl = plasticity[i];
     std::string law;

@@ -38,6 +38,8 @@ class BondDEMShell : public Bond {
   void write_back_history();
   // write back and drop the mapping (end of a run: atoms may change before the next)
   void release_history();
+  // take bonds broken before this step out of the atoms' bond lists and history slots
+  void remove_broken_bonds();
   // "critical_timestep": the estimate of the last setup (0 before the first)
   void *extract(const char *, int &) override;
 
@@ -67,6 +69,13 @@ class BondDEMShell : public Bond {
   std::vector<double *> hist, slot_first, slot_second;
   bool history_mapped, history_dirty;
   class FixDEMShellHistorySync *history_sync;
+  // bonds this rank broke and has not yet removed: atom IDs and the step of the break
+  struct BrokenBond {
+    tagint first, second;
+    bigint step;
+  };
+  std::vector<BrokenBond> broken_pending;
+  void remove_slot(int, tagint);
   // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
   std::vector<int> by_mode[DEMShell::NMODES];
 

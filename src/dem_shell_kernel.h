@@ -105,12 +105,17 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
   qmul(qa, ref + REF_PA, fa_q);
   qmul(qb, ref + REF_PB, fb_q);
   qconjmul(fa_q, fb_q, qr);
-  // the relative rotation with w >= 0 (q and -q are the same rotation)
-  const double sign = std::copysign(1.0, qr[0]);
+  /* qr is the identity when the bond is made and moves continuously with the particles'
+     quaternions, which integrators never negate. Turned to the shortest rotation
+     (w >= 0) it would jump to the other side at |theta| = pi and turn the mid frame by
+     half a turn, changing the shear at a stroke; so it is turned only beyond
+     |theta| = 4 pi / 3 (w < -1/2), where no bond survives and where a quaternion negated
+     by hand (set quat) lands: theta and the mid frame are continuous through pi. */
+  const double sign = qr[0] < -0.5 ? -1.0 : 1.0;
   const double w = sign * qr[0];
   const double v[3] = {sign * qr[1], sign * qr[2], sign * qr[3]};
 
-  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular because w >= 0;
+  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular as w >= -1/2;
      theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|) */
   const double inv = 1.0 / (1.0 + w);
   for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;

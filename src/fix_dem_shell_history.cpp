@@ -33,29 +33,38 @@ int FixDEMShellHistorySync::setmask()
 
 void FixDEMShellHistorySync::setup_pre_exchange()
 {
-  if (bond) bond->write_back_history();
+  if (!bond) return;
+  bond->write_back_history();
+  bond->remove_broken_bonds();
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixDEMShellHistorySync::pre_exchange()
 {
-  if (bond) bond->write_back_history();
+  if (!bond) return;
+  bond->write_back_history();
+  bond->remove_broken_bonds();
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixDEMShellHistorySync::min_pre_exchange()
 {
-  if (bond) bond->write_back_history();
+  if (!bond) return;
+  bond->write_back_history();
+  bond->remove_broken_bonds();
 }
 
 /* ----------------------------------------------------------------------
    between runs atoms may be created, deleted or reordered: write back and forget the
-   mapping, which the next run rebuilds
+   mapping, which the next run rebuilds; write_restart and write_data after the run see
+   the broken bonds gone (neither calls setup_pre_exchange)
 ------------------------------------------------------------------------- */
 
 void FixDEMShellHistorySync::post_run()
 {
-  if (bond) bond->release_history();
+  if (!bond) return;
+  bond->release_history();
+  bond->remove_broken_bonds();
 }

@@ -5,7 +5,8 @@
    and the per-atom, per-slot store (fix property/atom) only as the copy that travels
    with the atoms; this fix writes the dense array back whenever the per-atom copy is
    about to be used: before atoms migrate (which includes every step that writes a
-   restart file) and at the end of a run.
+   restart file) and at the end of a run. Before atoms migrate it also has the bond style
+   take broken bonds out of the atoms' bond lists.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS

@@ -255,11 +255,14 @@ double FixDEMShellWall::compute_vector(int n)
 
 void FixDEMShellWall::write_restart(FILE *fp)
 {
-  const double list[6] = {position, velocity, force_sum, contact_energy, dissipated, work};
+  // the stiffness too: its default comes from the bond lengths at the first init, which a
+  // continuation must not take again from the deformed geometry
+  const double list[7] = {position, velocity, force_sum, contact_energy, dissipated, work,
+                          stiffness};
   if (comm->me == 0) {
     const int size = sizeof(list);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 6, fp);
+    fwrite(list, sizeof(double), 7, fp);
   }
 }
 
@@ -274,6 +277,7 @@ void FixDEMShellWall::restart(char *buf)
   contact_energy = list[3];
   dissipated = list[4];
   work = list[5];
+  if (stiffness == 0.0) stiffness = list[6];    // unless the continuation gives its own
 }
 
 /* ----------------------------------------------------------------------

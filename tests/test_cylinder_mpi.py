@@ -7,10 +7,8 @@ by the 55 g wall tilted by 5 degrees (towards azimuth 10 degrees, off every mirr
 of the lattice) so that bonds break one at a time from step 133 on, not ring by ring.
 Recorded: the wall force at every step (fix ave/time: no reduction beyond the wall's own),
 the broken count every 10 steps, the broken-bond atom-ID pairs every 100 steps (compute
-property/local: a broken bond keeps its negative type in both atoms' bond lists), and the
+property/local: all bonds less those listed intact), and the
 final positions and velocities.
-
-Findings (C++; reproducers in /tmp/repro-restart/ and /tmp/repro-rank-roundoff/):
 
 On 1, 2, 3 and 4 ranks the trajectory and the broken bonds are the same bit for bit; the
 wall force printed (and integrated) can differ in its last bit, because fix
@@ -18,20 +16,12 @@ dem/shell/wall sums its contacts per rank and then across ranks: 4 000 steps of 
 breakage case have such 1-ulp steps from step 1393 (4 ranks), 1824 (3) and 2860 (2) on,
 which have not reached the trajectory.
 
-A restart written after bonds broke does not continue the run, for three reasons, each
-isolated by one of the restart variants below (xfail, strict):
-
-* broken bonds come back: LAMMPS writes negative (turned-off) bond types as positive into
-  restart files (AtomVecBPMSphere::pack_restart_pre), and dem/shell marks a broken bond
-  by negating its type. After read_restart, those still stretched past fracture break
-  again in the setup (having first entered the Poisson sums), the others act as intact
-  bonds with their old state.
-* fix dem/shell/wall takes its default stiffness at its first init from the current
-  bond lengths (BondDEMShell::estimate_r0_max): after read_restart from the deformed tube
-  (1.8 % softer at step 100 here).
-* fix dem/shell/wall recomputes its dashpot at setup with the full-step velocities, not
-  the half-step ones a running step uses: the restart step's contact force differs (also
-  on a second `run` in the same deck).
+A restart written after bonds broke continues the run exactly with an undamped wall:
+broken bonds leave the atoms' bond lists before restart files are written (LAMMPS would
+write their negative types as intact), and the wall keeps its default stiffness in the
+restart file. With the wall's default damping it does not (xfail, strict): its dashpot is
+evaluated at setup with the full-step velocities, not the half-step ones a running step
+uses, as every velocity-dependent force in LAMMPS.
 """
 
 from __future__ import annotations
@@ -39,7 +29,7 @@ from __future__ import annotations
 import math
 import re
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -157,30 +147,19 @@ def breaking_deck(folder: Path, steps: int, *, restart: str | None = None,
 
 
 def continuation_deck(folder: Path, restart: Path, first: int, steps: int, *,
-                      stiffness: bool = False, damping: float | None = None,
-                      turn_off: Iterable[tuple[int, int]] = ()) -> Path:
+                      damping: float | None = None) -> Path:
     """Continue from `restart` (written at step `first`) for `steps`: what a restart
     file does not store (the normals' property/atom fix, comm_modify, neighbor settings,
     the fixes and computes) is defined again, the wall fix with its ID, which restores
-    the wall's state. `turn_off`: atom-ID pairs whose bonds are turned off again
-    (delete_bonds, the negative type a break gives) after the read."""
+    the wall's state (its default stiffness included)."""
     folder.mkdir(parents=True, exist_ok=True)
     generated = write_cylinder_case(BREAKING, folder / "generated")
-    setup = _setup_lines(generated.deck, **_wall_options(generated, stiffness, damping))
+    setup = _setup_lines(generated.deck, **_wall_options(generated, False, damping))
     keep = {("comm_modify",), ("neighbor",), ("neigh_modify",), ("timestep",),
             ("fix", "integrate"), ("fix", "poisson"), ("fix", "wall")}
     lines = [f"read_restart    {Path(restart).resolve()}",
              "fix             normals all property/atom d2_normal 3 ghost yes",
              *[l for l in setup if tuple(l.split()[:1]) in keep or tuple(l.split()[:2]) in keep]]
-    if turn_off:
-        # delete_bonds needs every bond partner of every local atom present: reach the
-        # whole box while it runs, then the deck's own cutoff again
-        comm = next(l for l in setup if l.startswith("comm_modify"))
-        lines += ["variable        reach equal 2*(lx+ly+lz)", "comm_modify     cutoff ${reach}"]
-        for a, b in sorted(turn_off):
-            lines += [f"group           pair id {a} {b}", "delete_bonds    pair multi",
-                      "group           pair clear"]
-        lines.append(comm)
     deck = folder / "continued.in"
     deck.write_text("\n".join(lines + _outputs(steps, first=first)) + "\n")
     return deck
@@ -347,73 +326,57 @@ def test_long_breaking_crush_is_the_same_on_any_rank_count(runs, ranks, figure):
 
 
 # --- restart mid-crush ------------------------------------------------------------------
-# `redo`: what the continuation does beyond what restarts need (see the module's doc):
-# "stiffness" gives the wall's default stiffness explicitly in every deck (the same run),
-# "damping" sets the wall's dashpot to 0 in every deck (another run, position-only contact),
-# "broken" turns the bonds broken before the restart step off again after read_restart
-# (those broken in the restart step itself come back and break again in the setup, as in
-# the straight run, after entering the Poisson sums as they did there).
+# A bond broken in the restart step itself is still in the restart file: the continuation
+# re-evaluates it from the same state in its setup, so it enters that step's Poisson sums
+# and breaks again, as in the straight run.
 
-ALL = frozenset({"stiffness", "damping", "broken"})
-_CAUSE = {
-    "broken": "C++: broken bonds come back after read_restart (LAMMPS writes negative bond "
-              "types as positive; dem/shell breaks a bond by negating its type)",
-    "stiffness": "C++: fix dem/shell/wall re-derives its default stiffness from the deformed "
-                 "bonds at the init after read_restart",
-    "damping": "C++: fix dem/shell/wall recomputes its dashpot at setup with full-step "
-               "velocities, not the half-step ones of the straight run",
-}
+_DAMPING = ("C++/LAMMPS: fix dem/shell/wall evaluates its dashpot at setup with the "
+            "full-step velocities, not the half-step ones of a running step (as every "
+            "velocity-dependent force in LAMMPS; also on a second `run` in one deck)")
 
 
-def _xfail(*causes):
-    return pytest.mark.xfail(strict=True, raises=AssertionError,
-                             reason="; ".join(_CAUSE[c] for c in causes))
-
-
-def check_restart(runs, tmp_path, ranks, steps, restart_at, redo, figure=None):
-    options = {"stiffness": "stiffness" in redo, "damping": 0.0 if "damping" in redo else None}
-    straight = runs("straight", ranks, steps, **options)
-    first = runs("first", ranks, restart_at, **options)
+def check_restart(runs, tmp_path, ranks, steps, restart_at, damping, figure=None):
+    straight = runs("straight", ranks, steps, damping=damping)
+    first = runs("first", ranks, restart_at, damping=damping)
     before = first.pairs(restart_at - 1, "before")
     assert len(before) >= 20                         # written mid-crush, after bonds broke
     deck = continuation_deck(tmp_path, first.folder / "mid.restart", restart_at,
-                             steps - restart_at, turn_off=before if "broken" in redo else (),
-                             **options)
+                             steps - restart_at, damping=damping)
     continued = run(deck, ranks)
     assert continued.steps[0] == restart_at and continued.steps[-1] == steps
     found = assert_identical(straight, continued, f"restart at step {restart_at} on {ranks} "
-                             f"rank(s), redone: {sorted(redo)}")
+                             f"rank(s), wall damping {damping}")
     if figure:
         figure(max(found["before_break"], found["after_break"]), "relative",
                f"wall-force deviation of a continuation from a restart at step {restart_at} "
                f"({len(before)} bonds broken) over {steps - restart_at} steps, {ranks} "
-               f"rank(s); broken set and final state identical, {_bitwise(found)} (redone: "
-               f"{', '.join(sorted(redo))})")
+               f"rank(s), undamped wall; broken set and final state identical, "
+               f"{_bitwise(found)}")
 
 
-@pytest.mark.parametrize("ranks,redo", [
-    pytest.param(1, frozenset(), marks=_xfail("broken", "stiffness", "damping"), id="1-plain"),
-    pytest.param(2, frozenset(), marks=[pytest.mark.mpi, _xfail("broken", "stiffness", "damping")],
-                 id="2-plain"),
-    pytest.param(1, ALL - {"broken"}, marks=_xfail("broken"), id="1-keep-broken-as-read"),
-    pytest.param(1, ALL - {"stiffness"}, marks=_xfail("stiffness"), id="1-default-stiffness"),
-    pytest.param(1, ALL - {"damping"}, marks=_xfail("damping"), id="1-default-damping"),
-    pytest.param(1, ALL, id="1-all-redone"),
-    pytest.param(2, ALL, marks=pytest.mark.mpi, id="2-all-redone"),
+_DAMPED = pytest.mark.xfail(strict=True, raises=AssertionError, reason=_DAMPING)
+
+
+@pytest.mark.parametrize("ranks,damping", [
+    pytest.param(1, None, marks=_DAMPED, id="1-damped-wall"),
+    pytest.param(2, None, marks=[pytest.mark.mpi, _DAMPED], id="2-damped-wall"),
+    pytest.param(1, 0.0, id="1-undamped-wall"),
+    pytest.param(2, 0.0, marks=pytest.mark.mpi, id="2-undamped-wall"),
 ])
-def test_restart_mid_crush_continues_the_run(runs, tmp_path, ranks, redo, figure):
-    check_restart(runs, tmp_path, ranks, STEPS, RESTART_AT, redo,
-                  figure if redo == ALL else None)
+def test_restart_mid_crush_continues_the_run(runs, tmp_path, ranks, damping, figure):
+    check_restart(runs, tmp_path, ranks, STEPS, RESTART_AT, damping,
+                  figure if damping == 0.0 else None)
 
 
 @pytest.mark.stress
 @pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
 def test_restart_late_in_the_crush_continues_the_run(runs, tmp_path, ranks, figure):
-    check_restart(runs, tmp_path, ranks, LONG_STEPS, LONG_RESTART_AT, ALL, figure)
+    check_restart(runs, tmp_path, ranks, LONG_STEPS, LONG_RESTART_AT, 0.0, figure)
 
 
 def test_explicit_wall_stiffness_is_the_default_one(runs):
-    """The workaround for the stiffness cause changes nothing in a straight run."""
+    """The default stiffness is the bonds' stiffest normal spring: giving it explicitly
+    changes nothing in a straight run."""
     default = runs("straight", 1, STEPS)
     explicit = runs("straight", 1, STEPS, stiffness=True)
     assert "stiffness" in (explicit.folder / "cylinder.in").read_text()

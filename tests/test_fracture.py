@@ -1,6 +1,8 @@
 """Fracture of plastic dem/shell bonds: the same bonds break at the same steps on any
 rank count, restarts continue to the same fracture, damage is visible per atom."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -182,12 +184,16 @@ def test_contact_after_break_is_optional(tmp_path, lammps_instance, contact):
         assert np.all(f == 0.0)
 
 
-def test_write_data_says_it_drops_the_plastic_state_and_breakage(tmp_path):
+def test_write_data_drops_broken_bonds_and_warns_about_the_plastic_state(tmp_path):
     deck = pulled_strip(tmp_path, steps=1500)                # past the first breaks
     deck.write_text(deck.read_text() + "write_data strip.data\n")
     out = run_lammps(deck, cwd=tmp_path).stdout
     assert "write_data keeps the dem/shell bond coefficients but not the per-bond" in out
-    assert "broken bonds are written as intact" in out
+    assert "bonds broken in the last step are written as intact" in out
+    broken = parse_thermo(out)[-1]["v_broken"][-1]
+    written = int(re.search(r"^(\d+) bonds$", (tmp_path / "strip.data").read_text(), re.M).group(1))
+    intact = 39 * 8 + 40 * 7
+    assert broken > 0 and intact - broken <= written < intact
 
 
 def test_clamped_plate_struck_at_1000_m_per_s_tears_free_cleanly(tmp_path, figure):

@@ -353,3 +353,36 @@ def test_link_along_its_particles_normals_needs_a_type_normal(tmp_path):
     deck = make_case(tmp_path, model, run_block="run 0\n")
     with pytest.raises(LammpsError, match="leave no shell normal orthogonal to the bond"):
         run_lammps(deck, cwd=deck.parent)
+
+
+def test_energy_is_continuous_when_a_bond_folds_past_half_a_turn(tmp_path, lammps_instance):
+    """Particle b turned continuously through pi about an axis off the bond (and particle
+    a turned too, so the bond is not along a's frame): the relative rotation is not
+    wrapped to the shortest one, so the elastic energy is a smooth function of the angle
+    through pi (it used to jump by the shear of a mid frame turned by half a turn)."""
+    from lammps import LMP_STYLE_LOCAL, LMP_TYPE_VECTOR
+
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
+    lmp = load(lammps_instance, deck)
+    lmp.command("run 0 post no")
+    lmp.command("compute e all bond/local engpot")
+    _, _, q, _, _ = arrays(lmp)
+    order = np.argsort(lmp.numpy.extract_atom("id"))
+    qa = axis_angle_quat([0.0, 0.0, 1.0], math.radians(30.0))
+    axis = [0.983, 0.0, 0.184]
+    angles = np.radians(np.linspace(170.0, 190.0, 41))
+    energy = []
+    for angle in angles:
+        q[order[0]] = qa
+        q[order[1]] = quat_mul(qa, axis_angle_quat(axis, angle))   # continuous in angle
+        lmp.command("run 0 post no")
+        energy.append(float(np.asarray(lmp.numpy.extract_compute(
+            "e", LMP_STYLE_LOCAL, LMP_TYPE_VECTOR))[0]))
+    energy = np.array(energy)
+    steps = np.abs(np.diff(energy))
+    # smooth: no step is more than twice its neighbours' mean (a jump would be ~1000x)
+    assert steps.max() < 2.0 * np.median(steps)
+    assert np.all(np.diff(energy) > 0)          # still winding up
