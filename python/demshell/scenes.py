@@ -132,7 +132,7 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         *contact,
         "group           mobile subtract all clamped",
         f"timestep        {dt!r}",
-        "fix             integrate mobile nve/bpm/sphere",
+        "fix             integrate mobile nve/dem/shell",
         "fix             poisson all dem/shell/poisson" if case.poisson else "",
         f"fix             wall all dem/shell/wall 0 0 {wall_z!r} 0 0 -1 mass {case.wall_mass!r} "
         f"velocity {case.wall_speed!r} radius {half!r}",
@@ -272,7 +272,7 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
         f"fix             balance all balance {dump_every} 1.05 shift xy 20 1.02",
         f"timestep        {dt!r}",
         f"velocity        all set {case.speed!r} 0.0 0.0",
-        "fix             integrate all nve/bpm/sphere",
+        "fix             integrate all nve/dem/shell",
         f"fix             wall all dem/shell/wall {wall_x!r} 0.0 0.0 -1.0 0.0 0.0 "
         f"stiffness {stiffness!r} damping {case.wall_damping!r}",
         f"fix             wall_mean all ave/time 1 {thermo_every} {thermo_every} f_wall[3]",

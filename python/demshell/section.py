@@ -58,7 +58,7 @@ def critical_timestep(model: ShellModel) -> float:
     Gershgorin's bound on each particle's row of the mass-scaled stiffness matrix
     (translation: normal and shear springs; rotation: rotational springs plus the shear
     spring's lever d0/2 and its coupling to translation), with the rotary inertia
-    0.4 m r^2 of ``fix nve/bpm/sphere`` and r = diameter / 2. The bound is an
+    0.4 m r^2 of ``fix nve/dem/shell`` (and ``nve/bpm/sphere``) and r = diameter / 2. The bound is an
     over-estimate of omega_max, so the step is on the safe side.
     """
     m = model.material
