@@ -67,7 +67,8 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     estimate_pending(false),
     id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
     mapped_array(nullptr), mapped_nbondlist(-1), history_mapped(false), history_dirty(false),
-    history_sync(nullptr), poisson_fix(nullptr)
+    history_sync(nullptr), fracture_energy_local(0.0), removed_energy_local(0.0),
+    removed_energy_total(0.0), poisson_fix(nullptr)
 {
   partial_flag = 1;
   writedata = 1;
@@ -146,6 +147,22 @@ void BondDEMShell::settings(int narg, char **arg)
                  arg[iarg]);
     }
   }
+  // as early as possible, so that thermo_style can name its fracture energy before a run
+  if (domain->box_exist) attach_history_sync();
+}
+
+/* ----------------------------------------------------------------------
+   the internal fix that writes the dense history back (and counts fracture energy)
+------------------------------------------------------------------------- */
+
+void BondDEMShell::attach_history_sync()
+{
+  const std::string id_sync = id_store + "_SYNC";
+  history_sync = dynamic_cast<FixDEMShellHistorySync *>(modify->get_fix_by_id(id_sync));
+  if (!history_sync)
+    history_sync = dynamic_cast<FixDEMShellHistorySync *>(
+        modify->add_fix(id_sync + " all DEMSHELL_HISTORY_SYNC"));
+  history_sync->bond = this;
 }
 
 /* ----------------------------------------------------------------------
@@ -402,12 +419,7 @@ void BondDEMShell::init_style()
   if (!modify->get_fix_by_id(id_store))
     modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
                                 utils::lowercase(id_store), ncols));
-  const std::string id_sync = id_store + "_SYNC";
-  history_sync = dynamic_cast<FixDEMShellHistorySync *>(modify->get_fix_by_id(id_sync));
-  if (!history_sync)
-    history_sync = dynamic_cast<FixDEMShellHistorySync *>(
-        modify->add_fix(id_sync + " all DEMSHELL_HISTORY_SYNC"));
-  history_sync->bond = this;
+  attach_history_sync();
   store_index = atom->find_custom(utils::lowercase(id_store).c_str(), flag, cols);
   if (store_index < 0 || flag != 1 || cols != ncols)
     error->all(FLERR,
@@ -828,7 +840,7 @@ void BondDEMShell::eval(const std::vector<int> &list)
         section[type], plasticity[type], ref, *kin, r, &tr, &ma, &mb, fb, ta, tb, nullptr,
         broken);
     if (broken) {
-      break_bond(n, a, b);
+      break_bond(n, a, b, a < nlocal ? ebond : 0.0);    // counted once over the ranks
       continue;
     }
     const double checksum =
@@ -865,7 +877,7 @@ void BondDEMShell::eval(const std::vector<int> &list)
    and is then removed from the atoms (remove_broken_bonds)
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::break_bond(int n, int a, int b)
+void BondDEMShell::break_bond(int n, int a, int b, double energy)
 {
   int **bondlist = neighbor->bondlist;
   const int type = bondlist[n][2];
@@ -880,7 +892,8 @@ void BondDEMShell::break_bond(int n, int a, int b)
       if (atom->bond_atom[i][m] == partner && atom->bond_type[i][m] == type)
         atom->bond_type[i][m] = -type;
   }
-  broken_pending.push_back({tag[a], tag[b], update->ntimestep});
+  broken_pending.push_back({tag[a], tag[b], update->ntimestep, energy});
+  fracture_energy_local += energy;
 }
 
 /* ----------------------------------------------------------------------
@@ -891,6 +904,15 @@ void BondDEMShell::break_bond(int n, int a, int b)
    breaks it again and so takes the same step the same way (it enters the Poisson sums
    of the step it breaks in).
 ------------------------------------------------------------------------- */
+
+double BondDEMShell::fracture_energy() const
+{
+  double total = 0.0;
+  MPI_Allreduce(&fracture_energy_local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+  return total;
+}
+
+/* ---------------------------------------------------------------------- */
 
 void BondDEMShell::remove_broken_bonds()
 {
@@ -903,6 +925,7 @@ void BondDEMShell::remove_broken_bonds()
       keep.push_back(bond);
       continue;
     }
+    removed_energy_local += bond.energy;
     for (const auto &[self, partner] : {std::make_pair(bond.first, bond.second),
                                         std::make_pair(bond.second, bond.first)}) {
       const int i = atom->map(self);
@@ -916,6 +939,7 @@ void BondDEMShell::remove_broken_bonds()
   bigint total = 0;
   MPI_Allreduce(&removed, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
   atom->nbonds -= total / 2;
+  MPI_Allreduce(&removed_energy_local, &removed_energy_total, 1, MPI_DOUBLE, MPI_SUM, world);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1025,6 +1049,8 @@ void BondDEMShell::write_restart(FILE *fp)
   fwrite(&r0_max[1], sizeof(double), n, fp);
   fwrite(&plasticity[1], sizeof(Plasticity), n, fp);
   fwrite(&frame_normal[1][0], sizeof(double), 3 * n, fp);
+  // only rank 0 writes (no reduction here): the total as of the last removal
+  fwrite(&removed_energy_total, sizeof(double), 1, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1042,6 +1068,8 @@ void BondDEMShell::read_restart(FILE *fp)
     utils::sfread(FLERR, &r0_max[1], sizeof(double), n, fp, nullptr, error);
     utils::sfread(FLERR, &plasticity[1], sizeof(Plasticity), n, fp, nullptr, error);
     utils::sfread(FLERR, &frame_normal[1][0], sizeof(double), 3 * n, fp, nullptr, error);
+    utils::sfread(FLERR, &removed_energy_total, sizeof(double), 1, fp, nullptr, error);
+    fracture_energy_local = removed_energy_local = removed_energy_total;    // rank 0 only
   }
   MPI_Bcast(&youngs[1], n, MPI_DOUBLE, 0, world);
   MPI_Bcast(&poisson[1], n, MPI_DOUBLE, 0, world);

@@ -40,6 +40,8 @@ class BondDEMShell : public Bond {
   void release_history();
   // take bonds broken before this step out of the atoms' bond lists and history slots
   void remove_broken_bonds();
+  // energy the bonds that broke took with them, summed over ranks (cumulative)
+  double fracture_energy() const;
   // "critical_timestep": the estimate of the last setup (0 before the first)
   void *extract(const char *, int &) override;
 
@@ -73,9 +75,15 @@ class BondDEMShell : public Bond {
   struct BrokenBond {
     tagint first, second;
     bigint step;
+    double energy;    // what it took away, counted on the rank holding its first atom
   };
   std::vector<BrokenBond> broken_pending;
+  // energy the broken bonds took away: all on this rank (bonds whose first, lower-ID
+  // atom is local), those already removed, and the latter's total over the ranks, which
+  // restart files keep (bonds of the restart step break again in the continuation)
+  double fracture_energy_local, removed_energy_local, removed_energy_total;
   void remove_slot(int, tagint);
+  void attach_history_sync();
   // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
   std::vector<int> by_mode[DEMShell::NMODES];
 
@@ -91,7 +99,7 @@ class BondDEMShell : public Bond {
   void map_history();
   double *find_slot(int, tagint);
   void capture_reference(int, int, int, double *);
-  void break_bond(int, int, int);
+  void break_bond(int, int, int, double);
   void estimate_r0_max();
   void estimate_critical_timestep();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>

@@ -154,7 +154,8 @@ struct Transverse {
    the plastic history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
    couples the normal and bending springs to the transverse links (plane stress,
    sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
-   fibre strain reaches the fracture strain sets broken and exerts nothing. */
+   fibre strain reaches the fracture strain sets broken, exerts nothing and returns the
+   energy it takes away. */
 template <int MODE, bool DAMP, bool STATE, bool POISSON>
 DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
                             const Kinematics &kin, const double *r, const Transverse *tr,
@@ -178,7 +179,12 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     if (fibre >= pl.eps_f) {
       broken = true;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
-      return 0.0;
+      // what the bond takes with it: its shear, twist and in-plane bending energy, and
+      // the work done on its normal and bending springs (their energy when elastic)
+      const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
+                                   ki * th[2] * th[2]);
+      return others + ((MODE == ELASTIC) ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
+                                         : ref[H_WORK]);
     }
   }
 

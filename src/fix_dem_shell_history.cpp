@@ -18,6 +18,19 @@ FixDEMShellHistorySync::FixDEMShellHistorySync(LAMMPS *_lmp, int narg, char **ar
 {
   if (narg != 3)
     error->all(FLERR, "fix DEMSHELL_HISTORY_SYNC is internal to bond_style dem/shell");
+  scalar_flag = 1;
+  global_freq = 1;
+  extscalar = 1;
+}
+
+/* ----------------------------------------------------------------------
+   energy the bonds that broke took away: the work on their normal and bending springs
+   (their elastic energy when elastic) and the energy of their other springs
+------------------------------------------------------------------------- */
+
+double FixDEMShellHistorySync::compute_scalar()
+{
+  return bond ? bond->fracture_energy() : 0.0;
 }
 
 /* ---------------------------------------------------------------------- */

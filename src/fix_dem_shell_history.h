@@ -6,7 +6,8 @@
    with the atoms; this fix writes the dense array back whenever the per-atom copy is
    about to be used: before atoms migrate (which includes every step that writes a
    restart file) and at the end of a run. Before atoms migrate it also has the bond style
-   take broken bonds out of the atoms' bond lists.
+   take broken bonds out of the atoms' bond lists. Its scalar, f_DEMSHELL_HISTORY_SYNC, is
+   the energy the broken bonds took away (cumulative), for energy balances.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -30,6 +31,7 @@ class FixDEMShellHistorySync : public Fix {
   void pre_exchange() override;
   void min_pre_exchange() override;
   void post_run() override;
+  double compute_scalar() override;
 
   class BondDEMShell *bond;    // set by the bond style that created the fix
 };

@@ -253,3 +253,24 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
     assert crush > 0.03                                 # the wall went deep into the tube
     broken = (t["c_bonds"][0] - t["c_bonds"][-1]) / 2
     figure(crush * 1e3, "mm", f"crushed at 300 m/s without NaN ({broken:.0f} bonds broken)")
+
+
+def test_fracture_energy_closes_the_energy_balance_of_a_breaking_tube(tmp_path, figure):
+    """f_DEMSHELL_HISTORY_SYNC counts what broken bonds take away (their work, their other
+    springs' energy), which compute bond/local and the potential energy no longer see."""
+    from demshell.bench import _thermo_table
+    from demshell.scenes import CylinderImpact, write_cylinder_case
+
+    case = CylinderImpact(n_around=16, n_along=16, length=50e-3, fracture=0.03,
+                          wall_speed=100.0, duration=1.5e-4)
+    files = write_cylinder_case(case, tmp_path)
+    t = _thermo_table(run_lammps(files.deck, cwd=tmp_path).stdout)
+    parts = ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",
+             "contact_energy", "contact_loss")
+    without = case.kinetic_energy - sum(t[k][-1] for k in parts)
+    residual = without - t["fracture_energy"][-1]
+    assert t["fracture_energy"][-1] > 0.0
+    assert abs(residual) < 0.5 * abs(without)        # the fracture energy is most of the gap
+    assert abs(residual) < 0.005 * case.kinetic_energy
+    figure(residual / case.kinetic_energy, "of initial KE",
+           "energy residual of a breaking tube with the fracture energy counted")

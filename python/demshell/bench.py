@@ -222,7 +222,7 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     ke0 = case.kinetic_energy
     stored = {k: float(thermo[k][-1]) for k in
               ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",
-               "contact_energy", "contact_loss")}
+               "fracture_energy", "contact_energy", "contact_loss")}
     residual = (ke0 - sum(stored.values())) / ke0
     theory = crush_theory(mean_radius=0.5 * (case.outer_diameter - case.thickness),
                           thickness=case.thickness, flow_stress=case.sigma_y)
@@ -527,10 +527,10 @@ def run_aircraft(case: AircraftCrash | None = None, *, ranks: int = 2,
     """Run the aircraft crash and write its report; returns the report dictionary.
 
     Energy residual: (initial kinetic energy - kinetic - rotational - elastic - plastic
-    work - contact spring - contact loss) / initial kinetic energy, at the end and before
-    the first fracture, and the first time it leaves 1 %. A bond that breaks takes its
-    stored and dissipated work out of the bond style's tallies (compute bond/local skips
-    it), so after fracture the residual holds that work too.
+    work - fracture energy - contact spring - contact loss) / initial kinetic energy, at
+    the end and before the first fracture, and the first time it leaves 1 %. The fracture
+    energy (``f_DEMSHELL_HISTORY_SYNC``) is what the broken bonds took away: their work
+    and stored energy, which compute bond/local no longer sees.
     """
     case = case or AircraftCrash()
     out = Path(out)
@@ -559,7 +559,8 @@ def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, r
     broken = _broken_bonds(files.folder / "final_bonds.dump", plane.shell.bonds)
 
     ke0 = float(thermo["kinetic"][0] + thermo["rotational"][0])
-    parts = ("kinetic", "rotational", "elastic", "plastic_work", "contact_energy", "contact_loss")
+    parts = ("kinetic", "rotational", "elastic", "plastic_work", "fracture_energy",
+             "contact_energy", "contact_loss")
     accounted = sum(thermo[k] for k in parts)
     residual = (ke0 - accounted) / ke0
     first = _first_failure(damage_frames, broken, files, thermo)
@@ -692,8 +693,8 @@ def _aircraft_markdown(r: dict) -> str:
         f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
         f"| residual before the first fracture | {r['energy_residual_before_fracture']:+.2e} |",
         "",
-        "A broken bond's stored and dissipated work leave the bond style's tallies, so the "
-        "residual after fracture holds the work absorbed by the bonds that broke (positive).",
+        "A broken bond's stored and dissipated work leave the bond style's tallies; the "
+        "fracture energy (the bond style's count of what broken bonds took away) puts them back.",
         "",
         ("The residual stays within 1 % of the initial kinetic energy throughout." if lost is None else
          f"**The residual leaves 1 % of the initial kinetic energy at t = {lost:.4f} s**: from then on "

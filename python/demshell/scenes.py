@@ -23,7 +23,7 @@ __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "Cyl
 #: thermo columns of the impact decks, in order
 THERMO_COLUMNS = ("step", "time", "wall_position", "wall_velocity", "wall_force", "contacts",
                   "wall_kinetic", "contact_energy", "contact_loss", "wall_work",
-                  "kinetic", "rotational", "elastic", "plastic_work")
+                  "kinetic", "rotational", "elastic", "plastic_work", "fracture_energy")
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         "compute         bondstate all bond/local b11",
         "compute         plastic all reduce sum c_bondstate inputs local",
         "thermo_style    custom step time f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] "
-        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic",
+        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic f_DEMSHELL_HISTORY_SYNC",
         "thermo_modify   format float %.10g norm no",
         f"thermo          {thermo_every}",
         f"dump            shape all custom {dump_every} shape.*.dump id x y z",
@@ -290,7 +290,7 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
         "variable        broken equal (c_nb_start-c_nb_now)/2",
         "variable        vcm_x equal vcm(all,x)",
         "thermo_style    custom step time f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] "
-        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic v_broken v_vcm_x f_wall_mean",
+        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic f_DEMSHELL_HISTORY_SYNC v_broken v_vcm_x f_wall_mean",
         "thermo_modify   format float %.10g norm no",
         f"thermo          {thermo_every}",
         f"dump            shape all custom {dump_every} shape.*.dump id x y z",
