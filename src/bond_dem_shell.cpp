@@ -1083,6 +1083,7 @@ void BondDEMShell::read_restart(FILE *fp)
     update_section(i);
     setflag[i] = 1;
   }
+  if (domain->box_exist) attach_history_sync();
 }
 
 /* ---------------------------------------------------------------------- */
