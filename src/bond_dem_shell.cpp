@@ -80,6 +80,9 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
 
 BondDEMShell::~BondDEMShell()
 {
+  // another bond style replaces this one: its internal fix must not call back
+  if (modify && history_sync && modify->get_fix_by_id(id_store + "_SYNC") == history_sync)
+    modify->delete_fix(id_store + "_SYNC");
   delete[] svector;
   if (allocated) {
     memory->destroy(setflag);
