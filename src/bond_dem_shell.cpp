@@ -846,6 +846,13 @@ void BondDEMShell::eval(const std::vector<int> &list)
       break_bond(n, a, b, a < nlocal ? ebond : 0.0);    // counted once over the ranks
       continue;
     }
+    if (kin->overturned)
+      error->one(FLERR,
+                 "bond_style dem/shell: the bond between atoms {} and {} has turned by more "
+                 "than 4 pi/3 (relative rotation {} rad) at step {}, which a bond cannot "
+                 "represent; give its type {} a fracture strain, so that such bonds break, or "
+                 "refine the mesh",
+                 tag[a], tag[b], norm3(kin->th), update->ntimestep, type);
     const double checksum =
         fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2];
     if (nan_guard && !std::isfinite(checksum))

@@ -95,6 +95,7 @@ struct Kinematics {
   double arc;        // (|theta|/2) / sin(|theta|/2), for the exact spring torques
   double excess;     // (arc - 1) / |theta|^2, the same
   double tan4[3];    // tan(|theta|/4) theta/|theta|, for the exact shear torques
+  bool overturned;   // |theta| > 4 pi / 3: no longer a bond (see bond_kinematics)
 };
 
 DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double *__restrict r,
@@ -106,16 +107,16 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
   qmul(qb, ref + REF_PB, fb_q);
   qconjmul(fa_q, fb_q, qr);
   /* qr is the identity when the bond is made and moves continuously with the particles'
-     quaternions, which integrators never negate. Turned to the shortest rotation
-     (w >= 0) it would jump to the other side at |theta| = pi and turn the mid frame by
-     half a turn, changing the shear at a stroke; so it is turned only beyond
-     |theta| = 4 pi / 3 (w < -1/2), where no bond survives and where a quaternion negated
-     by hand (set quat) lands: theta and the mid frame are continuous through pi. */
-  const double sign = qr[0] < -0.5 ? -1.0 : 1.0;
-  const double w = sign * qr[0];
-  const double v[3] = {sign * qr[1], sign * qr[2], sign * qr[3]};
+     quaternions, which integrators never negate. It is taken as it is: turned to the
+     shortest rotation (w >= 0) it would jump to the other side at |theta| = pi and turn
+     the mid frame by half a turn, changing the shear at a stroke. Beyond
+     |theta| = 4 pi / 3 (w < -1/2) the bond counts as overturned (it breaks, or the run
+     stops), well before the rotation vector's singularity at 2 pi (w = -1). */
+  const double w = qr[0];
+  const double v[3] = {qr[1], qr[2], qr[3]};
+  k.overturned = w < -0.5;
 
-  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular as w >= -1/2;
+  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular for w > -1;
      theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|) */
   const double inv = 1.0 / (1.0 + w);
   for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
@@ -154,8 +155,8 @@ struct Transverse {
    the plastic history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
    couples the normal and bending springs to the transverse links (plane stress,
    sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
-   fibre strain reaches the fracture strain sets broken, exerts nothing and returns the
-   energy it takes away. */
+   fibre strain reaches the fracture strain, or that is overturned, sets broken (if its
+   type may break), exerts nothing and returns the energy it takes away. */
 template <int MODE, bool DAMP, bool STATE, bool POISSON>
 DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
                             const Kinematics &kin, const double *r, const Transverse *tr,
@@ -176,7 +177,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   if (pl.eps_f > 0.0) {
     const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h) * inv_d0;
     if (MODE != ELASTIC && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
-    if (fibre >= pl.eps_f) {
+    if (fibre >= pl.eps_f || kin.overturned) {
       broken = true;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
       // what the bond takes with it: its shear, twist and in-plane bending energy, and

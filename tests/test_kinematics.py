@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from demshell.generate import ALUMINIUM_A6063_T6, ShellModel
-from demshell.runner import LammpsError, run_lammps
+from demshell.runner import LammpsError, parse_thermo, run_lammps
 from conftest import (axis_angle_quat, energy_block, make_case, quat_mul,
                       rotation_matrix, small_plate, stable_dt)
 
@@ -386,3 +386,27 @@ def test_energy_is_continuous_when_a_bond_folds_past_half_a_turn(tmp_path, lammp
     # smooth: no step is more than twice its neighbours' mean (a jump would be ~1000x)
     assert steps.max() < 2.0 * np.median(steps)
     assert np.all(np.diff(energy) > 0)          # still winding up
+
+
+@pytest.mark.parametrize("fracture", [None, "plastic perfect strain 0.0046 fracture 0.2"])
+def test_an_overturned_bond_breaks_or_stops_the_run(tmp_path, fracture):
+    """Turned by more than 4 pi / 3, a bond breaks when its type may break; otherwise the
+    run stops naming it (the rotation vector would reach its singularity at 2 pi)."""
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
+    model.normals[:] = [0.0, 0.0, 1.0]
+    # particle 2 spins about the bond's normal: 250 degrees of bending in 250 steps
+    run = "\n".join(["set atom 2 omega 0 0 1000", "timestep 1.7453292519943296e-05",
+                     "fix turn all nve/dem/shell", "fix hold all freeze", "compute nb all nbond/atom",
+                     "compute bonds all reduce sum c_nb", "thermo_style custom step c_bonds",
+                     "thermo 10", "run 250"]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    if fracture:
+        deck.write_text(deck.read_text().replace("0.001\n", f"0.001 {fracture}\n", 1))
+        t = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]
+        turned = np.degrees(1000.0 * 1.7453292519943296e-05 * t["Step"])
+        assert np.all(t["c_bonds"][turned < 239.0] == 2)
+        assert np.all(t["c_bonds"][turned > 241.0] == 0)
+    else:
+        with pytest.raises(LammpsError, match="has turned by more than 4 pi/3"):
+            run_lammps(deck, cwd=tmp_path)
