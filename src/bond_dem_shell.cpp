@@ -288,12 +288,9 @@ void BondDEMShell::coeff(int narg, char **arg)
     } else if (key == "normal") {
       if (iarg + 3 >= narg)
         utils::missing_cmd_args(FLERR, "bond_coeff dem/shell normal nx ny nz", error);
-      for (int k = 0; k < 3; k++) {
+      // utils::numeric refuses non-numbers and values out of range
+      for (int k = 0; k < 3; k++)
         fixed_normal[k] = utils::numeric(FLERR, arg[iarg + 1 + k], false, lmp);
-        if (!std::isfinite(fixed_normal[k]))
-          error->all(FLERR, "bond_coeff dem/shell: normal component {} must be finite",
-                     arg[iarg + 1 + k]);
-      }
       const double len = norm3(fixed_normal);
       if (!(len > 0.0))
         error->all(FLERR,
