@@ -13,6 +13,7 @@
 #include "force.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -184,9 +185,11 @@ void FixDEMShellWall::post_force(int /*vflag*/)
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
 
-  double local[4] = {0.0, 0.0, 0.0, 0.0};    // force, contacts, energy, contact work
+  // per atom in contact now or at the last step: ID, force, spring energy, contact work
+  contributions.clear();
+  const tagint *tag = atom->tag;
   for (int i = 0; i < nlocal; i++) {
-    double fn = 0.0, vrel = 0.0;
+    double fn = 0.0, vrel = 0.0, energy = 0.0;
     if (mask[i] & groupbit) {
       const double gap =
           normal[0] * x[i][0] + normal[1] * x[i][1] + normal[2] * x[i][2] - position;
@@ -199,16 +202,16 @@ void FixDEMShellWall::post_force(int /*vflag*/)
         f[i][0] += fn * normal[0];
         f[i][1] += fn * normal[1];
         f[i][2] += fn * normal[2];
-        local[0] += fn;
-        local[1] += 1.0;
-        local[2] += 0.5 * stiffness * delta * delta;
+        energy = 0.5 * stiffness * delta * delta;
       }
     }
-    local[3] += 0.5 * (last_force[i] + fn) * vrel * dt;
+    if (fn != 0.0 || last_force[i] != 0.0)
+      contributions.push_back({(double) tag[i], fn, energy,
+                               0.5 * (last_force[i] + fn) * vrel * dt});
     last_force[i] = fn;
   }
   double global[4];
-  MPI_Allreduce(local, global, 4, MPI_DOUBLE, MPI_SUM, world);
+  sum_in_id_order(global);
   if (!update->setupflag) {
     // the wall's velocity is its half-step value: force x velocity x dt is the force
     // over the wall's displacement
@@ -218,6 +221,44 @@ void FixDEMShellWall::post_force(int /*vflag*/)
   force_sum = global[0];
   contacts = static_cast<int>(global[1]);
   contact_energy = global[2];
+}
+
+/* ----------------------------------------------------------------------
+   force, contact count, spring energy and contact work summed over the contributing
+   atoms in atom-ID order, the same on every rank and for any decomposition (a sum of
+   per-rank partial sums would round differently on another number of ranks, and the
+   wall's force moves the wall)
+------------------------------------------------------------------------- */
+
+void FixDEMShellWall::sum_in_id_order(double *global)
+{
+  const int nprocs = comm->nprocs;
+  int mine = static_cast<int>(contributions.size()) * 4;
+  counts.resize(nprocs);
+  offsets.resize(nprocs);
+  MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int total = 0;
+  for (int p = 0; p < nprocs; p++) {
+    offsets[p] = total;
+    total += counts[p];
+  }
+  gathered.resize(total);
+  MPI_Allgatherv(reinterpret_cast<double *>(contributions.data()), mine, MPI_DOUBLE,
+                 gathered.data(), counts.data(),
+                 offsets.data(), MPI_DOUBLE, world);
+  const int n = total / 4;
+  order.resize(n);
+  for (int k = 0; k < n; k++) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return gathered[4 * a] < gathered[4 * b]; });
+  for (int k = 0; k < 4; k++) global[k] = 0.0;
+  for (const int k : order) {
+    const double *c = &gathered[4 * k];
+    global[0] += c[1];
+    global[1] += c[2] > 0.0 ? 1.0 : 0.0;    // in contact: overlap, spring energy > 0
+    global[2] += c[2];
+    global[3] += c[3];
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -15,6 +15,8 @@ FixStyle(dem/shell/wall,FixDEMShellWall);
 
 #include "fix.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 class FixDEMShellWall : public Fix {
@@ -44,6 +46,16 @@ class FixDEMShellWall : public Fix {
   double memory_usage() override;
 
  private:
+  // per contributing atom: ID, force, spring energy, contact work (see post_force)
+  struct Contribution {
+    double id, force, energy, work;
+  };
+  static_assert(sizeof(Contribution) == 4 * sizeof(double), "sent as 4 doubles");
+  std::vector<Contribution> contributions;
+  std::vector<double> gathered;
+  std::vector<int> counts, offsets, order;
+  void sum_in_id_order(double *);
+
   double normal[3];     // unit normal, pointing to the particles' side
   double position;      // plane: normal . x = position
   double velocity;      // d position / dt, > 0 moving toward the particles

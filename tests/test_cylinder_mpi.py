@@ -10,11 +10,10 @@ the broken count every 10 steps, the broken-bond atom-ID pairs every 100 steps (
 property/local: all bonds less those listed intact), and the
 final positions and velocities.
 
-On 1, 2, 3 and 4 ranks the trajectory and the broken bonds are the same bit for bit; the
-wall force printed (and integrated) can differ in its last bit, because fix
-dem/shell/wall sums its contacts per rank and then across ranks: 4 000 steps of the
-breakage case have such 1-ulp steps from step 1393 (4 ranks), 1824 (3) and 2860 (2) on,
-which have not reached the trajectory.
+On 1, 2, 3 and 4 ranks the trajectory, the wall force and the broken bonds are the same
+bit for bit: fix dem/shell/wall sums its contacts in atom-ID order. (Summed per rank and
+then across ranks, the wall force differed in its last bit from step 1393 on 4 ranks,
+and the paper tube's whole crush by 1e-8 relative between 1 and 2 ranks.)
 
 A restart written after bonds broke continues the run exactly with an undamped wall:
 broken bonds leave the atoms' bond lists before restart files are written (LAMMPS would

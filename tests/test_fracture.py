@@ -241,7 +241,8 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
         "compute         epot all pe",
         "compute         epot all pe\ncompute         nb all nbond/atom\n"
         "compute         bonds all reduce sum c_nb")
-    deck = deck.replace("c_plastic\n", "c_plastic c_bonds atoms\n", 1)
+    deck = deck.replace("f_DEMSHELL_HISTORY_SYNC\n", "f_DEMSHELL_HISTORY_SYNC c_bonds atoms\n", 1)
+    assert "c_bonds atoms" in deck
     files.deck.write_text(deck.replace("thermo_modify   format float %.10g norm no",
                                        "thermo_modify   format float %.10g norm no lost error"))
     t = parse_thermo(run_lammps(files.deck, np=2, cwd=tmp_path).stdout)[-1]
