@@ -250,8 +250,9 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
     assert np.all(t["Atoms"] == case.elements)
     for key in ("f_wall[1]", "f_wall[3]", "c_plastic"):
         assert np.all(np.isfinite(t[key]))
-    crush = case.length + 0.5 * case.thickness - t["f_wall[1]"][-1]
-    assert crush > 0.03                                 # the wall went deep into the tube
+    # the wall's position along its normal (pointing down, into the tube) grows as it moves
+    crush = t["f_wall[1]"][-1] - t["f_wall[1]"][0]
+    assert 0.03 < crush < 300.0 * case.duration         # deep into the tube, slowed by it
     broken = (t["c_bonds"][0] - t["c_bonds"][-1]) / 2
     figure(crush * 1e3, "mm", f"crushed at 300 m/s without NaN ({broken:.0f} bonds broken)")
 
