@@ -62,13 +62,12 @@ inline double sphere_inertia(double mass, double radius)
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr),
-    frame_normal(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
-    update_special(nullptr), nan_guard(true), critical_dt(0.0),
-    estimate_pending(false),
-    id_store(STORE_ID), store_index(-1), nhistory(NREF), mapped_ncalls(-1),
-    mapped_array(nullptr), mapped_nbondlist(-1), history_mapped(false), history_dirty(false),
-    history_sync(nullptr), fracture_energy_local(0.0), removed_energy_local(0.0),
-    removed_energy_total(0.0), poisson_fix(nullptr)
+    frame_normal(nullptr), normal_name("normal"), contact_after_break(false),
+    update_special(nullptr), nan_guard(true), critical_dt(0.0), estimate_pending(false),
+    normal_index(-1), id_store(STORE_ID), store_index(-1), nhistory(NREF),
+    history_mapped(false), history_dirty(false), history_sync(nullptr),
+    fracture_energy_local(0.0), removed_energy_local(0.0), removed_energy_total(0.0),
+    poisson_fix(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
 {
   partial_flag = 1;
   writedata = 1;
@@ -771,7 +770,7 @@ void BondDEMShell::poisson_pass()
    is transverse, and the bond is then uniaxial
 ------------------------------------------------------------------------- */
 
-Transverse BondDEMShell::transverse(int a, int b, const double *t) const
+DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *t) const
 {
   using P = FixDEMShellPoisson;
   const double tt[6] = {t[0] * t[0], t[1] * t[1], t[2] * t[2],
@@ -791,8 +790,9 @@ Transverse BondDEMShell::transverse(int a, int b, const double *t) const
   }
   Transverse tr;
   tr.present = weight > 1e-6;
-  tr.eps = tr.present ? eps / weight : 0.0;
-  tr.kappa = tr.present ? kappa / weight : 0.0;
+  const double inv_weight = tr.present ? 1.0 / weight : 0.0;
+  tr.eps = eps * inv_weight;
+  tr.kappa = kappa * inv_weight;
   return tr;
 }
 
@@ -997,7 +997,7 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
   // the state at this configuration without committing it: a copy of the history
   std::vector<double> state(ref, ref + nhistory);
   double fb[3], ta[3], tb[3];
-  BondState st;
+  BondState st{};
   bool broken = false;
   const Section &sec = section[type];
   const Plasticity &pl = plasticity[type];
