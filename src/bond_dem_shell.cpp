@@ -697,29 +697,26 @@ void *BondDEMShell::extract(const char *name, int &dim)
 
 template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
 {
+  if (damp)
+    eval_flags<MODE, true>(flags);
+  else
+    eval_flags<MODE, false>(flags);
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags)
+{
   const std::vector<int> &list = by_mode[MODE];
-  if (damp) {
-    switch (flags) {
-      case 0: eval<MODE, true, 0, 0, false>(list); break;
-      case 1: eval<MODE, true, 1, 0, false>(list); break;
-      case 2: eval<MODE, true, 0, 1, false>(list); break;
-      case 3: eval<MODE, true, 1, 1, false>(list); break;
-      case 4: eval<MODE, true, 0, 0, true>(list); break;
-      case 5: eval<MODE, true, 1, 0, true>(list); break;
-      case 6: eval<MODE, true, 0, 1, true>(list); break;
-      default: eval<MODE, true, 1, 1, true>(list);
-    }
-  } else {
-    switch (flags) {
-      case 0: eval<MODE, false, 0, 0, false>(list); break;
-      case 1: eval<MODE, false, 1, 0, false>(list); break;
-      case 2: eval<MODE, false, 0, 1, false>(list); break;
-      case 3: eval<MODE, false, 1, 1, false>(list); break;
-      case 4: eval<MODE, false, 0, 0, true>(list); break;
-      case 5: eval<MODE, false, 1, 0, true>(list); break;
-      case 6: eval<MODE, false, 0, 1, true>(list); break;
-      default: eval<MODE, false, 1, 1, true>(list);
-    }
+  switch (flags) {
+    case 0: eval<MODE, DAMP, 0, 0, false>(list); break;
+    case 1: eval<MODE, DAMP, 1, 0, false>(list); break;
+    case 2: eval<MODE, DAMP, 0, 1, false>(list); break;
+    case 3: eval<MODE, DAMP, 1, 1, false>(list); break;
+    case 4: eval<MODE, DAMP, 0, 0, true>(list); break;
+    case 5: eval<MODE, DAMP, 1, 0, true>(list); break;
+    case 6: eval<MODE, DAMP, 0, 1, true>(list); break;
+    default: eval<MODE, DAMP, 1, 1, true>(list);
   }
 }
 

@@ -105,6 +105,7 @@ class BondDEMShell : public Bond {
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
   void eval(const std::vector<int> &);
   template <int MODE> void eval_mode(bool, int);
+  template <int MODE, bool DAMP> void eval_flags(int);
   void poisson_pass();
   DEMShell::Transverse transverse(int, int, const double *) const;
 };

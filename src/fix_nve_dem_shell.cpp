@@ -21,6 +21,18 @@ namespace {
 // rotary inertia of a solid sphere, as fix nve/bpm/sphere and the bond style assume
 constexpr double SPHERE_INERTIA = 0.4;
 
+// v and omega by half a step of force and torque (dtf = dt/2 in force units)
+DEMSHELL_INLINE void half_kick(double dtf, double mass, double radius, const double *f,
+                               const double *torque, double *v, double *omega)
+{
+  const double dtfm = dtf / mass;
+  const double dtirotate = dtf / (SPHERE_INERTIA * radius * radius * mass);
+  for (int k = 0; k < 3; k++) {
+    v[k] += dtfm * f[k];
+    omega[k] += dtirotate * torque[k];
+  }
+}
+
 /* q <- exp(a) q with a = omega dt / 2 (space frame, dq/dt = (0, omega) q / 2): the exact
    rotation of the step while omega is constant between the half kicks */
 DEMSHELL_INLINE void rotate_quaternion(double *q, const double *omega, double half_dt)
@@ -112,13 +124,8 @@ void FixNVEDEMShell::initial_integrate(int /*vflag*/)
 
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double dtfm = dtf / rmass[i];
-    const double dtirotate = dtf / (SPHERE_INERTIA * radius[i] * radius[i] * rmass[i]);
-    for (int k = 0; k < 3; k++) {
-      v[i][k] += dtfm * f[i][k];
-      x[i][k] += dtv * v[i][k];
-      omega[i][k] += dtirotate * torque[i][k];
-    }
+    half_kick(dtf, rmass[i], radius[i], f[i], torque[i], v[i], omega[i]);
+    for (int k = 0; k < 3; k++) x[i][k] += dtv * v[i][k];
     rotate_quaternion(quat[i], omega[i], half_dt);
   }
 }
@@ -134,11 +141,6 @@ void FixNVEDEMShell::final_integrate()
 
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    const double dtfm = dtf / rmass[i];
-    const double dtirotate = dtf / (SPHERE_INERTIA * radius[i] * radius[i] * rmass[i]);
-    for (int k = 0; k < 3; k++) {
-      v[i][k] += dtfm * f[i][k];
-      omega[i][k] += dtirotate * torque[i][k];
-    }
+    half_kick(dtf, rmass[i], radius[i], f[i], torque[i], v[i], omega[i]);
   }
 }

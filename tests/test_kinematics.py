@@ -126,6 +126,14 @@ def bond_pairs(n: int, rng) -> ShellModel:
                       material=ALUMINIUM_A6063_T6, diameter=d)
 
 
+def single_bond(direction) -> ShellModel:
+    """One 1 mm bond from atom 1 along `direction`, both shell normals along z."""
+    model = bond_pairs(1, np.random.default_rng(0))
+    model.positions[1] = model.positions[0] + 1e-3 * np.asarray(direction, dtype=float)
+    model.normals[:] = [0.0, 0.0, 1.0]
+    return model
+
+
 def test_each_bond_balances_force_and_moment(tmp_path, lammps_instance):
     rng = np.random.default_rng(11)
     model = bond_pairs(40, rng)
@@ -204,9 +212,7 @@ def test_single_reports_strain_rotation_and_moments(tmp_path, lammps_instance):
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
     from demshell.section import bond_stiffness
 
-    model = bond_pairs(1, np.random.default_rng(0))
-    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
-    model.normals[:] = [0.0, 0.0, 1.0]
+    model = single_bond([1.0, 0.0, 0.0])
     deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
     lmp = load(lammps_instance, deck)
     lmp.command("run 0 post no")
@@ -326,9 +332,7 @@ def test_type_normal_sets_the_frame_of_a_web_link(tmp_path, lammps_instance, axi
     about x is in-plane bending, about y out-of-plane bending, about z twist."""
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
-    model = bond_pairs(1, np.random.default_rng(0))
-    model.positions[1] = model.positions[0] + [0.0, 0.0, 1e-3]
-    model.normals[:] = [0.0, 0.0, 1.0]
+    model = single_bond([0.0, 0.0, 1.0])
     model.bond_normals = np.array([[1.0, 0.0, 0.0]])
     deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
     assert "normal 1.0 0.0 0.0" in deck.read_text()
@@ -347,9 +351,7 @@ def test_type_normal_sets_the_frame_of_a_web_link(tmp_path, lammps_instance, axi
 
 
 def test_link_along_its_particles_normals_needs_a_type_normal(tmp_path):
-    model = bond_pairs(1, np.random.default_rng(0))
-    model.positions[1] = model.positions[0] + [0.0, 0.0, 1e-3]
-    model.normals[:] = [0.0, 0.0, 1.0]
+    model = single_bond([0.0, 0.0, 1.0])
     deck = make_case(tmp_path, model, run_block="run 0\n")
     with pytest.raises(LammpsError, match="leave no shell normal orthogonal to the bond"):
         run_lammps(deck, cwd=deck.parent)
@@ -362,9 +364,7 @@ def test_energy_is_continuous_when_a_bond_folds_past_half_a_turn(tmp_path, lammp
     through pi (it used to jump by the shear of a mid frame turned by half a turn)."""
     from lammps import LMP_STYLE_LOCAL, LMP_TYPE_VECTOR
 
-    model = bond_pairs(1, np.random.default_rng(0))
-    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
-    model.normals[:] = [0.0, 0.0, 1.0]
+    model = single_bond([1.0, 0.0, 0.0])
     deck = make_case(tmp_path, model, run_block="fix integrate all nve/bpm/sphere\n")
     lmp = load(lammps_instance, deck)
     lmp.command("run 0 post no")
@@ -392,9 +392,7 @@ def test_energy_is_continuous_when_a_bond_folds_past_half_a_turn(tmp_path, lammp
 def test_an_overturned_bond_breaks_or_stops_the_run(tmp_path, fracture):
     """Turned by more than 4 pi / 3, a bond breaks when its type may break; otherwise the
     run stops naming it (the rotation vector would reach its singularity at 2 pi)."""
-    model = bond_pairs(1, np.random.default_rng(0))
-    model.positions[1] = model.positions[0] + [1e-3, 0.0, 0.0]
-    model.normals[:] = [0.0, 0.0, 1.0]
+    model = single_bond([1.0, 0.0, 0.0])
     # particle 2 spins about the bond's normal: 250 degrees of bending in 250 steps
     run = "\n".join(["set atom 2 omega 0 0 1000", "timestep 1.7453292519943296e-05",
                      "fix turn all nve/dem/shell", "fix hold all freeze", "compute nb all nbond/atom",
