@@ -58,6 +58,17 @@ def pulled_strip(workdir, *, steps):
     return deck
 
 
+def continuation(workdir, restart, steps):
+    """Deck continuing the pulled strip from `restart` for `steps`: what a restart file
+    does not hold (the normals' fix, comm_modify) defined again."""
+    deck = workdir / "second.in"
+    deck.write_text(f"read_restart {restart}\n"
+                    "fix normals all property/atom d2_normal 3 ghost yes\n"
+                    "comm_modify vel yes cutoff 0.003\n"
+                    + run_block(strip_model(), steps, continuation=True))
+    return deck
+
+
 def thermo(deck, ranks=1):
     return parse_thermo(run_lammps(deck, np=ranks, cwd=deck.parent).stdout)[-1]
 
@@ -105,11 +116,7 @@ def test_restart_after_yield_reaches_the_same_fracture(serial_run, tmp_path):
     assert t1["v_broken"][-1] == 0                 # not yet broken ...
     yield_force = 195e6 * 7e-3 * 0.5e-3            # ... but past the section's yield force
     assert abs(t1["c_pull"][-1]) > yield_force
-    second = tmp_path / "second.in"
-    second.write_text("read_restart yielded.restart\n"
-                      "fix normals all property/atom d2_normal 3 ghost yes\n"
-                      "comm_modify vel yes cutoff 0.003\n"
-                      + run_block(strip_model(), 2250, continuation=True))
+    second = continuation(tmp_path, "yielded.restart", 2250)
     t2 = thermo(second)
     assert t2["v_broken"][-1] == reference["v_broken"][-1] > 0
     rows = len(t2["c_pull"])
@@ -132,11 +139,7 @@ def test_restart_file_written_during_the_run_continues_exactly(serial_run, tmp_p
     thermo(first)
     broken_before = reference["v_broken"][list(reference["Step"]).index(1750)]
     assert broken_before > 0                           # written in mid-fracture
-    second = tmp_path / "second.in"
-    second.write_text("read_restart mid.1750.restart\n"
-                      "fix normals all property/atom d2_normal 3 ghost yes\n"
-                      "comm_modify vel yes cutoff 0.003\n"
-                      + run_block(strip_model(), 1250, continuation=True))
+    second = continuation(tmp_path, "mid.1750.restart", 1250)
     t2 = thermo(second)
     rows = len(t2["v_broken"])
     # the continuation counts breaks from its own start
