@@ -542,6 +542,12 @@ void BondDEMShell::map_history()
       slot_second[row] = h2;
       row++;
     }
+  int offset = 0;
+  for (int mode = 0; mode < NMODES; mode++) {
+    mode_offset[mode] = offset;
+    offset += by_mode[mode].size();
+  }
+  if (poisson_fix) map_links();
   history_mapped = true;
   history_dirty = false;
   mapped_ncalls = neighbor->ncalls;
@@ -708,56 +714,121 @@ template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
 template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags)
 {
   const std::vector<int> &list = by_mode[MODE];
+  const int offset = mode_offset[MODE];
   switch (flags) {
-    case 0: eval<MODE, DAMP, 0, 0, false>(list); break;
-    case 1: eval<MODE, DAMP, 1, 0, false>(list); break;
-    case 2: eval<MODE, DAMP, 0, 1, false>(list); break;
-    case 3: eval<MODE, DAMP, 1, 1, false>(list); break;
-    case 4: eval<MODE, DAMP, 0, 0, true>(list); break;
-    case 5: eval<MODE, DAMP, 1, 0, true>(list); break;
-    case 6: eval<MODE, DAMP, 0, 1, true>(list); break;
-    default: eval<MODE, DAMP, 1, 1, true>(list);
+    case 0: eval<MODE, DAMP, 0, 0, false>(list, offset); break;
+    case 1: eval<MODE, DAMP, 1, 0, false>(list, offset); break;
+    case 2: eval<MODE, DAMP, 0, 1, false>(list, offset); break;
+    case 3: eval<MODE, DAMP, 1, 1, false>(list, offset); break;
+    case 4: eval<MODE, DAMP, 0, 0, true>(list, offset); break;
+    case 5: eval<MODE, DAMP, 1, 0, true>(list, offset); break;
+    case 6: eval<MODE, DAMP, 0, 1, true>(list, offset); break;
+    default: eval<MODE, DAMP, 1, 1, true>(list, offset);
   }
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass: every bond's kinematics, then each atom's sums of its
-   links' strains and curvatures, in the bonds' atom-ID-pair order (so the same on every
-   rank; with newton_bond on ghost parts are added by reverse communication), then the
-   sums of ghost atoms by forward communication
+   Poisson coupling: the evaluation positions of each summing atom's bonds (local atoms;
+   with newton_bond on also ghosts, whose partial sums go back to their owners), in
+   ascending order, which is the order of the bonds' atom-ID pairs within each mode
+------------------------------------------------------------------------- */
+
+void BondDEMShell::map_links()
+{
+  int **bondlist = neighbor->bondlist;
+  const int natoms = force->newton_bond ? atom->nlocal + atom->nghost : atom->nlocal;
+  links_first.assign(natoms + 1, 0);
+  for (const auto &list : by_mode)
+    for (const int n : list)
+      for (int e = 0; e < 2; e++)
+        if (bondlist[n][e] < natoms) links_first[bondlist[n][e] + 1]++;
+  for (int i = 0; i < natoms; i++) links_first[i + 1] += links_first[i];
+  links_of_atom.resize(links_first[natoms]);
+  std::vector<int> fill(links_first.begin(), links_first.end() - 1);
+  int position = 0;
+  for (const auto &list : by_mode)
+    for (const int n : list) {
+      for (int e = 0; e < 2; e++)
+        if (bondlist[n][e] < natoms) links_of_atom[fill[bondlist[n][e]]++] = position;
+      position++;
+    }
+  link_buf.resize(position);
+  transverse_buf.resize(position);
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling, first pass: every bond's kinematics and link measures; then each
+   atom's sums over its links in the bonds' atom-ID-pair order (the same on every rank:
+   with newton_bond off each rank that owns an atom holds all its bonds; with it on,
+   ghost parts are added by reverse communication); then the sums of ghost atoms by
+   forward communication
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::poisson_pass()
 {
+  using P = FixDEMShellPoisson;
   double **x = atom->x, **quat = atom->quat;
   const tagint *tag = atom->tag;
   int **bondlist = neighbor->bondlist;
-  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  const int newton = force->newton_bond;
-  kin_buf.resize(neighbor->nbondlist);
-  poisson_fix->clear(newton ? nall : nlocal);
 
-  // one sweep in the canonical order of the mode lists, so that every rank sums the
-  // same terms in the same order
+  int position = 0;
   for (const auto &list : by_mode)
     for (const int n : list) {
       const int type = bondlist[n][2];
-      if (type <= 0) continue;
+      LinkStrain &link = link_buf[position];
+      position++;
+      if (type <= 0) {    // broken since the lists were built: adds nothing
+        link = {{0.0, 0.0, 0.0}, 0.0, 0.0};
+        continue;
+      }
       int a = bondlist[n][0], b = bondlist[n][1];
       if (tag[a] > tag[b]) std::swap(a, b);
       double *ref = hist[n];
       if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
       const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-      Kinematics &kin = kin_buf[n];
-      bond_kinematics(ref, r, quat[a], quat[b], kin);
-      const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / kin.len;
-      const double eps = (kin.len - ref[REF_D0]) * inv_d0, kappa = kin.th[1] * inv_d0;
-      const double t[3] = {r[0] * inv_len, r[1] * inv_len, r[2] * inv_len};
-      if (newton || a < nlocal) poisson_fix->add(a, t, eps, kappa);
-      if (newton || b < nlocal) poisson_fix->add(b, t, eps, kappa);
+      const double len = norm3(r);
+      const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / len;
+      link = {{r[0] * inv_len, r[1] * inv_len, r[2] * inv_len},
+              (len - ref[REF_D0]) * inv_d0, bond_bending(ref, quat[a], quat[b]) * inv_d0};
     }
-  if (newton) comm->reverse_comm(poisson_fix);
+
+  // each atom's sums, accumulated in registers and written once
+  const int natoms = static_cast<int>(links_first.size()) - 1;
+  double **sums = poisson_fix->sums;
+  for (int i = 0; i < natoms; i++) {
+    Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+    for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+      const LinkStrain &link = link_buf[links_of_atom[m]];
+      const double *t = link.t;
+      const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
+      const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
+      dirs += tt;
+      dirs_off += tt_off;
+      eps += link.eps * tt;
+      eps_off += link.eps * tt_off;
+      kappa += link.kappa * tt;
+      kappa_off += link.kappa * tt_off;
+    }
+    double *s = sums[i];
+    store4(s + P::DIRS, dirs);
+    store4(s + P::DIRS + P::OFF_DIAGONAL, dirs_off);
+    store4(s + P::EPS_DIRS, eps);
+    store4(s + P::EPS_DIRS + P::OFF_DIAGONAL, eps_off);
+    store4(s + P::KAPPA_DIRS, kappa);
+    store4(s + P::KAPPA_DIRS + P::OFF_DIAGONAL, kappa_off);
+  }
+  if (force->newton_bond) comm->reverse_comm(poisson_fix);
   comm->forward_comm(poisson_fix);
+
+  // each bond's transverse means, in a loop of their own: short iterations that overlap
+  // in the processor, off the long dependency chain of the bond evaluation
+  position = 0;
+  for (const auto &list : by_mode)
+    for (const int n : list) {
+      const int p = position++;
+      if (bondlist[n][2] > 0)
+        transverse_buf[p] = transverse(bondlist[n][0], bondlist[n][1], link_buf[p].t);
+    }
 }
 
 /* ----------------------------------------------------------------------
@@ -770,33 +841,29 @@ void BondDEMShell::poisson_pass()
 DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *t) const
 {
   using P = FixDEMShellPoisson;
-  const double tt[6] = {t[0] * t[0], t[1] * t[1], t[2] * t[2],
-                        2.0 * t[0] * t[1], 2.0 * t[0] * t[2], 2.0 * t[1] * t[2]};
-  double weight = 0.0, eps = 0.0, kappa = 0.0;
-  for (const int i : {a, b}) {
-    const double *s = poisson_fix->sums[i];
-    double pw = 0.0, pe = 0.0, pk = 0.0;
-    for (int k = 0; k < 6; k++) {
-      pw += tt[k] * s[P::DIRS + k];
-      pe += tt[k] * s[P::EPS_DIRS + k];
-      pk += tt[k] * s[P::KAPPA_DIRS + k];
-    }
-    weight += s[P::COUNT] - pw;
-    eps += s[P::EPS] - pe;
-    kappa += s[P::KAPPA] - pk;
-  }
+  /* sum_k (1 - (t.t_k)^2) x_k = (I - t t^T) : sum_k x_k t_k t_k^T, the same weights for
+     both atoms, so their sums are added first */
+  const Vec4 c_diagonal = {1.0 - t[0] * t[0], 1.0 - t[1] * t[1], 1.0 - t[2] * t[2], 0.0};
+  const Vec4 c_off = {-2.0 * t[0] * t[1], -2.0 * t[0] * t[2], -2.0 * t[1] * t[2], 0.0};
+  const double *sa = poisson_fix->sums[a], *sb = poisson_fix->sums[b];
+  auto weighted = [&](int block) {
+    const int off = block + P::OFF_DIAGONAL;
+    return sum4(c_diagonal * (load4(sa + block) + load4(sb + block)) +
+                c_off * (load4(sa + off) + load4(sb + off)));
+  };
+  const double weight = weighted(P::DIRS);
   Transverse tr;
   tr.present = weight > 1e-6;
   const double inv_weight = tr.present ? 1.0 / weight : 0.0;
-  tr.eps = eps * inv_weight;
-  tr.kappa = kappa * inv_weight;
+  tr.eps = weighted(P::EPS_DIRS) * inv_weight;
+  tr.kappa = weighted(P::KAPPA_DIRS) * inv_weight;
   return tr;
 }
 
 /* ---------------------------------------------------------------------- */
 
 template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-void BondDEMShell::eval(const std::vector<int> &list)
+void BondDEMShell::eval(const std::vector<int> &list, int offset)
 {
   double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
   double **v = atom->v, **omega = atom->omega;
@@ -807,7 +874,9 @@ void BondDEMShell::eval(const std::vector<int> &list)
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
 
-  for (const int n : list) {
+  const int count = static_cast<int>(list.size());
+  for (int position = 0; position < count; position++) {
+    const int n = list[position];
     const int type = bondlist[n][2];
     if (type <= 0) continue;
     int a = bondlist[n][0], b = bondlist[n][1];
@@ -817,36 +886,28 @@ void BondDEMShell::eval(const std::vector<int> &list)
     if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    Kinematics kin_here;
-    Transverse tr{};
-    const Kinematics *kin = &kin_here;
-    if (POISSON) {
-      kin = &kin_buf[n];
-      const double inv_len = 1.0 / kin->len;
-      const double t[3] = {r[0] * inv_len, r[1] * inv_len, r[2] * inv_len};
-      tr = transverse(a, b, t);
-    } else {
-      bond_kinematics(ref, r, quat[a], quat[b], kin_here);
-    }
+    Kinematics kin;
+    bond_kinematics(ref, r, quat[a], quat[b], kin);
+    const Transverse *tr = POISSON ? &transverse_buf[offset + position] : nullptr;
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
     }
     bool broken = false;
     const double ebond = bond_response<MODE, DAMP, false, POISSON>(
-        section[type], plasticity[type], ref, *kin, r, &tr, &ma, &mb, fb, ta, tb, nullptr,
+        section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
         broken);
     if (broken) {
       break_bond(n, a, b, a < nlocal ? ebond : 0.0);    // counted once over the ranks
       continue;
     }
-    if (kin->overturned)
+    if (kin.overturned)
       error->one(FLERR,
                  "bond_style dem/shell: the bond between atoms {} and {} has turned by more "
                  "than 4 pi/3 (relative rotation {} rad) at step {}, which a bond cannot "
                  "represent; give its type {} a fracture strain, so that such bonds break, or "
                  "refine the mesh",
-                 tag[a], tag[b], norm3(kin->th), update->ntimestep, type);
+                 tag[a], tag[b], norm3(kin.th), update->ntimestep, type);
     const double checksum =
         fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2];
     if (nan_guard && !std::isfinite(checksum))
@@ -1157,6 +1218,8 @@ double BondDEMShell::memory_usage()
   bytes += (double) (hist.capacity() + slot_first.capacity() + slot_second.capacity()) *
       sizeof(double *);
   bytes += (double) dense.capacity() * sizeof(double);
-  bytes += (double) kin_buf.capacity() * sizeof(DEMShell::Kinematics);
+  bytes += (double) link_buf.capacity() * sizeof(LinkStrain);
+  bytes += (double) transverse_buf.capacity() * sizeof(DEMShell::Transverse);
+  bytes += (double) (links_first.capacity() + links_of_atom.capacity()) * sizeof(int);
   return bytes;
 }

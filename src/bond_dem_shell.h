@@ -87,9 +87,18 @@ class BondDEMShell : public Bond {
   // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
   std::vector<int> by_mode[DEMShell::NMODES];
 
-  // Poisson coupling: its fix, and each bond's kinematics from the first pass
+  // Poisson coupling: its fix; each bond's link direction, strain and curvature from the
+  // first pass and its transverse means, in evaluation order (the mode lists one after
+  // the other); and for each atom that sums links, the evaluation positions of its bonds
+  // in ascending order
   class FixDEMShellPoisson *poisson_fix;
-  std::vector<DEMShell::Kinematics> kin_buf;
+  struct LinkStrain {
+    double t[3], eps, kappa;
+  };
+  std::vector<LinkStrain> link_buf;
+  std::vector<DEMShell::Transverse> transverse_buf;
+  std::vector<int> links_first, links_of_atom;
+  int mode_offset[DEMShell::NMODES];    // evaluation position of each mode list's first bond
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;
@@ -97,13 +106,14 @@ class BondDEMShell : public Bond {
   void allocate();
   void update_section(int);
   void map_history();
+  void map_links();
   double *find_slot(int, tagint);
   void capture_reference(int, int, int, double *);
   void break_bond(int, int, int, double);
   void estimate_r0_max();
   void estimate_critical_timestep();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-  void eval(const std::vector<int> &);
+  void eval(const std::vector<int> &, int);
   template <int MODE> void eval_mode(bool, int);
   template <int MODE, bool DAMP> void eval_flags(int);
   void poisson_pass();

@@ -142,6 +142,22 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
   k.len = norm3(r);
 }
 
+// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
+DEMSHELL_INLINE double bond_bending(const double *__restrict ref, const double *__restrict qa,
+                                    const double *__restrict qb)
+{
+  double fa_q[4], fb_q[4], qr[4];
+  qmul(qa, ref + REF_PA, fa_q);
+  qmul(qb, ref + REF_PB, fb_q);
+  qconjmul(fa_q, fb_q, qr);
+  const double inv = 1.0 / (1.0 + qr[0]);
+  const double t4[3] = {qr[1] * inv, qr[2] * inv, qr[3] * inv};
+  const double x = dot3(t4, t4);
+  double ratio, excess;
+  quarter_angle_series(x, 16.0 * x, ratio, excess);
+  return 4.0 * inv * ratio * qr[2];
+}
+
 // Poisson coupling (fix dem/shell/poisson): mean strain and curvature of the links
 // transverse to this one at its two atoms.
 struct Transverse {

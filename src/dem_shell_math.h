@@ -8,6 +8,7 @@
 #define DEMSHELL_MATH_H
 
 #include <cmath>
+#include <cstring>
 
 // the per-bond kernels are called once per bond and step: always inline them
 #if defined(__GNUC__)
@@ -63,6 +64,27 @@ inline void qnormalize(double *q)
 }
 
 // rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
+// four doubles in one vector register (GCC and Clang vector extension); sums of its
+// components in a fixed order, so the same on every rank
+typedef double Vec4 __attribute__((vector_size(4 * sizeof(double))));
+
+DEMSHELL_INLINE Vec4 load4(const double *p)
+{
+  Vec4 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+
+DEMSHELL_INLINE void store4(double *p, const Vec4 &v)
+{
+  std::memcpy(p, &v, sizeof(v));
+}
+
+DEMSHELL_INLINE double sum4(const Vec4 &v)
+{
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
+
 inline void quat_to_mat(const double *q, double R[3][3])
 {
   const double w = q[0], x = q[1], y = q[2], z = q[3];

@@ -11,8 +11,6 @@
 #include "memory.h"
 #include "modify.h"
 
-#include <cstring>
-
 using namespace LAMMPS_NS;
 
 /* ---------------------------------------------------------------------- */
@@ -26,8 +24,8 @@ FixDEMShellPoisson::FixDEMShellPoisson(LAMMPS *_lmp, int narg, char **arg) :
   if (igroup != 0)
     error->all(FLERR, "fix dem/shell/poisson couples every dem/shell bond: use group 'all', "
                       "not '{}'", arg[1]);
-  comm_forward = NSUM;
-  comm_reverse = NSUM;
+  comm_forward = NCOMM;
+  comm_reverse = NCOMM;
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
 }
@@ -67,19 +65,13 @@ void FixDEMShellPoisson::grow_arrays(int nmax)
 
 /* ---------------------------------------------------------------------- */
 
-void FixDEMShellPoisson::clear(int n)
-{
-  if (n > 0) std::memset(&sums[0][0], 0, sizeof(double) * NSUM * n);
-}
-
-/* ---------------------------------------------------------------------- */
-
 int FixDEMShellPoisson::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/,
                                           int * /*pbc*/)
 {
   int m = 0;
   for (int i = 0; i < n; i++)
-    for (int k = 0; k < NSUM; k++) buf[m++] = sums[list[i]][k];
+    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+      for (const int k : COMPONENTS) buf[m++] = sums[list[i]][block + k];
   return m;
 }
 
@@ -89,7 +81,8 @@ void FixDEMShellPoisson::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < NSUM; k++) sums[i][k] = buf[m++];
+    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+      for (const int k : COMPONENTS) sums[i][block + k] = buf[m++];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -98,7 +91,8 @@ int FixDEMShellPoisson::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < NSUM; k++) buf[m++] = sums[i][k];
+    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+      for (const int k : COMPONENTS) buf[m++] = sums[i][block + k];
   return m;
 }
 
@@ -108,7 +102,8 @@ void FixDEMShellPoisson::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   for (int i = 0; i < n; i++)
-    for (int k = 0; k < NSUM; k++) sums[list[i]][k] += buf[m++];
+    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+      for (const int k : COMPONENTS) sums[list[i]][block + k] += buf[m++];
 }
 
 /* ---------------------------------------------------------------------- */

@@ -21,9 +21,14 @@ namespace LAMMPS_NS {
 class FixDEMShellPoisson : public Fix {
  public:
   /* per-atom sums over the atom's links k (unit direction t_k, strain eps_k, curvature
-     kappa_k): count, sum t t^T, sum eps, sum eps t t^T, sum kappa, sum kappa t t^T;
-     tensors as xx yy zz xy xz yz */
-  enum { COUNT = 0, DIRS = 1, EPS = 7, EPS_DIRS = 8, KAPPA = 14, KAPPA_DIRS = 15, NSUM = 21 };
+     kappa_k): sum t t^T, sum eps t t^T and sum kappa t t^T, each a symmetric tensor in a
+     block of two 4-vectors, diagonal xx yy zz 0 and off-diagonal xy xz yz 0, so that the
+     bond style can add and weight them four at a time; the sums of 1, eps and kappa are
+     the traces (|t_k| = 1) */
+  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
+  // the six tensor components of a block, which are communicated (3 x 6 values)
+  enum { NCOMM = 18 };
+  static constexpr int COMPONENTS[6] = {0, 1, 2, 4, 5, 6};
 
   FixDEMShellPoisson(class LAMMPS *, int, char **);
   ~FixDEMShellPoisson() override;
@@ -35,23 +40,6 @@ class FixDEMShellPoisson : public Fix {
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
-
-  void clear(int);
-  // adds a link's strain and curvature along direction t to atom i's sums
-  void add(int i, const double *t, double eps, double kappa)
-  {
-    double *s = sums[i];
-    const double tt[6] = {t[0] * t[0], t[1] * t[1], t[2] * t[2],
-                          t[0] * t[1], t[0] * t[2], t[1] * t[2]};
-    s[COUNT] += 1.0;
-    s[EPS] += eps;
-    s[KAPPA] += kappa;
-    for (int k = 0; k < 6; k++) {
-      s[DIRS + k] += tt[k];
-      s[EPS_DIRS + k] += eps * tt[k];
-      s[KAPPA_DIRS + k] += kappa * tt[k];
-    }
-  }
 
   double **sums;
 };
