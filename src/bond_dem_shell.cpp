@@ -507,18 +507,21 @@ void BondDEMShell::map_history()
   const tagint *tag = atom->tag;
   hist.assign(nbondlist, nullptr);
   for (auto &list : by_mode) list.clear();
-  for (int n = 0; n < nbondlist; n++)
-    if (bondlist[n][2] > 0) by_mode[plasticity[bondlist[n][2]].mode].push_back(n);
+  for (int n = 0; n < nbondlist; n++) {
+    if (bondlist[n][2] <= 0) continue;
+    int a = bondlist[n][0], b = bondlist[n][1];
+    // the same arithmetic on every rank, whatever the order in the bond list
+    if (tag[a] > tag[b]) std::swap(a, b);
+    by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b});
+  }
 
   // evaluate bonds in the order of their atom-ID pairs: each atom then sums its bonds in
   // the same order on every rank that owns it (newton_bond off holds all of them), so
   // results do not depend on the decomposition, bit for bit
-  auto key = [&](int n) {
-    const tagint t1 = tag[bondlist[n][0]], t2 = tag[bondlist[n][1]];
-    return std::make_pair(std::min(t1, t2), std::max(t1, t2));
-  };
   for (auto &list : by_mode)
-    std::sort(list.begin(), list.end(), [&](int p, int q) { return key(p) < key(q); });
+    std::sort(list.begin(), list.end(), [&](const BondEntry &p, const BondEntry &q) {
+      return std::make_pair(tag[p.a], tag[p.b]) < std::make_pair(tag[q.a], tag[q.b]);
+    });
 
   size_t rows = 0;
   for (const auto &list : by_mode) rows += list.size();
@@ -527,8 +530,7 @@ void BondDEMShell::map_history()
   slot_second.resize(rows);
   size_t row = 0;
   for (const auto &list : by_mode)
-    for (const int n : list) {
-      const int i1 = bondlist[n][0], i2 = bondlist[n][1];
+    for (const auto &[n, i1, i2] : list) {
       double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
       double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
       if (!h1) std::swap(h1, h2);
@@ -713,7 +715,7 @@ template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
 
 template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags)
 {
-  const std::vector<int> &list = by_mode[MODE];
+  const std::vector<BondEntry> &list = by_mode[MODE];
   const int offset = mode_offset[MODE];
   switch (flags) {
     case 0: eval<MODE, DAMP, 0, 0, false>(list, offset); break;
@@ -735,21 +737,20 @@ template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags)
 
 void BondDEMShell::map_links()
 {
-  int **bondlist = neighbor->bondlist;
   const int natoms = force->newton_bond ? atom->nlocal + atom->nghost : atom->nlocal;
   links_first.assign(natoms + 1, 0);
   for (const auto &list : by_mode)
-    for (const int n : list)
-      for (int e = 0; e < 2; e++)
-        if (bondlist[n][e] < natoms) links_first[bondlist[n][e] + 1]++;
+    for (const auto &bond : list)
+      for (const int i : {bond.a, bond.b})
+        if (i < natoms) links_first[i + 1]++;
   for (int i = 0; i < natoms; i++) links_first[i + 1] += links_first[i];
   links_of_atom.resize(links_first[natoms]);
   std::vector<int> fill(links_first.begin(), links_first.end() - 1);
   int position = 0;
   for (const auto &list : by_mode)
-    for (const int n : list) {
-      for (int e = 0; e < 2; e++)
-        if (bondlist[n][e] < natoms) links_of_atom[fill[bondlist[n][e]]++] = position;
+    for (const auto &bond : list) {
+      for (const int i : {bond.a, bond.b})
+        if (i < natoms) links_of_atom[fill[i]++] = position;
       position++;
     }
   link_buf.resize(position);
@@ -768,28 +769,27 @@ void BondDEMShell::poisson_pass()
 {
   using P = FixDEMShellPoisson;
   double **x = atom->x, **quat = atom->quat;
-  const tagint *tag = atom->tag;
   int **bondlist = neighbor->bondlist;
 
   int position = 0;
   for (const auto &list : by_mode)
-    for (const int n : list) {
+    for (const auto &[n, a, b] : list) {
       const int type = bondlist[n][2];
       LinkStrain &link = link_buf[position];
+      double *ref = &dense[static_cast<size_t>(position) * nhistory];
       position++;
       if (type <= 0) {    // broken since the lists were built: adds nothing
-        link = {{0.0, 0.0, 0.0}, 0.0, 0.0};
+        link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
         continue;
       }
-      int a = bondlist[n][0], b = bondlist[n][1];
-      if (tag[a] > tag[b]) std::swap(a, b);
-      double *ref = hist[n];
       if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
       const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
       const double len = norm3(r);
       const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / len;
       link = {{r[0] * inv_len, r[1] * inv_len, r[2] * inv_len},
-              (len - ref[REF_D0]) * inv_d0, bond_bending(ref, quat[a], quat[b]) * inv_d0};
+              (len - ref[REF_D0]) * inv_d0, 0.0, {}};
+      bond_rotation(ref, quat[a], quat[b], link.rotation);
+      link.kappa = bond_bending(link.rotation) * inv_d0;
     }
 
   // each atom's sums, accumulated in registers and written once
@@ -824,10 +824,9 @@ void BondDEMShell::poisson_pass()
   // in the processor, off the long dependency chain of the bond evaluation
   position = 0;
   for (const auto &list : by_mode)
-    for (const int n : list) {
+    for (const auto &bond : list) {
       const int p = position++;
-      if (bondlist[n][2] > 0)
-        transverse_buf[p] = transverse(bondlist[n][0], bondlist[n][1], link_buf[p].t);
+      if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
     }
 }
 
@@ -863,7 +862,7 @@ DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *
 /* ---------------------------------------------------------------------- */
 
 template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-void BondDEMShell::eval(const std::vector<int> &list, int offset)
+void BondDEMShell::eval(const std::vector<BondEntry> &list, int offset)
 {
   double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
   double **v = atom->v, **omega = atom->omega;
@@ -876,18 +875,18 @@ void BondDEMShell::eval(const std::vector<int> &list, int offset)
 
   const int count = static_cast<int>(list.size());
   for (int position = 0; position < count; position++) {
-    const int n = list[position];
+    const auto &[n, a, b] = list[position];
     const int type = bondlist[n][2];
     if (type <= 0) continue;
-    int a = bondlist[n][0], b = bondlist[n][1];
-    // the same arithmetic on every rank, whatever the order in the bond list
-    if (tag[a] > tag[b]) std::swap(a, b);
-    double *ref = hist[n];
+    double *ref = &dense[static_cast<size_t>(offset + position) * nhistory];
     if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;
-    bond_kinematics(ref, r, quat[a], quat[b], kin);
+    if (POISSON)
+      bond_kinematics(link_buf[offset + position].rotation, r, kin);
+    else
+      bond_kinematics(ref, r, quat[a], quat[b], kin);
     const Transverse *tr = POISSON ? &transverse_buf[offset + position] : nullptr;
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};

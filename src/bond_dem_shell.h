@@ -84,8 +84,12 @@ class BondDEMShell : public Bond {
   double fracture_energy_local, removed_energy_local, removed_energy_total;
   void remove_slot(int, tagint);
   void attach_history_sync();
-  // bondlist entries of each material mode, in atom-ID-pair order (see map_history)
-  std::vector<int> by_mode[DEMShell::NMODES];
+  // the bonds of each material mode in atom-ID-pair order (see map_history): bondlist
+  // row, and the atoms, lower atom ID first
+  struct BondEntry {
+    int n, a, b;
+  };
+  std::vector<BondEntry> by_mode[DEMShell::NMODES];
 
   // Poisson coupling: its fix; each bond's link direction, strain and curvature from the
   // first pass and its transverse means, in evaluation order (the mode lists one after
@@ -94,6 +98,7 @@ class BondDEMShell : public Bond {
   class FixDEMShellPoisson *poisson_fix;
   struct LinkStrain {
     double t[3], eps, kappa;
+    DEMShell::BondRotation rotation;    // for the second pass
   };
   std::vector<LinkStrain> link_buf;
   std::vector<DEMShell::Transverse> transverse_buf;
@@ -113,7 +118,7 @@ class BondDEMShell : public Bond {
   void estimate_r0_max();
   void estimate_critical_timestep();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-  void eval(const std::vector<int> &, int);
+  void eval(const std::vector<BondEntry> &, int);
   template <int MODE> void eval_mode(bool, int);
   template <int MODE, bool DAMP> void eval_flags(int);
   void poisson_pass();

@@ -98,14 +98,24 @@ struct Kinematics {
   bool overturned;   // |theta| > 4 pi / 3: no longer a bond (see bond_kinematics)
 };
 
-DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double *__restrict r,
-                            const double *__restrict qa, const double *__restrict qb,
-                            Kinematics &__restrict k)
+// The frame particle a carries, Fa = qa pa, and the relative rotation qr = conj(Fa) Fb.
+struct BondRotation {
+  double fa[4], qr[4];
+};
+
+DEMSHELL_INLINE void bond_rotation(const double *__restrict ref, const double *__restrict qa,
+                                   const double *__restrict qb, BondRotation &__restrict rot)
 {
-  double fa_q[4], fb_q[4], qr[4];
-  qmul(qa, ref + REF_PA, fa_q);
+  double fb_q[4];
+  qmul(qa, ref + REF_PA, rot.fa);
   qmul(qb, ref + REF_PB, fb_q);
-  qconjmul(fa_q, fb_q, qr);
+  qconjmul(rot.fa, fb_q, rot.qr);
+}
+
+DEMSHELL_INLINE void bond_kinematics(const BondRotation &__restrict rot,
+                                     const double *__restrict r, Kinematics &__restrict k)
+{
+  const double *qr = rot.qr;
   /* qr is the identity when the bond is made and moves continuously with the particles'
      quaternions, which integrators never negate. It is taken as it is: turned to the
      shortest rotation (w >= 0) it would jump to the other side at |theta| = pi and turn
@@ -132,7 +142,7 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
      p = Fa (1 + qr) is |p|^2 = 2 (1 + w) times the rotation, so no square root is needed */
   const double one_plus[4] = {1.0 + w, v[0], v[1], v[2]};
   double p[4];
-  qmul(fa_q, one_plus, p);
+  qmul(rot.fa, one_plus, p);
   quat_to_mat(p, k.R);
   const double scale = 0.5 * inv;
   for (int a = 0; a < 3; ++a)
@@ -142,14 +152,19 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
   k.len = norm3(r);
 }
 
-// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
-DEMSHELL_INLINE double bond_bending(const double *__restrict ref, const double *__restrict qa,
-                                    const double *__restrict qb)
+DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double *__restrict r,
+                                     const double *__restrict qa, const double *__restrict qb,
+                                     Kinematics &__restrict k)
 {
-  double fa_q[4], fb_q[4], qr[4];
-  qmul(qa, ref + REF_PA, fa_q);
-  qmul(qb, ref + REF_PB, fb_q);
-  qconjmul(fa_q, fb_q, qr);
+  BondRotation rot;
+  bond_rotation(ref, qa, qb, rot);
+  bond_kinematics(rot, r, k);
+}
+
+// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
+DEMSHELL_INLINE double bond_bending(const BondRotation &rot)
+{
+  const double *qr = rot.qr;
   const double inv = 1.0 / (1.0 + qr[0]);
   const double t4[3] = {qr[1] * inv, qr[2] * inv, qr[3] * inv};
   const double x = dot3(t4, t4);
