@@ -506,7 +506,7 @@ void BondDEMShell::map_history()
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
   hist.assign(nbondlist, nullptr);
-  for (auto &list : by_mode) list.clear();
+  std::vector<BondEntry> by_mode[NMODES];
   for (int n = 0; n < nbondlist; n++) {
     if (bondlist[n][2] <= 0) continue;
     int a = bondlist[n][0], b = bondlist[n][1];
@@ -515,39 +515,37 @@ void BondDEMShell::map_history()
     by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b});
   }
 
-  // evaluate bonds in the order of their atom-ID pairs: each atom then sums its bonds in
-  // the same order on every rank that owns it (newton_bond off holds all of them), so
-  // results do not depend on the decomposition, bit for bit
-  for (auto &list : by_mode)
+  // evaluate bonds mode by mode in the order of their atom-ID pairs: each atom then sums
+  // its bonds in the same order on every rank that owns it (newton_bond off holds all of
+  // them), so results do not depend on the decomposition, bit for bit
+  order.clear();
+  for (int mode = 0; mode < NMODES; mode++) {
+    auto &list = by_mode[mode];
     std::sort(list.begin(), list.end(), [&](const BondEntry &p, const BondEntry &q) {
       return std::make_pair(tag[p.a], tag[p.b]) < std::make_pair(tag[q.a], tag[q.b]);
     });
+    mode_begin[mode] = static_cast<int>(order.size());
+    order.insert(order.end(), list.begin(), list.end());
+  }
+  mode_begin[NMODES] = static_cast<int>(order.size());
 
-  size_t rows = 0;
-  for (const auto &list : by_mode) rows += list.size();
+  const size_t rows = order.size();
   dense.resize(rows * nhistory);
   slot_first.resize(rows);
   slot_second.resize(rows);
-  size_t row = 0;
-  for (const auto &list : by_mode)
-    for (const auto &[n, i1, i2] : list) {
-      double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
-      double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
-      if (!h1) std::swap(h1, h2);
-      if (!h1)
-        error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
-                   tag[i1], tag[i2]);
-      double *dest = &dense[row * nhistory];
-      std::memcpy(dest, h1, sizeof(double) * nhistory);
-      hist[n] = dest;
-      slot_first[row] = h1;
-      slot_second[row] = h2;
-      row++;
-    }
-  int offset = 0;
-  for (int mode = 0; mode < NMODES; mode++) {
-    mode_offset[mode] = offset;
-    offset += by_mode[mode].size();
+  for (size_t row = 0; row < rows; row++) {
+    const auto &[n, i1, i2] = order[row];
+    double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
+    double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
+    if (!h1) std::swap(h1, h2);
+    if (!h1)
+      error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
+                 tag[i1], tag[i2]);
+    double *dest = &dense[row * nhistory];
+    std::memcpy(dest, h1, sizeof(double) * nhistory);
+    hist[n] = dest;
+    slot_first[row] = h1;
+    slot_second[row] = h2;
   }
   if (poisson_fix) map_links();
   history_mapped = true;
@@ -630,12 +628,12 @@ void BondDEMShell::compute(int eflag, int vflag)
   bool damp = false;
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
   const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0) | (poisson_fix ? 4 : 0);
-  if (poisson_fix) poisson_pass();
 
   history_dirty = true;
-  if (!by_mode[ELASTIC].empty()) eval_mode<ELASTIC>(damp, flags);
-  if (!by_mode[PERFECT].empty()) eval_mode<PERFECT>(damp, flags);
-  if (!by_mode[LUDWIK].empty()) eval_mode<LUDWIK>(damp, flags);
+  if (poisson_fix)
+    poisson_compute(damp, flags);
+  else
+    eval_range(0, mode_begin[NMODES], damp, flags);
   if (estimate_pending && update->setupflag) estimate_critical_timestep();
 }
 
@@ -701,133 +699,234 @@ void *BondDEMShell::extract(const char *name, int &dim)
   return nullptr;
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   evaluate the bonds at evaluation positions [begin, end), mode by mode
+------------------------------------------------------------------------- */
 
-template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags)
+void BondDEMShell::eval_range(int begin, int end, bool damp, int flags)
 {
-  if (damp)
-    eval_flags<MODE, true>(flags);
-  else
-    eval_flags<MODE, false>(flags);
+  for (int mode = 0; mode < NMODES; mode++) {
+    const int lo = std::max(begin, mode_begin[mode]), hi = std::min(end, mode_begin[mode + 1]);
+    if (lo >= hi) continue;
+    if (mode == ELASTIC) eval_mode<ELASTIC>(damp, flags, lo, hi);
+    if (mode == PERFECT) eval_mode<PERFECT>(damp, flags, lo, hi);
+    if (mode == LUDWIK) eval_mode<LUDWIK>(damp, flags, lo, hi);
+  }
 }
 
 /* ---------------------------------------------------------------------- */
 
-template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags)
+template <int MODE> void BondDEMShell::eval_mode(bool damp, int flags, int begin, int end)
 {
-  const std::vector<BondEntry> &list = by_mode[MODE];
-  const int offset = mode_offset[MODE];
+  if (damp)
+    eval_flags<MODE, true>(flags, begin, end);
+  else
+    eval_flags<MODE, false>(flags, begin, end);
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags, int begin, int end)
+{
   switch (flags) {
-    case 0: eval<MODE, DAMP, 0, 0, false>(list, offset); break;
-    case 1: eval<MODE, DAMP, 1, 0, false>(list, offset); break;
-    case 2: eval<MODE, DAMP, 0, 1, false>(list, offset); break;
-    case 3: eval<MODE, DAMP, 1, 1, false>(list, offset); break;
-    case 4: eval<MODE, DAMP, 0, 0, true>(list, offset); break;
-    case 5: eval<MODE, DAMP, 1, 0, true>(list, offset); break;
-    case 6: eval<MODE, DAMP, 0, 1, true>(list, offset); break;
-    default: eval<MODE, DAMP, 1, 1, true>(list, offset);
+    case 0: eval<MODE, DAMP, 0, 0, false>(begin, end); break;
+    case 1: eval<MODE, DAMP, 1, 0, false>(begin, end); break;
+    case 2: eval<MODE, DAMP, 0, 1, false>(begin, end); break;
+    case 3: eval<MODE, DAMP, 1, 1, false>(begin, end); break;
+    case 4: eval<MODE, DAMP, 0, 0, true>(begin, end); break;
+    case 5: eval<MODE, DAMP, 1, 0, true>(begin, end); break;
+    case 6: eval<MODE, DAMP, 0, 1, true>(begin, end); break;
+    default: eval<MODE, DAMP, 1, 1, true>(begin, end);
   }
 }
 
 /* ----------------------------------------------------------------------
    Poisson coupling: the evaluation positions of each summing atom's bonds (local atoms;
    with newton_bond on also ghosts, whose partial sums go back to their owners), in
-   ascending order, which is the order of the bonds' atom-ID pairs within each mode
+   ascending order, which is the order of the bonds' atom-ID pairs within each mode.
+   With newton_bond off, also the schedule of poisson_compute: the atoms bonded to a
+   ghost atom (whose sums other ranks, or periodic images, need) and their bonds, done
+   first; and the gates of the pipeline over the others
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::map_links()
 {
-  const int natoms = force->newton_bond ? atom->nlocal + atom->nghost : atom->nlocal;
+  const int nlocal = atom->nlocal;
+  const int natoms = force->newton_bond ? nlocal + atom->nghost : nlocal;
+  const int nbonds = static_cast<int>(order.size());
   links_first.assign(natoms + 1, 0);
-  for (const auto &list : by_mode)
-    for (const auto &bond : list)
-      for (const int i : {bond.a, bond.b})
-        if (i < natoms) links_first[i + 1]++;
+  for (const auto &bond : order)
+    for (const int i : {bond.a, bond.b})
+      if (i < natoms) links_first[i + 1]++;
   for (int i = 0; i < natoms; i++) links_first[i + 1] += links_first[i];
   links_of_atom.resize(links_first[natoms]);
   std::vector<int> fill(links_first.begin(), links_first.end() - 1);
-  int position = 0;
-  for (const auto &list : by_mode)
-    for (const auto &bond : list) {
-      for (const int i : {bond.a, bond.b})
-        if (i < natoms) links_of_atom[fill[i]++] = position;
-      position++;
-    }
-  link_buf.resize(position);
-  transverse_buf.resize(position);
+  for (int p = 0; p < nbonds; p++)
+    for (const int i : {order[p].a, order[p].b})
+      if (i < natoms) links_of_atom[fill[i]++] = p;
+  link_buf.resize(nbonds);
+  transverse_buf.resize(nbonds);
+
+  early_atom.clear();
+  early_atoms.clear();
+  early_links.clear();
+  atom_gate.clear();
+  bond_gate.clear();
+  if (force->newton_bond) return;
+
+  early_atom.assign(nlocal, 0);
+  std::vector<char> early_link(nbonds, 0);
+  for (const auto &bond : order)
+    if (bond.b >= nlocal || bond.a >= nlocal) early_atom[std::min(bond.a, bond.b)] = 1;
+  for (int i = 0; i < nlocal; i++) {
+    if (!early_atom[i]) continue;
+    early_atoms.push_back(i);
+    for (int m = links_first[i]; m < links_first[i + 1]; m++) early_link[links_of_atom[m]] = 1;
+  }
+  for (int p = 0; p < nbonds; p++)
+    if (early_link[p]) early_links.push_back(p);
+
+  // atom i is gathered in index order once the first pass has passed all its links;
+  // bond p is evaluated in position order once its local atoms that are not early are
+  atom_gate.resize(nlocal);
+  int gate = -1;
+  for (int i = 0; i < nlocal; i++) {
+    if (!early_atom[i] && links_first[i + 1] > links_first[i])
+      gate = std::max(gate, links_of_atom[links_first[i + 1] - 1]);
+    atom_gate[i] = gate;
+  }
+  bond_gate.resize(nbonds);
+  gate = 0;
+  for (int p = 0; p < nbonds; p++) {
+    for (const int i : {order[p].a, order[p].b})
+      if (i < nlocal && !early_atom[i]) gate = std::max(gate, i + 1);
+    bond_gate[p] = gate;
+  }
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass: every bond's kinematics and link measures; then each
-   atom's sums over its links in the bonds' atom-ID-pair order (the same on every rank:
-   with newton_bond off each rank that owns an atom holds all its bonds; with it on,
-   ghost parts are added by reverse communication); then the sums of ghost atoms by
-   forward communication
+   Poisson coupling, first pass of the bond at evaluation position p: its direction,
+   strain and curvature, and its frame and relative rotation for the second pass
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::poisson_pass()
+void BondDEMShell::link_strain(int p)
+{
+  const auto &[n, a, b] = order[p];
+  const int type = neighbor->bondlist[n][2];
+  LinkStrain &link = link_buf[p];
+  if (type <= 0) {    // broken since the lists were built: adds nothing
+    link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
+    return;
+  }
+  double **x = atom->x, **quat = atom->quat;
+  double *ref = &dense[static_cast<size_t>(p) * nhistory];
+  if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
+  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  const double len = norm3(r);
+  const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / len;
+  link.t[0] = r[0] * inv_len;
+  link.t[1] = r[1] * inv_len;
+  link.t[2] = r[2] * inv_len;
+  link.eps = (len - ref[REF_D0]) * inv_d0;
+  bond_rotation(ref, quat[a], quat[b], link.rotation);
+  link.kappa = bond_bending(link.rotation) * inv_d0;
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling: atom i's sums over its links, in ascending evaluation position,
+   accumulated in registers and written once
+------------------------------------------------------------------------- */
+
+void BondDEMShell::gather_links(int i)
 {
   using P = FixDEMShellPoisson;
-  double **x = atom->x, **quat = atom->quat;
-  int **bondlist = neighbor->bondlist;
-
-  int position = 0;
-  for (const auto &list : by_mode)
-    for (const auto &[n, a, b] : list) {
-      const int type = bondlist[n][2];
-      LinkStrain &link = link_buf[position];
-      double *ref = &dense[static_cast<size_t>(position) * nhistory];
-      position++;
-      if (type <= 0) {    // broken since the lists were built: adds nothing
-        link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
-        continue;
-      }
-      if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
-      const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-      const double len = norm3(r);
-      const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / len;
-      link = {{r[0] * inv_len, r[1] * inv_len, r[2] * inv_len},
-              (len - ref[REF_D0]) * inv_d0, 0.0, {}};
-      bond_rotation(ref, quat[a], quat[b], link.rotation);
-      link.kappa = bond_bending(link.rotation) * inv_d0;
-    }
-
-  // each atom's sums, accumulated in registers and written once
-  const int natoms = static_cast<int>(links_first.size()) - 1;
-  double **sums = poisson_fix->sums;
-  for (int i = 0; i < natoms; i++) {
-    Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
-    for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-      const LinkStrain &link = link_buf[links_of_atom[m]];
-      const double *t = link.t;
-      const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
-      const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
-      dirs += tt;
-      dirs_off += tt_off;
-      eps += link.eps * tt;
-      eps_off += link.eps * tt_off;
-      kappa += link.kappa * tt;
-      kappa_off += link.kappa * tt_off;
-    }
-    double *s = sums[i];
-    store4(s + P::DIRS, dirs);
-    store4(s + P::DIRS + P::OFF_DIAGONAL, dirs_off);
-    store4(s + P::EPS_DIRS, eps);
-    store4(s + P::EPS_DIRS + P::OFF_DIAGONAL, eps_off);
-    store4(s + P::KAPPA_DIRS, kappa);
-    store4(s + P::KAPPA_DIRS + P::OFF_DIAGONAL, kappa_off);
+  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+    const LinkStrain &link = link_buf[links_of_atom[m]];
+    const double *t = link.t;
+    const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
+    const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
+    dirs += tt;
+    dirs_off += tt_off;
+    eps += link.eps * tt;
+    eps_off += link.eps * tt_off;
+    kappa += link.kappa * tt;
+    kappa_off += link.kappa * tt_off;
   }
-  if (force->newton_bond) comm->reverse_comm(poisson_fix);
+  double *s = poisson_fix->sums[i];
+  store4(s + P::DIRS, dirs);
+  store4(s + P::DIRS + P::OFF_DIAGONAL, dirs_off);
+  store4(s + P::EPS_DIRS, eps);
+  store4(s + P::EPS_DIRS + P::OFF_DIAGONAL, eps_off);
+  store4(s + P::KAPPA_DIRS, kappa);
+  store4(s + P::KAPPA_DIRS + P::OFF_DIAGONAL, kappa_off);
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling, second pass over evaluation positions [begin, end): the transverse
+   means, in a loop of their own (short iterations that overlap in the processor), then
+   the bonds
+------------------------------------------------------------------------- */
+
+void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
+{
+  int **bondlist = neighbor->bondlist;
+  for (int p = begin; p < end; p++) {
+    const BondEntry &bond = order[p];
+    if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
+  }
+  eval_range(begin, end, damp, flags);
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling: every bond's link measures (first pass), each atom's sums over its
+   links, the sums of ghost atoms by forward communication (with newton_bond on, first
+   the ghosts' partial sums to their owners), then every bond (second pass). Each atom
+   sums its links, and the bonds are evaluated, in evaluation order, the same on every
+   rank. With newton_bond off the passes run as a pipeline, so that what the first
+   writes is still in cache when the second reads it: the atoms bonded to ghost atoms
+   and their links come first, then the exchange, then chunk by chunk the first pass,
+   the atoms whose links it has passed, and the bonds whose atoms are summed.
+------------------------------------------------------------------------- */
+
+void BondDEMShell::poisson_compute(bool damp, int flags)
+{
+  const int nbonds = static_cast<int>(order.size());
+  const int natoms = static_cast<int>(links_first.size()) - 1;
+  if (force->newton_bond) {
+    for (int p = 0; p < nbonds; p++) link_strain(p);
+    for (int i = 0; i < natoms; i++) gather_links(i);
+    comm->reverse_comm(poisson_fix);
+    comm->forward_comm(poisson_fix);
+    coupled_range(0, nbonds, damp, flags);
+    return;
+  }
+
+  for (const int p : early_links) link_strain(p);
+  for (const int i : early_atoms) gather_links(i);
   comm->forward_comm(poisson_fix);
 
-  // each bond's transverse means, in a loop of their own: short iterations that overlap
-  // in the processor, off the long dependency chain of the bond evaluation
-  position = 0;
-  for (const auto &list : by_mode)
-    for (const auto &bond : list) {
-      const int p = position++;
-      if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
+  constexpr int CHUNK = 64;
+  int passed = 0, gathered = 0, done = 0;
+  size_t next_early = 0;
+  while (done < nbonds) {
+    const int stop = std::min(passed + CHUNK, nbonds);
+    for (int p = passed; p < stop; p++) {
+      if (next_early < early_links.size() && early_links[next_early] == p)
+        next_early++;
+      else
+        link_strain(p);
     }
+    passed = stop;
+    while (gathered < natoms && atom_gate[gathered] < passed) {
+      if (!early_atom[gathered]) gather_links(gathered);
+      gathered++;
+    }
+    int ready = done;
+    while (ready < nbonds && bond_gate[ready] <= gathered) ready++;
+    if (ready > done) coupled_range(done, ready, damp, flags);
+    done = ready;
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -862,7 +961,7 @@ DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *
 /* ---------------------------------------------------------------------- */
 
 template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-void BondDEMShell::eval(const std::vector<BondEntry> &list, int offset)
+void BondDEMShell::eval(int begin, int end)
 {
   double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
   double **v = atom->v, **omega = atom->omega;
@@ -873,21 +972,20 @@ void BondDEMShell::eval(const std::vector<BondEntry> &list, int offset)
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
 
-  const int count = static_cast<int>(list.size());
-  for (int position = 0; position < count; position++) {
-    const auto &[n, a, b] = list[position];
+  for (int position = begin; position < end; position++) {
+    const auto &[n, a, b] = order[position];
     const int type = bondlist[n][2];
     if (type <= 0) continue;
-    double *ref = &dense[static_cast<size_t>(offset + position) * nhistory];
+    double *ref = &dense[static_cast<size_t>(position) * nhistory];
     if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;
     if (POISSON)
-      bond_kinematics(link_buf[offset + position].rotation, r, kin);
+      bond_kinematics(link_buf[position].rotation, r, kin);
     else
       bond_kinematics(ref, r, quat[a], quat[b], kin);
-    const Transverse *tr = POISSON ? &transverse_buf[offset + position] : nullptr;
+    const Transverse *tr = POISSON ? &transverse_buf[position] : nullptr;
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};

@@ -84,26 +84,29 @@ class BondDEMShell : public Bond {
   double fracture_energy_local, removed_energy_local, removed_energy_total;
   void remove_slot(int, tagint);
   void attach_history_sync();
-  // the bonds of each material mode in atom-ID-pair order (see map_history): bondlist
-  // row, and the atoms, lower atom ID first
+  // the bonds in evaluation order: mode by mode, in atom-ID-pair order (see map_history),
+  // each with its bondlist row and its atoms, lower atom ID first; mode m holds the
+  // positions [mode_begin[m], mode_begin[m + 1])
   struct BondEntry {
     int n, a, b;
   };
-  std::vector<BondEntry> by_mode[DEMShell::NMODES];
+  std::vector<BondEntry> order;
+  int mode_begin[DEMShell::NMODES + 1];
 
-  // Poisson coupling: its fix; each bond's link direction, strain and curvature from the
-  // first pass and its transverse means, in evaluation order (the mode lists one after
-  // the other); and for each atom that sums links, the evaluation positions of its bonds
-  // in ascending order
+  // Poisson coupling: its fix; per bond in evaluation order, its link direction, strain
+  // and curvature and its frame and relative rotation from the first pass, and its
+  // transverse means; for each atom that sums links, the evaluation positions of its
+  // bonds in ascending order; the schedule of the pipeline (see map_links)
   class FixDEMShellPoisson *poisson_fix;
   struct LinkStrain {
     double t[3], eps, kappa;
-    DEMShell::BondRotation rotation;    // for the second pass
+    DEMShell::BondRotation rotation;
   };
   std::vector<LinkStrain> link_buf;
   std::vector<DEMShell::Transverse> transverse_buf;
   std::vector<int> links_first, links_of_atom;
-  int mode_offset[DEMShell::NMODES];    // evaluation position of each mode list's first bond
+  std::vector<char> early_atom;
+  std::vector<int> early_atoms, early_links, atom_gate, bond_gate;
   bigint mapped_ncalls;
   double **mapped_array;
   int mapped_nbondlist;
@@ -118,10 +121,14 @@ class BondDEMShell : public Bond {
   void estimate_r0_max();
   void estimate_critical_timestep();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
-  void eval(const std::vector<BondEntry> &, int);
-  template <int MODE> void eval_mode(bool, int);
-  template <int MODE, bool DAMP> void eval_flags(int);
-  void poisson_pass();
+  void eval(int, int);
+  template <int MODE> void eval_mode(bool, int, int, int);
+  template <int MODE, bool DAMP> void eval_flags(int, int, int);
+  void eval_range(int, int, bool, int);
+  void poisson_compute(bool, int);
+  void link_strain(int);
+  void gather_links(int);
+  void coupled_range(int, int, bool, int);
   DEMShell::Transverse transverse(int, int, const double *) const;
 };
 
