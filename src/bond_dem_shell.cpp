@@ -991,7 +991,7 @@ void BondDEMShell::eval(int begin, int end)
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
     }
     bool broken = false;
-    const double ebond = bond_response<MODE, DAMP, false, POISSON>(
+    const double ebond = bond_response<MODE, DAMP, false, POISSON, EVFLAG != 0>(
         section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
         broken);
     if (broken) {

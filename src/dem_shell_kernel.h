@@ -98,9 +98,13 @@ struct Kinematics {
   bool overturned;   // |theta| > 4 pi / 3: no longer a bond (see bond_kinematics)
 };
 
-// The frame particle a carries, Fa = qa pa, and the relative rotation qr = conj(Fa) Fb.
+// The frame particle a carries, Fa = qa pa, the relative rotation qr = conj(Fa) Fb, and
+// the rotation vector's scalars (see bond_kinematics).
 struct BondRotation {
   double fa[4], qr[4];
+  double inv;       // 1 / (1 + w)
+  double ratio;     // atan(|t|) / |t| of the quarter-angle vector t = v / (1 + w)
+  double excess;    // (arc - 1) / |theta|^2
 };
 
 DEMSHELL_INLINE void bond_rotation(const double *__restrict ref, const double *__restrict qa,
@@ -110,31 +114,36 @@ DEMSHELL_INLINE void bond_rotation(const double *__restrict ref, const double *_
   qmul(qa, ref + REF_PA, rot.fa);
   qmul(qb, ref + REF_PB, fb_q);
   qconjmul(rot.fa, fb_q, rot.qr);
-}
-
-DEMSHELL_INLINE void bond_kinematics(const BondRotation &__restrict rot,
-                                     const double *__restrict r, Kinematics &__restrict k)
-{
-  const double *qr = rot.qr;
   /* qr is the identity when the bond is made and moves continuously with the particles'
      quaternions, which integrators never negate. It is taken as it is: turned to the
      shortest rotation (w >= 0) it would jump to the other side at |theta| = pi and turn
      the mid frame by half a turn, changing the shear at a stroke. Beyond
      |theta| = 4 pi / 3 (w < -1/2) the bond counts as overturned (it breaks, or the run
-     stops), well before the rotation vector's singularity at 2 pi (w = -1). */
-  const double w = qr[0];
-  const double v[3] = {qr[1], qr[2], qr[3]};
-  k.overturned = w < -0.5;
-
-  /* quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular for w > -1;
-     theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|) */
-  const double inv = 1.0 / (1.0 + w);
-  for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
-  const double x = dot3(k.tan4, k.tan4);
-  double ratio;
+     stops), well before the rotation vector's singularity at 2 pi (w = -1).
+     Quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular for w > -1;
+     theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|). */
+  rot.inv = 1.0 / (1.0 + rot.qr[0]);
+  const double t4[3] = {rot.qr[1] * rot.inv, rot.qr[2] * rot.inv, rot.qr[3] * rot.inv};
+  const double x = dot3(t4, t4);
   // |theta|^2 = 16 x ratio^2
-  quarter_angle_series(x, 16.0 * x, ratio, k.excess);
-  const double factor = 4.0 * inv * ratio;
+  quarter_angle_series(x, 16.0 * x, rot.ratio, rot.excess);
+}
+
+// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
+DEMSHELL_INLINE double bond_bending(const BondRotation &rot)
+{
+  return 4.0 * rot.inv * rot.ratio * rot.qr[2];
+}
+
+DEMSHELL_INLINE void bond_kinematics(const BondRotation &__restrict rot,
+                                     const double *__restrict r, Kinematics &__restrict k)
+{
+  const double w = rot.qr[0], inv = rot.inv;
+  const double v[3] = {rot.qr[1], rot.qr[2], rot.qr[3]};
+  k.overturned = w < -0.5;
+  for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
+  k.excess = rot.excess;
+  const double factor = 4.0 * inv * rot.ratio;
   for (int c = 0; c < 3; ++c) k.th[c] = factor * v[c];
   k.arc = 0.5 * factor;
 
@@ -161,18 +170,6 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
   bond_kinematics(rot, r, k);
 }
 
-// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
-DEMSHELL_INLINE double bond_bending(const BondRotation &rot)
-{
-  const double *qr = rot.qr;
-  const double inv = 1.0 / (1.0 + qr[0]);
-  const double t4[3] = {qr[1] * inv, qr[2] * inv, qr[3] * inv};
-  const double x = dot3(t4, t4);
-  double ratio, excess;
-  quarter_angle_series(x, 16.0 * x, ratio, excess);
-  return 4.0 * inv * ratio * qr[2];
-}
-
 // Poisson coupling (fix dem/shell/poisson): mean strain and curvature of the links
 // transverse to this one at its two atoms.
 struct Transverse {
@@ -187,8 +184,9 @@ struct Transverse {
    couples the normal and bending springs to the transverse links (plane stress,
    sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
    fibre strain reaches the fracture strain, or that is overturned, sets broken (if its
-   type may break), exerts nothing and returns the energy it takes away. */
-template <int MODE, bool DAMP, bool STATE, bool POISSON>
+   type may break), exerts nothing and returns the energy it takes away. Without ENERGY
+   an elastic bond that does not break returns 0 (its energy is not needed). */
+template <int MODE, bool DAMP, bool STATE, bool POISSON, bool ENERGY = true>
 DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
                             const Kinematics &kin, const double *r, const Transverse *tr,
                             const Motion *ma, const Motion *mb, double *fb, double *ta,
@@ -234,7 +232,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     fn = -kn * u;
     m2 = kb * theta;
     // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
-    energy = 0.5 * (kn * u * stretch + kb * theta * th[1]);
+    energy = ENERGY ? 0.5 * (kn * u * stretch + kb * theta * th[1]) : 0.0;
   } else {
     const Resultants res = (MODE == PERFECT)
         ? perfect_law(sec.law, pl, d0, inv_d0, kb, u, theta, ref)
@@ -253,7 +251,8 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0], m3 = ki * th[2];
-  energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] + ki * th[2] * th[2]);
+  if (ENERGY || MODE != ELASTIC)
+    energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] + ki * th[2] * th[2]);
 
   // normal force acts along r, not along e1 of the mid frame
   const double inv_len = 1.0 / len;
