@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 using namespace LAMMPS_NS;
@@ -634,6 +635,7 @@ void BondDEMShell::compute(int eflag, int vflag)
     poisson_compute(damp, flags);
   else
     eval_range(0, mode_begin[NMODES], damp, flags);
+  if (nan_guard) check_finite();
   if (estimate_pending && update->setupflag) estimate_critical_timestep();
 }
 
@@ -688,6 +690,76 @@ void BondDEMShell::estimate_critical_timestep()
                    "Time step {} exceeds the estimated critical time step {} of bond_style "
                    "dem/shell: the run is likely to be unstable",
                    update->dt, critical_dt);
+}
+
+/* ----------------------------------------------------------------------
+   NaN guard: one pass over the local atoms' forces and torques (the per-atom arrays are
+   contiguous); when it fails, the bonds are evaluated again, without committing their
+   state, to name the first one whose force or torque is not finite
+------------------------------------------------------------------------- */
+
+void BondDEMShell::check_finite()
+{
+  const int nlocal = atom->nlocal;
+  double **f = atom->f, **torque = atom->torque;
+  if (nlocal == 0) return;
+  // a double is NaN or infinite when its exponent bits are all set: adding one unit of
+  // the exponent to them then carries into the sign bit (integer arithmetic, vectorised)
+  constexpr uint64_t exponent = 0x7ff0000000000000ULL, unit = 0x0010000000000000ULL;
+  const double *fv = &f[0][0], *tv = &torque[0][0];
+  uint64_t carry = 0;
+  for (int m = 0; m < 3 * nlocal; m++) {
+    uint64_t fb, tb;
+    std::memcpy(&fb, fv + m, sizeof(fb));
+    std::memcpy(&tb, tv + m, sizeof(tb));
+    carry |= ((fb & exponent) + unit) | ((tb & exponent) + unit);
+  }
+  if (!(carry >> 63)) return;
+
+  double **x = atom->x, **quat = atom->quat;
+  const tagint *tag = atom->tag;
+  int **bondlist = neighbor->bondlist;
+  std::vector<double> state(nhistory);
+  for (size_t p = 0; p < order.size(); p++) {
+    const auto &[n, a, b] = order[p];
+    const int type = bondlist[n][2];
+    if (type <= 0) continue;
+    const double *ref = &dense[p * nhistory];
+    std::copy(ref, ref + nhistory, state.begin());
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    double fb[3], ta[3], tb[3];
+    bool broken = false;
+    const Section &sec = section[type];
+    const Plasticity &pl = plasticity[type];
+    if (pl.mode == PERFECT)
+      bond_kernel<PERFECT, false, false>(sec, pl, state.data(), r, quat[a], quat[b], nullptr,
+                                         nullptr, fb, ta, tb, nullptr, broken);
+    else if (pl.mode == LUDWIK)
+      bond_kernel<LUDWIK, false, false>(sec, pl, state.data(), r, quat[a], quat[b], nullptr,
+                                        nullptr, fb, ta, tb, nullptr, broken);
+    else
+      bond_kernel<ELASTIC, false, false>(sec, pl, state.data(), r, quat[a], quat[b], nullptr,
+                                         nullptr, fb, ta, tb, nullptr, broken);
+    double sum = 0.0;
+    for (int k = 0; k < 3; k++) sum += fb[k] + ta[k] + tb[k];
+    if (!std::isfinite(sum))
+      error->one(FLERR,
+                 "bond_style dem/shell: non-finite force or torque in the bond between atoms {} "
+                 "and {} at step {} (stretch {}, positions ({} {} {}) and ({} {} {})); the time "
+                 "step may be too large or the deformation extreme. 'nanguard no' skips this "
+                 "check",
+                 tag[a], tag[b], update->ntimestep, norm3(r) - ref[REF_D0], x[a][0], x[a][1],
+                 x[a][2], x[b][0], x[b][1], x[b][2]);
+  }
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++)
+      if (!std::isfinite(f[i][k]) || !std::isfinite(torque[i][k]))
+        error->one(FLERR,
+                   "bond_style dem/shell: non-finite force or torque on atom {} at step {}, "
+                   "though its dem/shell bonds' springs are finite: it comes from another "
+                   "force (pair style), from the bonds' dashpots or from the Poisson coupling. "
+                   "'nanguard no' skips this check",
+                   tag[i], update->ntimestep);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1005,16 +1077,6 @@ void BondDEMShell::eval(int begin, int end)
                  "represent; give its type {} a fracture strain, so that such bonds break, or "
                  "refine the mesh",
                  tag[a], tag[b], norm3(kin.th), update->ntimestep, type);
-    const double checksum =
-        fb[0] + fb[1] + fb[2] + ta[0] + ta[1] + ta[2] + tb[0] + tb[1] + tb[2];
-    if (nan_guard && !std::isfinite(checksum))
-      error->one(FLERR,
-                 "bond_style dem/shell: non-finite force or torque in the bond between atoms {} "
-                 "and {} at step {} (stretch {}, positions ({} {} {}) and ({} {} {})); the time "
-                 "step may be too large or the deformation extreme. 'nanguard no' skips this "
-                 "check",
-                 tag[a], tag[b], update->ntimestep, norm3(r) - ref[REF_D0], x[a][0], x[a][1],
-                 x[a][2], x[b][0], x[b][1], x[b][2]);
 
     if (NEWTON_BOND || a < nlocal) {
       for (int k = 0; k < 3; k++) {

@@ -56,7 +56,7 @@ class BondDEMShell : public Bond {
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
   class Fix *update_special;  // LAMMPS' BPM fix that takes them out
-  bool nan_guard;             // stop at the first bond whose force is not finite
+  bool nan_guard;             // stop at a bond whose force is not finite
   double critical_dt;         // Gershgorin estimate of the stable time step
   bool estimate_pending;      // estimate at the next setup force evaluation
   int normal_index;
@@ -120,6 +120,7 @@ class BondDEMShell : public Bond {
   void break_bond(int, int, int, double);
   void estimate_r0_max();
   void estimate_critical_timestep();
+  void check_finite();
   template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
   void eval(int, int);
   template <int MODE> void eval_mode(bool, int, int, int);

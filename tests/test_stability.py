@@ -67,6 +67,20 @@ def test_nan_guard_names_the_bond(tmp_path, guard):
         assert "non-finite force" not in out.stdout + out.stderr
 
 
+def test_nan_guard_names_the_atom_when_the_springs_are_finite(tmp_path):
+    model = small_plate(nx=3, ny=2)
+    run = "\n".join(["variable huge atom 1e308*10",      # an infinite velocity
+                     "set atom 2 vx v_huge", "run 0"]) + "\n"
+    deck = make_case(tmp_path, model, run_block=run)
+    text = re.sub(r"^(bond_coeff .*)$", r"\1 damping 0.05", deck.read_text(), flags=re.M)
+    deck.write_text(text)
+    with pytest.raises(LammpsError) as failure:
+        run_lammps(deck, cwd=tmp_path)
+    # the dashpots carry the infinity, the springs do not (the positions are finite)
+    assert re.search(r"non-finite force or torque on atom \d+ at step 0, though its dem/shell "
+                     r"bonds' springs are finite", failure.value.error_line)
+
+
 @pytest.mark.stress
 def test_spinning_plate_at_100_m_per_s_rim_speed_keeps_shape_and_energy(tmp_path, figure):
     model = small_plate(nx=11, ny=11)                  # 10 mm square
