@@ -21,7 +21,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <cstring>
 
 using namespace LAMMPS_NS;
@@ -64,9 +63,9 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     zeta(nullptr), section(nullptr), plasticity(nullptr), r0_max(nullptr),
     frame_normal(nullptr), normal_name("normal"), contact_after_break(false),
-    update_special(nullptr), nan_guard(true), critical_dt(0.0), estimate_pending(false),
-    normal_index(-1), id_store(STORE_ID), store_index(-1), nhistory(NREF),
-    history_mapped(false), history_dirty(false), history_sync(nullptr),
+    update_special(nullptr), nan_guard(true), nonfinite_seen(false), critical_dt(0.0),
+    estimate_pending(false), normal_index(-1), id_store(STORE_ID), store_index(-1),
+    nhistory(NREF), history_mapped(false), history_dirty(false), history_sync(nullptr),
     fracture_energy_local(0.0), removed_energy_local(0.0), removed_energy_total(0.0),
     poisson_fix(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
 {
@@ -693,29 +692,17 @@ void BondDEMShell::estimate_critical_timestep()
 }
 
 /* ----------------------------------------------------------------------
-   NaN guard: one pass over the local atoms' forces and torques (the per-atom arrays are
-   contiguous); when it fails, the bonds are evaluated again, without committing their
-   state, to name the first one whose force or torque is not finite
+   NaN guard, when a bond's force or torque was not finite this step (eval): the bonds
+   are evaluated again, without committing their state, to name the first one whose
+   springs give a non-finite force or torque, else the atom whose force is not finite
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::check_finite()
 {
+  if (!nonfinite_seen) return;
+  nonfinite_seen = false;
   const int nlocal = atom->nlocal;
   double **f = atom->f, **torque = atom->torque;
-  if (nlocal == 0) return;
-  // a double is NaN or infinite when its exponent bits are all set: adding one unit of
-  // the exponent to them then carries into the sign bit (integer arithmetic, vectorised)
-  constexpr uint64_t exponent = 0x7ff0000000000000ULL, unit = 0x0010000000000000ULL;
-  const double *fv = &f[0][0], *tv = &torque[0][0];
-  uint64_t carry = 0;
-  for (int m = 0; m < 3 * nlocal; m++) {
-    uint64_t fb, tb;
-    std::memcpy(&fb, fv + m, sizeof(fb));
-    std::memcpy(&tb, tv + m, sizeof(tb));
-    carry |= ((fb & exponent) + unit) | ((tb & exponent) + unit);
-  }
-  if (!(carry >> 63)) return;
-
   double **x = atom->x, **quat = atom->quat;
   const tagint *tag = atom->tag;
   int **bondlist = neighbor->bondlist;
@@ -760,6 +747,11 @@ void BondDEMShell::check_finite()
                    "force (pair style), from the bonds' dashpots or from the Poisson coupling. "
                    "'nanguard no' skips this check",
                    tag[i], update->ntimestep);
+  error->one(FLERR,
+             "bond_style dem/shell: a bond's force or torque was not finite at step {} though "
+             "its springs are finite (a dashpot or the Poisson coupling), on a ghost atom "
+             "(newton_bond on). 'nanguard no' skips this check",
+             update->ntimestep);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1043,6 +1035,10 @@ void BondDEMShell::eval(int begin, int end)
   int **bondlist = neighbor->bondlist;
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
+  /* NaN guard: every input and intermediate of a bond enters the first space component
+     of its force and of both torques (the mid frame's matrix mixes all components), and
+     x * 0 is 0 for finite x, NaN otherwise: one add per bond, no branch */
+  double poison = 0.0;
 
   for (int position = begin; position < end; position++) {
     const auto &[n, a, b] = order[position];
@@ -1090,9 +1086,11 @@ void BondDEMShell::eval(int begin, int end)
         torque[b][k] += tb[k];
       }
     }
+    poison += (fb[0] + ta[0] + tb[0]) * 0.0;
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
   }
+  if (poison != 0.0) nonfinite_seen = true;
 }
 
 /* ----------------------------------------------------------------------

@@ -57,6 +57,7 @@ class BondDEMShell : public Bond {
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
   class Fix *update_special;  // LAMMPS' BPM fix that takes them out
   bool nan_guard;             // stop at a bond whose force is not finite
+  bool nonfinite_seen;        // a bond's force or torque was not finite this step
   double critical_dt;         // Gershgorin estimate of the stable time step
   bool estimate_pending;      // estimate at the next setup force evaluation
   int normal_index;
