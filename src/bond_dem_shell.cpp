@@ -512,7 +512,7 @@ void BondDEMShell::map_history()
     int a = bondlist[n][0], b = bondlist[n][1];
     // the same arithmetic on every rank, whatever the order in the bond list
     if (tag[a] > tag[b]) std::swap(a, b);
-    by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b});
+    by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b, bondlist[n][2]});
   }
 
   // evaluate bonds mode by mode in the order of their atom-ID pairs: each atom then sums
@@ -534,7 +534,7 @@ void BondDEMShell::map_history()
   slot_first.resize(rows);
   slot_second.resize(rows);
   for (size_t row = 0; row < rows; row++) {
-    const auto &[n, i1, i2] = order[row];
+    const auto &[n, i1, i2, type] = order[row];
     double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
     double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
     if (!h1) std::swap(h1, h2);
@@ -705,11 +705,9 @@ void BondDEMShell::check_finite()
   double **f = atom->f, **torque = atom->torque;
   double **x = atom->x, **quat = atom->quat;
   const tagint *tag = atom->tag;
-  int **bondlist = neighbor->bondlist;
   std::vector<double> state(nhistory);
   for (size_t p = 0; p < order.size(); p++) {
-    const auto &[n, a, b] = order[p];
-    const int type = bondlist[n][2];
+    const auto &[n, a, b, type] = order[p];
     if (type <= 0) continue;
     const double *ref = &dense[p * nhistory];
     std::copy(ref, ref + nhistory, state.begin());
@@ -875,8 +873,7 @@ void BondDEMShell::map_links()
 
 void BondDEMShell::link_strain(int p)
 {
-  const auto &[n, a, b] = order[p];
-  const int type = neighbor->bondlist[n][2];
+  const auto &[n, a, b, type] = order[p];
   LinkStrain &link = link_buf[p];
   if (type <= 0) {    // broken since the lists were built: adds nothing
     link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
@@ -934,10 +931,9 @@ void BondDEMShell::gather_links(int i)
 
 void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
 {
-  int **bondlist = neighbor->bondlist;
   for (int p = begin; p < end; p++) {
     const BondEntry &bond = order[p];
-    if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
+    if (bond.type > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
   }
   eval_range(begin, end, damp, flags);
 }
@@ -1032,7 +1028,6 @@ void BondDEMShell::eval(int begin, int end)
   const double *rmass = atom->rmass, *radius = atom->radius;
   const tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
-  int **bondlist = neighbor->bondlist;
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
   /* NaN guard: every input and intermediate of a bond enters the first space component
@@ -1041,8 +1036,7 @@ void BondDEMShell::eval(int begin, int end)
   double poison = 0.0;
 
   for (int position = begin; position < end; position++) {
-    const auto &[n, a, b] = order[position];
-    const int type = bondlist[n][2];
+    const auto &[n, a, b, type] = order[position];
     if (type <= 0) continue;
     double *ref = &dense[static_cast<size_t>(position) * nhistory];
     if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
@@ -1063,7 +1057,7 @@ void BondDEMShell::eval(int begin, int end)
         section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
         broken);
     if (broken) {
-      break_bond(n, a, b, a < nlocal ? ebond : 0.0);    // counted once over the ranks
+      break_bond(position, a < nlocal ? ebond : 0.0);    // counted once over the ranks
       continue;
     }
     if (kin.overturned)
@@ -1094,16 +1088,17 @@ void BondDEMShell::eval(int begin, int end)
 }
 
 /* ----------------------------------------------------------------------
-   bond n (atoms a, b) breaks: it stops acting now, on every rank that holds it (each
-   evaluates it identically), keeps a negative type until the next neighbor-list build
-   and is then removed from the atoms (remove_broken_bonds)
+   the bond at evaluation position p breaks: it stops acting now, on every rank that
+   holds it (each evaluates it identically), keeps a negative type in its atoms' lists
+   until the next neighbor-list build and is then removed from them (remove_broken_bonds)
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::break_bond(int n, int a, int b, double energy)
+void BondDEMShell::break_bond(int position, double energy)
 {
-  int **bondlist = neighbor->bondlist;
-  const int type = bondlist[n][2];
-  bondlist[n][2] = 0;
+  BondEntry &bond = order[position];
+  const int a = bond.a, b = bond.b, type = bond.type;
+  bond.type = 0;
+  neighbor->bondlist[bond.n][2] = 0;
   if (update_special) static_cast<FixUpdateSpecialBonds *>(update_special)->add_broken_bond(a, b);
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
