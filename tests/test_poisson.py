@@ -135,3 +135,75 @@ def test_bad_fix_input(tmp_path, line, message):
     with pytest.raises(LammpsError) as failure:
         run_lammps(deck, cwd=tmp_path)
     assert message in failure.value.error_line
+
+
+def _periodic_strip_case(workdir, *, nx=8, ny=9, spacing=1e-3, ranks=1):
+    """A plate periodic in x (wrap links across the boundary, every column alike), free
+    y edges pulled by a uniform stress sigma; returns (sigma, final thermo row)."""
+    import dataclasses
+    import math
+
+    from demshell import theory
+    from demshell.generate import ALUMINIUM_A6063_T6, plate
+
+    material, thickness = ALUMINIUM_A6063_T6, 0.5e-3
+    base = plate(nx=nx, ny=ny, dx=spacing, thickness=thickness, material=material)
+    index = np.arange(nx * ny).reshape(ny, nx)
+    wy = np.full(ny, 1.0)
+    wy[[0, -1]] = 0.5
+    # no x edges: full tributary areas and widths, and one more link per row
+    areas = spacing * spacing * np.repeat(wy, nx)
+    y_links = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
+    wrap = np.column_stack([index[:, 0], index[:, -1]])
+    x_links = np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()])
+    model = dataclasses.replace(
+        base, areas=areas, bonds=np.vstack([x_links, wrap, y_links]),
+        bond_widths=np.concatenate([np.repeat(spacing * wy, nx - 1), spacing * wy,
+                                    np.full(len(y_links), spacing)]),
+        stiffness_factors=None, bond_normals=None)
+    model.groups.update({"top_row": index[-1], "bottom_row": index[0]})
+    sigma = 1e-4 * material.E
+    edge_force = sigma * thickness * spacing    # each edge node carries a length dx
+    side = (ny - 1) * spacing
+    omega = math.pi * theory.plate_wave_speed(material.E, material.nu, material.rho) / side
+    dt, steps, every = verify._static_schedule(model, omega=omega, periods=8.0)
+    run = verify.POISSON_FIX + "\n".join([
+        f"timestep        {dt!r}",
+        "fix             integrate all nve/bpm/sphere",
+        "thermo_modify   format float %.17g",
+        f"fix             pull_top top_row addforce 0.0 {edge_force!r} 0.0",
+        f"fix             pull_bottom bottom_row addforce 0.0 {-edge_force!r} 0.0",
+        verify._damped_static_block(omega=omega, node_mass=float(model.masses.max()),
+                                    diameter=model.diameter, group="all"),
+        f"variable        ey equal (xcm(top_row,y)-xcm(bottom_row,y))/{side!r}-1",
+        "variable        width equal lx",
+        "thermo_style    custom step v_ey v_width ke",
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+    deck = verify.write_case(model, workdir, name="periodic", run_block=run)
+    deck.write_text(deck.read_text().replace("boundary        s s s", "boundary        p s s"))
+    data = workdir / "periodic.data"
+    lines = data.read_text().splitlines()
+    lines = [f"{-0.5 * spacing!r} {(nx - 0.5) * spacing!r} xlo xhi" if line.endswith("xlo xhi")
+             else line for line in lines]
+    data.write_text("\n".join(lines) + "\n")
+    thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir).stdout)[-1]
+    return sigma, thermo
+
+
+def test_periodic_plate_is_in_plane_strain(tmp_path):
+    """Periodic in x, the plate cannot contract across the pull: sigma_y = E/(1-nu^2) eps_y
+    (the wrap links' atoms are summed before the exchange that gives their images)."""
+    from demshell.generate import ALUMINIUM_A6063_T6 as m
+
+    sigma, thermo = _periodic_strip_case(tmp_path)
+    ey = float(thermo["v_ey"][-1])
+    assert abs(ey - float(thermo["v_ey"][-2])) < 1e-5 * abs(ey)     # converged
+    stiffness, theory = sigma / ey, m.E / (1.0 - m.nu ** 2)
+    print(f"sigma/eps_y = {stiffness:.6g} Pa against E/(1-nu^2) = {theory:.6g} Pa: "
+          f"{100 * (stiffness / theory - 1):+.3f} %")
+    assert abs(stiffness / theory - 1.0) < 0.02
+    # the same on two ranks, bit for bit
+    _, two = _periodic_strip_case(tmp_path / "np2", ranks=2)
+    assert two["v_ey"][-1] == thermo["v_ey"][-1]
