@@ -512,7 +512,7 @@ void BondDEMShell::map_history()
     int a = bondlist[n][0], b = bondlist[n][1];
     // the same arithmetic on every rank, whatever the order in the bond list
     if (tag[a] > tag[b]) std::swap(a, b);
-    by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b, bondlist[n][2]});
+    by_mode[plasticity[bondlist[n][2]].mode].push_back({n, a, b});
   }
 
   // evaluate bonds mode by mode in the order of their atom-ID pairs: each atom then sums
@@ -534,7 +534,7 @@ void BondDEMShell::map_history()
   slot_first.resize(rows);
   slot_second.resize(rows);
   for (size_t row = 0; row < rows; row++) {
-    const auto &[n, i1, i2, type] = order[row];
+    const auto &[n, i1, i2] = order[row];
     double *h1 = (i1 < nlocal) ? find_slot(i1, tag[i2]) : nullptr;
     double *h2 = (i2 < nlocal) ? find_slot(i2, tag[i1]) : nullptr;
     if (!h1) std::swap(h1, h2);
@@ -707,7 +707,8 @@ void BondDEMShell::check_finite()
   const tagint *tag = atom->tag;
   std::vector<double> state(nhistory);
   for (size_t p = 0; p < order.size(); p++) {
-    const auto &[n, a, b, type] = order[p];
+    const auto &[n, a, b] = order[p];
+    const int type = neighbor->bondlist[n][2];
     if (type <= 0) continue;
     const double *ref = &dense[p * nhistory];
     std::copy(ref, ref + nhistory, state.begin());
@@ -746,9 +747,9 @@ void BondDEMShell::check_finite()
                    "'nanguard no' skips this check",
                    tag[i], update->ntimestep);
   error->one(FLERR,
-             "bond_style dem/shell: a bond's force or torque was not finite at step {} though "
-             "its springs are finite (a dashpot or the Poisson coupling), on a ghost atom "
-             "(newton_bond on). 'nanguard no' skips this check",
+             "bond_style dem/shell: a bond's force or torque was not finite at step {}, though "
+             "its springs and the local atoms' forces are finite: the part on a ghost atom, "
+             "from a dashpot or the Poisson coupling. 'nanguard no' skips this check",
              update->ntimestep);
 }
 
@@ -871,9 +872,10 @@ void BondDEMShell::map_links()
    strain and curvature, and its frame and relative rotation for the second pass
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::link_strain(int p)
+__attribute__((noinline)) void BondDEMShell::link_strain(int p)
 {
-  const auto &[n, a, b, type] = order[p];
+  const auto &[n, a, b] = order[p];
+  const int type = neighbor->bondlist[n][2];
   LinkStrain &link = link_buf[p];
   if (type <= 0) {    // broken since the lists were built: adds nothing
     link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
@@ -898,7 +900,7 @@ void BondDEMShell::link_strain(int p)
    accumulated in registers and written once
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::gather_links(int i)
+__attribute__((noinline)) void BondDEMShell::gather_links(int i)
 {
   using P = FixDEMShellPoisson;
   Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
@@ -931,9 +933,10 @@ void BondDEMShell::gather_links(int i)
 
 void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
 {
+  int **bondlist = neighbor->bondlist;
   for (int p = begin; p < end; p++) {
     const BondEntry &bond = order[p];
-    if (bond.type > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
+    if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
   }
   eval_range(begin, end, damp, flags);
 }
@@ -942,11 +945,14 @@ void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
    Poisson coupling: every bond's link measures (first pass), each atom's sums over its
    links, the sums of ghost atoms by forward communication (with newton_bond on, first
    the ghosts' partial sums to their owners), then every bond (second pass). Each atom
-   sums its links, and the bonds are evaluated, in evaluation order, the same on every
-   rank. With newton_bond off the passes run as a pipeline, so that what the first
-   writes is still in cache when the second reads it: the atoms bonded to ghost atoms
-   and their links come first, then the exchange, then chunk by chunk the first pass,
-   the atoms whose links it has passed, and the bonds whose atoms are summed.
+   sums its links, and the bonds are evaluated, in evaluation order: with newton_bond off
+   the same on every rank (each owner holds all its atoms' bonds; with it on, the partial
+   sums depend on the decomposition). With newton_bond off the passes run as a pipeline,
+   so that what the first writes is still in cache when the second reads it: the atoms
+   bonded to ghost atoms and their links come first, then the exchange, then chunk by
+   chunk the first pass, the atoms whose links it has passed, and the bonds whose atoms
+   are summed. link_strain and gather_links are not inlined, so that each bond and atom
+   is computed by the same instructions whether it comes early or later.
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::poisson_compute(bool damp, int flags)
@@ -1028,6 +1034,7 @@ void BondDEMShell::eval(int begin, int end)
   const double *rmass = atom->rmass, *radius = atom->radius;
   const tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
+  int **bondlist = neighbor->bondlist;
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
   /* NaN guard: every input and intermediate of a bond enters the first space component
@@ -1036,7 +1043,8 @@ void BondDEMShell::eval(int begin, int end)
   double poison = 0.0;
 
   for (int position = begin; position < end; position++) {
-    const auto &[n, a, b, type] = order[position];
+    const auto &[n, a, b] = order[position];
+    const int type = bondlist[n][2];
     if (type <= 0) continue;
     double *ref = &dense[static_cast<size_t>(position) * nhistory];
     if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
@@ -1084,7 +1092,7 @@ void BondDEMShell::eval(int begin, int end)
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
   }
-  if (poison != 0.0) nonfinite_seen = true;
+  if (nan_guard && poison != 0.0) nonfinite_seen = true;
 }
 
 /* ----------------------------------------------------------------------
@@ -1095,10 +1103,10 @@ void BondDEMShell::eval(int begin, int end)
 
 void BondDEMShell::break_bond(int position, double energy)
 {
-  BondEntry &bond = order[position];
-  const int a = bond.a, b = bond.b, type = bond.type;
-  bond.type = 0;
-  neighbor->bondlist[bond.n][2] = 0;
+  const auto &[n, a, b] = order[position];
+  int **bondlist = neighbor->bondlist;
+  const int type = bondlist[n][2];
+  bondlist[n][2] = 0;
   if (update_special) static_cast<FixUpdateSpecialBonds *>(update_special)->add_broken_bond(a, b);
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;

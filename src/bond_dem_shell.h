@@ -86,10 +86,10 @@ class BondDEMShell : public Bond {
   void remove_slot(int, tagint);
   void attach_history_sync();
   // the bonds in evaluation order: mode by mode, in atom-ID-pair order (see map_history),
-  // each with its bondlist row, its atoms, lower atom ID first, and its type (0 once it
-  // breaks, as in the bondlist); mode m holds positions [mode_begin[m], mode_begin[m + 1])
+  // each with its bondlist row (whose type the passes read: other fixes may turn it off)
+  // and its atoms, lower atom ID first; mode m holds positions [mode_begin[m], mode_begin[m + 1])
   struct BondEntry {
-    int n, a, b, type;
+    int n, a, b;
   };
   std::vector<BondEntry> order;
   int mode_begin[DEMShell::NMODES + 1];

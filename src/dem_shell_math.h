@@ -63,7 +63,6 @@ inline void qnormalize(double *q)
   q[3] *= inv;
 }
 
-// rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
 // four doubles in one vector register (GCC and Clang vector extension); sums of its
 // components in a fixed order, so the same on every rank
 typedef double Vec4 __attribute__((vector_size(4 * sizeof(double))));
@@ -85,6 +84,7 @@ DEMSHELL_INLINE double sum4(const Vec4 &v)
   return (v[0] + v[1]) + (v[2] + v[3]);
 }
 
+// rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
 inline void quat_to_mat(const double *q, double R[3][3])
 {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
