@@ -505,7 +505,6 @@ void BondDEMShell::map_history()
   int **bondlist = neighbor->bondlist;
   const int nlocal = atom->nlocal;
   const tagint *tag = atom->tag;
-  hist.assign(nbondlist, nullptr);
   std::vector<BondEntry> by_mode[NMODES];
   for (int n = 0; n < nbondlist; n++) {
     if (bondlist[n][2] <= 0) continue;
@@ -541,9 +540,7 @@ void BondDEMShell::map_history()
     if (!h1)
       error->one(FLERR, "bond_style dem/shell: bond {}-{} has no history slot on this rank",
                  tag[i1], tag[i2]);
-    double *dest = &dense[row * nhistory];
-    std::memcpy(dest, h1, sizeof(double) * nhistory);
-    hist[n] = dest;
+    std::memcpy(&dense[row * nhistory], h1, sizeof(double) * nhistory);
     slot_first[row] = h1;
     slot_second[row] = h2;
   }
@@ -655,10 +652,11 @@ void BondDEMShell::estimate_critical_timestep()
   const double *rmass = atom->rmass, *radius = atom->radius;
   int **bondlist = neighbor->bondlist;
   std::vector<double> row_t(nlocal, 0.0), row_r(nlocal, 0.0);
-  for (int n = 0; n < neighbor->nbondlist; n++) {
+  for (size_t p = 0; p < order.size(); p++) {
+    const int n = order[p].n;
     const int type = bondlist[n][2];
-    if (type <= 0 || !hist[n]) continue;
-    const double d0 = hist[n][REF_D0];
+    if (type <= 0) continue;
+    const double d0 = dense[p * nhistory + REF_D0];
     if (!(d0 > 0.0)) continue;
     const Section &sec = section[type];
     const double coupling = poisson_fix ? 1.0 / (1.0 - sec.nu) : 1.0;
@@ -1375,7 +1373,7 @@ void BondDEMShell::write_data(FILE *fp)
 double BondDEMShell::memory_usage()
 {
   double bytes = Bond::memory_usage();
-  bytes += (double) (hist.capacity() + slot_first.capacity() + slot_second.capacity()) *
+  bytes += (double) (slot_first.capacity() + slot_second.capacity()) *
       sizeof(double *);
   bytes += (double) dense.capacity() * sizeof(double);
   bytes += (double) link_buf.capacity() * sizeof(LinkStrain);

@@ -65,11 +65,11 @@ class BondDEMShell : public Bond {
   int store_index;
   int nhistory;               // doubles per bond slot
 
-  /* history: between neighbour-list builds a dense array in evaluation order (hist[n]
-     points at bondlist entry n's row); the per-atom slots it is read from and written back
-     to (the second when both atoms are local: newton_bond off keeps a bond at both) */
+  /* history: between neighbour-list builds a dense array, a row per bond in evaluation
+     order; the per-atom slots each row is read from and written back to (the second when
+     both atoms are local: newton_bond off keeps a bond at both) */
   std::vector<double> dense;
-  std::vector<double *> hist, slot_first, slot_second;
+  std::vector<double *> slot_first, slot_second;
   bool history_mapped, history_dirty;
   class FixDEMShellHistorySync *history_sync;
   // bonds this rank broke and has not yet removed: atom IDs and the step of the break
