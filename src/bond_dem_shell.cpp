@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 using namespace LAMMPS_NS;
 using namespace DEMShell;
@@ -67,7 +68,7 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     estimate_pending(false), normal_index(-1), id_store(STORE_ID), store_index(-1),
     nhistory(NREF), history_mapped(false), history_dirty(false), history_sync(nullptr),
     fracture_energy_local(0.0), removed_energy_local(0.0), removed_energy_total(0.0),
-    poisson_fix(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
+    poisson_fix(nullptr), link_mask(0), sum_mask(0), mapped_sums(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
 {
   partial_flag = 1;
   writedata = 1;
@@ -621,6 +622,8 @@ void BondDEMShell::compute(int eflag, int vflag)
   if (neighbor->ncalls != mapped_ncalls || atom->darray[store_index] != mapped_array ||
       neighbor->nbondlist != mapped_nbondlist)
     map_history();
+  else if (poisson_fix && poisson_fix->sums != mapped_sums)
+    map_links();
 
   bool damp = false;
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
@@ -807,7 +810,8 @@ template <int MODE, bool DAMP> void BondDEMShell::eval_flags(int flags, int begi
    ascending order, which is the order of the bonds' atom-ID pairs within each mode.
    With newton_bond off, also the schedule of poisson_compute: the atoms bonded to a
    ghost atom (whose sums other ranks, or periodic images, need) and their bonds, done
-   first; and the gates of the pipeline over the others
+   first; and the gates of the pipeline over the others. Then the rings (size_rings),
+   and the atoms' links as slots
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::map_links()
@@ -825,44 +829,112 @@ void BondDEMShell::map_links()
   for (int p = 0; p < nbonds; p++)
     for (const int i : {order[p].a, order[p].b})
       if (i < natoms) links_of_atom[fill[i]++] = p;
-  link_buf.resize(nbonds);
-  transverse_buf.resize(nbonds);
 
-  early_atom.clear();
+  early_atom.assign(nlocal, 0);
   early_atoms.clear();
   early_links.clear();
   atom_gate.clear();
   bond_gate.clear();
-  if (force->newton_bond) return;
+  if (!force->newton_bond) {
+    std::vector<char> early_link(nbonds, 0);
+    for (const auto &bond : order)
+      if (bond.b >= nlocal || bond.a >= nlocal) early_atom[std::min(bond.a, bond.b)] = 1;
+    for (int i = 0; i < nlocal; i++) {
+      if (!early_atom[i]) continue;
+      early_atoms.push_back(i);
+      for (int m = links_first[i]; m < links_first[i + 1]; m++)
+        early_link[links_of_atom[m]] = 1;
+    }
+    for (int p = 0; p < nbonds; p++)
+      if (early_link[p]) early_links.push_back(p);
 
-  early_atom.assign(nlocal, 0);
-  std::vector<char> early_link(nbonds, 0);
-  for (const auto &bond : order)
-    if (bond.b >= nlocal || bond.a >= nlocal) early_atom[std::min(bond.a, bond.b)] = 1;
-  for (int i = 0; i < nlocal; i++) {
-    if (!early_atom[i]) continue;
-    early_atoms.push_back(i);
-    for (int m = links_first[i]; m < links_first[i + 1]; m++) early_link[links_of_atom[m]] = 1;
+    // atom i is gathered in index order once the first pass has passed all its links;
+    // bond p is evaluated in position order once the first pass has passed it (the early
+    // links are passed again, into the ring) and its local atoms that are not early are
+    atom_gate.resize(nlocal);
+    int gate = -1;
+    for (int i = 0; i < nlocal; i++) {
+      if (!early_atom[i] && links_first[i + 1] > links_first[i])
+        gate = std::max(gate, links_of_atom[links_first[i + 1] - 1]);
+      atom_gate[i] = gate;
+    }
+    bond_gate.resize(nbonds);
+    gate = 0;
+    for (int p = 0; p < nbonds; p++) {
+      for (const int i : {order[p].a, order[p].b})
+        if (i < nlocal && !early_atom[i]) gate = std::max(gate, i + 1);
+      bond_gate[p] = gate;
+    }
   }
-  for (int p = 0; p < nbonds; p++)
-    if (early_link[p]) early_links.push_back(p);
+  size_rings();
 
-  // atom i is gathered in index order once the first pass has passed all its links;
-  // bond p is evaluated in position order once its local atoms that are not early are
-  atom_gate.resize(nlocal);
-  int gate = -1;
-  for (int i = 0; i < nlocal; i++) {
-    if (!early_atom[i] && links_first[i + 1] > links_first[i])
-      gate = std::max(gate, links_of_atom[links_first[i + 1] - 1]);
-    atom_gate[i] = gate;
+  // the slots the atoms gather from: an early atom's links in the early buffer (all its
+  // links are early), every other atom's in the ring
+  std::vector<int> early_slot(nbonds, -1);
+  for (size_t k = 0; k < early_links.size(); k++) early_slot[early_links[k]] = k;
+  for (int i = 0; i < natoms; i++)
+    for (int m = links_first[i]; m < links_first[i + 1]; m++)
+      links_of_atom[m] = (i < nlocal && early_atom[i]) ? early_slot[links_of_atom[m]]
+                                                       : links_of_atom[m] & link_mask;
+  early_link_buf.resize(early_links.size());
+
+  double **sums = poisson_fix->sums;
+  sum_rows.resize(nlocal + atom->nghost);
+  for (int i = 0; i < nlocal + atom->nghost; i++)
+    sum_rows[i] = (force->newton_bond || i >= nlocal || early_atom[i])
+        ? sums[i]
+        : &sum_ring[static_cast<size_t>(i & sum_mask) * FixDEMShellPoisson::NSUM];
+  mapped_sums = sums;
+}
+
+/* ----------------------------------------------------------------------
+   sizes of the rings: the largest number of consecutive positions whose first-pass
+   results, and of consecutive atoms whose sums, the pipeline holds at once, found by
+   running its schedule; with newton_bond on (no pipeline) every bond's results
+------------------------------------------------------------------------- */
+
+void BondDEMShell::size_rings()
+{
+  const int nbonds = static_cast<int>(order.size());
+  const int nlocal = atom->nlocal;
+  int link_span = std::max(nbonds, 1), atom_span = 1;
+  if (!force->newton_bond) {
+    // the first link of the first atom not yet gathered from index i on, and the first
+    // atom not yet evaluated of the bonds from position p on (the live ones)
+    constexpr int NONE = std::numeric_limits<int>::max();
+    std::vector<int> first_link(nlocal + 1, NONE), first_atom(nbonds + 1, NONE);
+    for (int i = nlocal - 1; i >= 0; i--) {
+      const bool gathers = !early_atom[i] && links_first[i + 1] > links_first[i];
+      first_link[i] = std::min(first_link[i + 1], gathers ? links_of_atom[links_first[i]] : NONE);
+    }
+    for (int p = nbonds - 1; p >= 0; p--) {
+      int lowest = first_atom[p + 1];
+      for (const int i : {order[p].a, order[p].b})
+        if (i < nlocal && !early_atom[i]) lowest = std::min(lowest, i);
+      first_atom[p] = lowest;
+    }
+    link_span = atom_span = 1;
+    int passed = 0, gathered = 0, done = 0;
+    while (done < nbonds) {
+      const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
+      link_span = std::max(link_span, stop - std::min(done, first_link[gathered]));
+      passed = stop;
+      while (gathered < nlocal && atom_gate[gathered] < passed) gathered++;
+      int ready = done;
+      while (ready < passed && bond_gate[ready] <= gathered) ready++;
+      if (first_atom[done] != NONE) atom_span = std::max(atom_span, gathered - first_atom[done]);
+      done = ready;
+    }
   }
-  bond_gate.resize(nbonds);
-  gate = 0;
-  for (int p = 0; p < nbonds; p++) {
-    for (const int i : {order[p].a, order[p].b})
-      if (i < nlocal && !early_atom[i]) gate = std::max(gate, i + 1);
-    bond_gate[p] = gate;
-  }
+  auto power_of_two = [](int n) {
+    int size = 1;
+    while (size < n) size *= 2;
+    return size;
+  };
+  link_mask = power_of_two(link_span) - 1;
+  link_ring.resize(link_mask + 1);
+  sum_mask = force->newton_bond ? 0 : power_of_two(atom_span) - 1;
+  sum_ring.resize(force->newton_bond ? 0 : (sum_mask + 1) * FixDEMShellPoisson::NSUM);
 }
 
 /* ----------------------------------------------------------------------
@@ -870,11 +942,10 @@ void BondDEMShell::map_links()
    strain and curvature, and its frame and relative rotation for the second pass
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::link_strain(int p)
+__attribute__((noinline)) void BondDEMShell::link_strain(int p, LinkStrain &link)
 {
   const auto &[n, a, b] = order[p];
   const int type = neighbor->bondlist[n][2];
-  LinkStrain &link = link_buf[p];
   if (type <= 0) {    // broken since the lists were built: adds nothing
     link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
     return;
@@ -894,16 +965,18 @@ __attribute__((noinline)) void BondDEMShell::link_strain(int p)
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling: atom i's sums over its links, in ascending evaluation position,
-   accumulated in registers and written once
+   Poisson coupling: atom i's sums over its links (first-pass results in links, at the
+   slots links_of_atom gives), in ascending evaluation position, accumulated in
+   registers and written once to sums
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::gather_links(int i)
+__attribute__((noinline)) void BondDEMShell::gather_links(int i, const LinkStrain *links,
+                                                          double *sums)
 {
   using P = FixDEMShellPoisson;
   Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
   for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const LinkStrain &link = link_buf[links_of_atom[m]];
+    const LinkStrain &link = links[links_of_atom[m]];
     const double *t = link.t;
     const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
     const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
@@ -914,29 +987,33 @@ __attribute__((noinline)) void BondDEMShell::gather_links(int i)
     kappa += link.kappa * tt;
     kappa_off += link.kappa * tt_off;
   }
-  double *s = poisson_fix->sums[i];
-  store4(s + P::DIRS, dirs);
-  store4(s + P::DIRS + P::OFF_DIAGONAL, dirs_off);
-  store4(s + P::EPS_DIRS, eps);
-  store4(s + P::EPS_DIRS + P::OFF_DIAGONAL, eps_off);
-  store4(s + P::KAPPA_DIRS, kappa);
-  store4(s + P::KAPPA_DIRS + P::OFF_DIAGONAL, kappa_off);
+  store4(sums + P::DIRS, dirs);
+  store4(sums + P::DIRS + P::OFF_DIAGONAL, dirs_off);
+  store4(sums + P::EPS_DIRS, eps);
+  store4(sums + P::EPS_DIRS + P::OFF_DIAGONAL, eps_off);
+  store4(sums + P::KAPPA_DIRS, kappa);
+  store4(sums + P::KAPPA_DIRS + P::OFF_DIAGONAL, kappa_off);
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, second pass over evaluation positions [begin, end): the transverse
-   means, in a loop of their own (short iterations that overlap in the processor), then
-   the bonds
+   Poisson coupling, second pass over evaluation positions [begin, end), a chunk at a
+   time: the transverse means, in a loop of their own (short iterations that overlap in
+   the processor), then the bonds
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
 {
   int **bondlist = neighbor->bondlist;
-  for (int p = begin; p < end; p++) {
-    const BondEntry &bond = order[p];
-    if (bondlist[bond.n][2] > 0) transverse_buf[p] = transverse(bond.a, bond.b, link_buf[p].t);
+  for (int lo = begin; lo < end; lo += PIPELINE_CHUNK) {
+    const int hi = std::min(lo + PIPELINE_CHUNK, end);
+    for (int p = lo; p < hi; p++) {
+      const BondEntry &bond = order[p];
+      if (bondlist[bond.n][2] > 0)
+        transverse_slots[p & TRANSVERSE_MASK] =
+            transverse(bond.a, bond.b, link_ring[p & link_mask].t);
+    }
+    eval_range(lo, hi, damp, flags);
   }
-  eval_range(begin, end, damp, flags);
 }
 
 /* ----------------------------------------------------------------------
@@ -948,46 +1025,41 @@ void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
    sums depend on the decomposition). With newton_bond off the passes run as a pipeline,
    so that what the first writes is still in cache when the second reads it: the atoms
    bonded to ghost atoms and their links come first, then the exchange, then chunk by
-   chunk the first pass, the atoms whose links it has passed, and the bonds whose atoms
-   are summed. link_strain and gather_links are not inlined, so that each bond and atom
-   is computed by the same instructions whether it comes early or later.
+   chunk the first pass (the early links again, into the ring), the atoms whose links it
+   has passed, and the bonds whose atoms are summed. link_strain and gather_links are not
+   inlined, so that each bond and atom is computed by the same instructions wherever it
+   comes.
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::poisson_compute(bool damp, int flags)
 {
   const int nbonds = static_cast<int>(order.size());
   const int natoms = static_cast<int>(links_first.size()) - 1;
+  double **sums = poisson_fix->sums;
   if (force->newton_bond) {
-    for (int p = 0; p < nbonds; p++) link_strain(p);
-    for (int i = 0; i < natoms; i++) gather_links(i);
+    for (int p = 0; p < nbonds; p++) link_strain(p, link_ring[p]);
+    for (int i = 0; i < natoms; i++) gather_links(i, link_ring.data(), sums[i]);
     comm->reverse_comm(poisson_fix);
     comm->forward_comm(poisson_fix);
     coupled_range(0, nbonds, damp, flags);
     return;
   }
 
-  for (const int p : early_links) link_strain(p);
-  for (const int i : early_atoms) gather_links(i);
+  for (size_t k = 0; k < early_links.size(); k++) link_strain(early_links[k], early_link_buf[k]);
+  for (const int i : early_atoms) gather_links(i, early_link_buf.data(), sums[i]);
   comm->forward_comm(poisson_fix);
 
-  constexpr int CHUNK = 64;
   int passed = 0, gathered = 0, done = 0;
-  size_t next_early = 0;
   while (done < nbonds) {
-    const int stop = std::min(passed + CHUNK, nbonds);
-    for (int p = passed; p < stop; p++) {
-      if (next_early < early_links.size() && early_links[next_early] == p)
-        next_early++;
-      else
-        link_strain(p);
-    }
+    const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
+    for (int p = passed; p < stop; p++) link_strain(p, link_ring[p & link_mask]);
     passed = stop;
     while (gathered < natoms && atom_gate[gathered] < passed) {
-      if (!early_atom[gathered]) gather_links(gathered);
+      if (!early_atom[gathered]) gather_links(gathered, link_ring.data(), sum_rows[gathered]);
       gathered++;
     }
     int ready = done;
-    while (ready < nbonds && bond_gate[ready] <= gathered) ready++;
+    while (ready < passed && bond_gate[ready] <= gathered) ready++;
     if (ready > done) coupled_range(done, ready, damp, flags);
     done = ready;
   }
@@ -1007,7 +1079,7 @@ DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *
      both atoms, so their sums are added first */
   const Vec4 c_diagonal = {1.0 - t[0] * t[0], 1.0 - t[1] * t[1], 1.0 - t[2] * t[2], 0.0};
   const Vec4 c_off = {-2.0 * t[0] * t[1], -2.0 * t[0] * t[2], -2.0 * t[1] * t[2], 0.0};
-  const double *sa = poisson_fix->sums[a], *sb = poisson_fix->sums[b];
+  const double *sa = sum_rows[a], *sb = sum_rows[b];
   auto weighted = [&](int block) {
     const int off = block + P::OFF_DIAGONAL;
     return sum4(c_diagonal * (load4(sa + block) + load4(sb + block)) +
@@ -1050,10 +1122,10 @@ void BondDEMShell::eval(int begin, int end)
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;
     if (POISSON)
-      bond_kinematics(link_buf[position].rotation, r, kin);
+      bond_kinematics(link_ring[position & link_mask].rotation, r, kin);
     else
       bond_kinematics(ref, r, quat[a], quat[b], kin);
-    const Transverse *tr = POISSON ? &transverse_buf[position] : nullptr;
+    const Transverse *tr = POISSON ? &transverse_slots[position & TRANSVERSE_MASK] : nullptr;
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
       mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
@@ -1376,8 +1448,11 @@ double BondDEMShell::memory_usage()
   bytes += (double) (slot_first.capacity() + slot_second.capacity()) *
       sizeof(double *);
   bytes += (double) dense.capacity() * sizeof(double);
-  bytes += (double) link_buf.capacity() * sizeof(LinkStrain);
-  bytes += (double) transverse_buf.capacity() * sizeof(DEMShell::Transverse);
-  bytes += (double) (links_first.capacity() + links_of_atom.capacity()) * sizeof(int);
+  bytes += (double) (link_ring.capacity() + early_link_buf.capacity()) * sizeof(LinkStrain);
+  bytes += (double) sum_ring.capacity() * sizeof(double);
+  bytes += (double) sum_rows.capacity() * sizeof(double *);
+  bytes += (double) (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +
+                     bond_gate.capacity() + early_atoms.capacity() + early_links.capacity()) *
+      sizeof(int);
   return bytes;
 }

@@ -94,17 +94,29 @@ class BondDEMShell : public Bond {
   std::vector<BondEntry> order;
   int mode_begin[DEMShell::NMODES + 1];
 
-  // Poisson coupling: its fix; per bond in evaluation order, its link direction, strain
-  // and curvature and its frame and relative rotation from the first pass, and its
-  // transverse means; for each atom that sums links, the evaluation positions of its
-  // bonds in ascending order; the schedule of the pipeline (see map_links)
+  /* Poisson coupling: its fix; each bond's link direction, strain and curvature and
+     its frame and relative rotation from the first pass; each atom's sums over its
+     links, and for each atom that sums links the slots of its links' first-pass results
+     in ascending evaluation position; the schedule of the pipeline (see map_links).
+     The pipeline needs only the results between the bonds it evaluates and its first
+     pass, and the sums of the atoms between: both are kept in rings of slots (position
+     & link_mask, atom index & sum_mask) sized from the schedule, which stay in cache.
+     The early links have slots of their own, the early and ghost atoms (and all atoms
+     with newton_bond on) the fix's per-atom sums. */
   class FixDEMShellPoisson *poisson_fix;
   struct LinkStrain {
     double t[3], eps, kappa;
     DEMShell::BondRotation rotation;
   };
-  std::vector<LinkStrain> link_buf;
-  std::vector<DEMShell::Transverse> transverse_buf;
+  std::vector<LinkStrain> link_ring, early_link_buf;
+  int link_mask;
+  std::vector<double> sum_ring;
+  int sum_mask;
+  std::vector<double *> sum_rows;    // per atom index, where its sums are
+  double **mapped_sums;
+  // transverse means of the bonds coupled_range evaluates next (position & TRANSVERSE_MASK)
+  static constexpr int PIPELINE_CHUNK = 64, TRANSVERSE_MASK = PIPELINE_CHUNK - 1;
+  DEMShell::Transverse transverse_slots[PIPELINE_CHUNK];
   std::vector<int> links_first, links_of_atom;
   std::vector<char> early_atom;
   std::vector<int> early_atoms, early_links, atom_gate, bond_gate;
@@ -128,8 +140,9 @@ class BondDEMShell : public Bond {
   template <int MODE, bool DAMP> void eval_flags(int, int, int);
   void eval_range(int, int, bool, int);
   void poisson_compute(bool, int);
-  void link_strain(int);
-  void gather_links(int);
+  void link_strain(int, LinkStrain &);
+  void gather_links(int, const LinkStrain *, double *);
+  void size_rings();
   void coupled_range(int, int, bool, int);
   DEMShell::Transverse transverse(int, int, const double *) const;
 };

@@ -11,12 +11,14 @@
 #include "memory.h"
 #include "modify.h"
 
+#include <algorithm>
+
 using namespace LAMMPS_NS;
 
 /* ---------------------------------------------------------------------- */
 
 FixDEMShellPoisson::FixDEMShellPoisson(LAMMPS *_lmp, int narg, char **arg) :
-    Fix(_lmp, narg, arg), sums(nullptr)
+    Fix(_lmp, narg, arg), sums(nullptr), nmax_zeroed(0)
 {
   if (narg > 3)
     error->all(FLERR, "Illegal fix dem/shell/poisson command: unexpected argument '{}' (the "
@@ -61,6 +63,11 @@ void FixDEMShellPoisson::init()
 void FixDEMShellPoisson::grow_arrays(int nmax)
 {
   memory->grow(sums, nmax, NSUM, "dem/shell/poisson:sums");
+  // rows the bond style does not write (atoms whose sums it keeps elsewhere) are still
+  // communicated: zero, not uninitialised
+  for (int i = nmax_zeroed; i < nmax; i++)
+    for (int k = 0; k < NSUM; k++) sums[i][k] = 0.0;
+  nmax_zeroed = std::max(nmax_zeroed, nmax);
 }
 
 /* ---------------------------------------------------------------------- */

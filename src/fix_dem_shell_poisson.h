@@ -42,6 +42,9 @@ class FixDEMShellPoisson : public Fix {
   double memory_usage() override;
 
   double **sums;
+
+ private:
+  int nmax_zeroed;    // rows of sums zeroed so far
 };
 
 }    // namespace LAMMPS_NS
