@@ -53,6 +53,9 @@ target_link_libraries(demshellplugin PRIVATE demshell::lammps)
 target_compile_definitions(demshellplugin PRIVATE
   DEMSHELL_LAMMPS_VERSION="${DEMSHELL_LAMMPS_VERSION}" LAMMPS_SMALLBIG)
 target_compile_options(demshellplugin PRIVATE -Wall -Wextra -Wno-unused-parameter)
+# errno is never read: without it the compiler may vectorise square roots (the Poisson
+# coupling's blocks of bonds)
+target_compile_options(demshellplugin PRIVATE -fno-math-errno)
 if(DEMSHELL_NATIVE)
   target_compile_options(demshellplugin PRIVATE -march=native)
 endif()

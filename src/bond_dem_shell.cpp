@@ -876,7 +876,7 @@ void BondDEMShell::map_links()
     for (int m = links_first[i]; m < links_first[i + 1]; m++)
       links_of_atom[m] = (i < nlocal && early_atom[i]) ? early_slot[links_of_atom[m]]
                                                        : links_of_atom[m] & link_mask;
-  early_link_buf.resize(early_links.size());
+  early_link_buf.resize((early_links.size() + LANES - 1) / LANES);
 
   double **sums = poisson_fix->sums;
   sum_rows.resize(nlocal + atom->nghost);
@@ -917,7 +917,9 @@ void BondDEMShell::size_rings()
     int passed = 0, gathered = 0, done = 0;
     while (done < nbonds) {
       const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
-      link_span = std::max(link_span, stop - std::min(done, first_link[gathered]));
+      // the last block's spare lanes are written too
+      const int written = (stop + LANES - 1) / LANES * LANES;
+      link_span = std::max(link_span, written - std::min(done, first_link[gathered]));
       passed = stop;
       while (gathered < nlocal && atom_gate[gathered] < passed) gathered++;
       int ready = done;
@@ -931,37 +933,104 @@ void BondDEMShell::size_rings()
     while (size < n) size *= 2;
     return size;
   };
-  link_mask = power_of_two(link_span) - 1;
-  link_ring.resize(link_mask + 1);
+  link_mask = power_of_two(std::max(link_span, LANES)) - 1;
+  link_ring.resize((link_mask + 1) / LANES);
   sum_mask = force->newton_bond ? 0 : power_of_two(atom_span) - 1;
   sum_ring.resize(force->newton_bond ? 0 : (sum_mask + 1) * FixDEMShellPoisson::NSUM);
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass of the bond at evaluation position p: its direction,
-   strain and curvature, and its frame and relative rotation for the second pass
+   Poisson coupling, first pass: the inputs of a block, the bonds at
+   positions[0, count) (spare lanes repeat the first); new bonds' references
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::link_strain(int p, LinkStrain &link)
+DEMSHELL_INLINE void BondDEMShell::stage_links(const int *positions, int count, LinkInputs &in)
 {
-  const auto &[n, a, b] = order[p];
-  const int type = neighbor->bondlist[n][2];
-  if (type <= 0) {    // broken since the lists were built: adds nothing
-    link = {{0.0, 0.0, 0.0}, 0.0, 0.0, {}};
-    return;
-  }
   double **x = atom->x, **quat = atom->quat;
-  double *ref = &dense[static_cast<size_t>(p) * nhistory];
-  if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
-  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-  const double len = norm3(r);
-  const double inv_d0 = 1.0 / ref[REF_D0], inv_len = 1.0 / len;
-  link.t[0] = r[0] * inv_len;
-  link.t[1] = r[1] * inv_len;
-  link.t[2] = r[2] * inv_len;
-  link.eps = (len - ref[REF_D0]) * inv_d0;
-  bond_rotation(ref, quat[a], quat[b], link.rotation);
-  link.kappa = bond_bending(link.rotation) * inv_d0;
+  int **bondlist = neighbor->bondlist;
+  in.acts = Mask4{};
+  for (int l = 0; l < LANES; l++) {
+    const int p = positions[l < count ? l : 0];
+    const auto &[n, a, b] = order[p];
+    const int type = bondlist[n][2];
+    double *ref = &dense[static_cast<size_t>(p) * nhistory];
+    if (type > 0) {
+      in.acts[l] = -1;
+      if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
+    }
+    for (int c = 0; c < 3; c++) in.r[c][l] = x[b][c] - x[a][c];
+    for (int c = 0; c < 4; c++) {
+      in.qa[c][l] = quat[a][c];
+      in.qb[c][l] = quat[b][c];
+      in.pa[c][l] = ref[REF_PA + c];
+      in.pb[c][l] = ref[REF_PB + c];
+    }
+    in.d0[l] = ref[REF_D0];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling, first pass of a block of bonds, all lanes at once: their link
+   directions, strains and curvatures (none for broken bonds), and their kinematics
+   for the second pass
+------------------------------------------------------------------------- */
+
+__attribute__((noinline)) void BondDEMShell::link_strain(const LinkInputs &in, LinkBlock &out)
+{
+  BondRotationT<Vec4> rot;
+  bond_rotation(in.pa, in.pb, in.qa, in.qb, rot);
+  KinematicsT<Vec4, Mask4> kin;
+  bond_kinematics(rot, in.r, kin);
+  const Vec4 inv_d0 = 1.0 / in.d0, inv_len = 1.0 / kin.len, none = {};
+  for (int c = 0; c < 3; c++) store4(out.t[c], in.acts ? in.r[c] * inv_len : none);
+  store4(out.eps, in.acts ? (kin.len - in.d0) * inv_d0 : none);
+  store4(out.kappa, in.acts ? kin.th[1] * inv_d0 : none);
+  for (int a = 0; a < 3; a++)
+    for (int c = 0; c < 3; c++) store4(out.R[a][c], kin.R[a][c]);
+  for (int c = 0; c < 3; c++) {
+    store4(out.th[c], kin.th[c]);
+    store4(out.rl[c], kin.rl[c]);
+    store4(out.tan4[c], kin.tan4[c]);
+  }
+  store4(out.len, kin.len);
+  store4(out.arc, kin.arc);
+  store4(out.excess, kin.excess);
+  std::memcpy(out.overturned, &kin.overturned, sizeof(out.overturned));
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling, first pass of the bonds at positions[0, count), block k into
+   out[(first + k) & mask]; each block's inputs are staged before the one before is
+   computed, so that the computation does not wait for the staging stores
+------------------------------------------------------------------------- */
+
+void BondDEMShell::link_strains(const int *positions, int count, LinkBlock *out, int first,
+                                int mask)
+{
+  LinkInputs in[2];
+  if (count <= 0) return;
+  stage_links(positions, std::min(LANES, count), in[0]);
+  for (int k = 0, at = 0; at < count; k++, at += LANES) {
+    if (at + LANES < count)
+      stage_links(positions + at + LANES, std::min(LANES, count - at - LANES), in[(k + 1) & 1]);
+    link_strain(in[k & 1], out[(first + k) & mask]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Poisson coupling, first pass of positions [begin, end) (begin a multiple of LANES)
+   into the ring
+------------------------------------------------------------------------- */
+
+void BondDEMShell::link_strain_range(int begin, int end)
+{
+  int positions[PIPELINE_CHUNK];
+  const int ring_mask = static_cast<int>(link_ring.size()) - 1;
+  for (int lo = begin; lo < end; lo += PIPELINE_CHUNK) {
+    const int hi = std::min(lo + PIPELINE_CHUNK, end);
+    for (int p = lo; p < hi; p++) positions[p - lo] = p;
+    link_strains(positions, hi - lo, link_ring.data(), (lo & link_mask) / LANES, ring_mask);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -970,22 +1039,23 @@ __attribute__((noinline)) void BondDEMShell::link_strain(int p, LinkStrain &link
    registers and written once to sums
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::gather_links(int i, const LinkStrain *links,
+__attribute__((noinline)) void BondDEMShell::gather_links(int i, const LinkBlock *links,
                                                           double *sums)
 {
   using P = FixDEMShellPoisson;
   Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
   for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const LinkStrain &link = links[links_of_atom[m]];
-    const double *t = link.t;
+    const LinkBlock &block = slot_block(links, links_of_atom[m]);
+    const int l = slot_lane(links_of_atom[m]);
+    const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
     const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
     const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
     dirs += tt;
     dirs_off += tt_off;
-    eps += link.eps * tt;
-    eps_off += link.eps * tt_off;
-    kappa += link.kappa * tt;
-    kappa_off += link.kappa * tt_off;
+    eps += block.eps[l] * tt;
+    eps_off += block.eps[l] * tt_off;
+    kappa += block.kappa[l] * tt;
+    kappa_off += block.kappa[l] * tt_off;
   }
   store4(sums + P::DIRS, dirs);
   store4(sums + P::DIRS + P::OFF_DIAGONAL, dirs_off);
@@ -1008,9 +1078,11 @@ void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
     const int hi = std::min(lo + PIPELINE_CHUNK, end);
     for (int p = lo; p < hi; p++) {
       const BondEntry &bond = order[p];
-      if (bondlist[bond.n][2] > 0)
-        transverse_slots[p & TRANSVERSE_MASK] =
-            transverse(bond.a, bond.b, link_ring[p & link_mask].t);
+      if (bondlist[bond.n][2] <= 0) continue;
+      const LinkBlock &block = slot_block(link_ring.data(), p & link_mask);
+      const int l = slot_lane(p & link_mask);
+      const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
+      transverse_slots[p & TRANSVERSE_MASK] = transverse(bond.a, bond.b, t);
     }
     eval_range(lo, hi, damp, flags);
   }
@@ -1037,7 +1109,7 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
   const int natoms = static_cast<int>(links_first.size()) - 1;
   double **sums = poisson_fix->sums;
   if (force->newton_bond) {
-    for (int p = 0; p < nbonds; p++) link_strain(p, link_ring[p]);
+    link_strain_range(0, nbonds);
     for (int i = 0; i < natoms; i++) gather_links(i, link_ring.data(), sums[i]);
     comm->reverse_comm(poisson_fix);
     comm->forward_comm(poisson_fix);
@@ -1045,14 +1117,15 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
     return;
   }
 
-  for (size_t k = 0; k < early_links.size(); k++) link_strain(early_links[k], early_link_buf[k]);
+  const int nearly = static_cast<int>(early_links.size());
+  link_strains(early_links.data(), nearly, early_link_buf.data(), 0, std::numeric_limits<int>::max());
   for (const int i : early_atoms) gather_links(i, early_link_buf.data(), sums[i]);
   comm->forward_comm(poisson_fix);
 
   int passed = 0, gathered = 0, done = 0;
   while (done < nbonds) {
     const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
-    for (int p = passed; p < stop; p++) link_strain(p, link_ring[p & link_mask]);
+    link_strain_range(passed, stop);
     passed = stop;
     while (gathered < natoms && atom_gate[gathered] < passed) {
       if (!early_atom[gathered]) gather_links(gathered, link_ring.data(), sum_rows[gathered]);
@@ -1122,7 +1195,8 @@ void BondDEMShell::eval(int begin, int end)
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;
     if (POISSON)
-      bond_kinematics(link_ring[position & link_mask].rotation, r, kin);
+      slot_block(link_ring.data(), position & link_mask)
+          .kinematics(slot_lane(position & link_mask), kin);
     else
       bond_kinematics(ref, r, quat[a], quat[b], kin);
     const Transverse *tr = POISSON ? &transverse_slots[position & TRANSVERSE_MASK] : nullptr;
@@ -1448,7 +1522,7 @@ double BondDEMShell::memory_usage()
   bytes += (double) (slot_first.capacity() + slot_second.capacity()) *
       sizeof(double *);
   bytes += (double) dense.capacity() * sizeof(double);
-  bytes += (double) (link_ring.capacity() + early_link_buf.capacity()) * sizeof(LinkStrain);
+  bytes += (double) (link_ring.capacity() + early_link_buf.capacity()) * sizeof(LinkBlock);
   bytes += (double) sum_ring.capacity() * sizeof(double);
   bytes += (double) sum_rows.capacity() * sizeof(double *);
   bytes += (double) (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +

@@ -95,20 +95,49 @@ class BondDEMShell : public Bond {
   int mode_begin[DEMShell::NMODES + 1];
 
   /* Poisson coupling: its fix; each bond's link direction, strain and curvature and
-     its frame and relative rotation from the first pass; each atom's sums over its
-     links, and for each atom that sums links the slots of its links' first-pass results
-     in ascending evaluation position; the schedule of the pipeline (see map_links).
-     The pipeline needs only the results between the bonds it evaluates and its first
-     pass, and the sums of the atoms between: both are kept in rings of slots (position
-     & link_mask, atom index & sum_mask) sized from the schedule, which stay in cache.
-     The early links have slots of their own, the early and ghost atoms (and all atoms
-     with newton_bond on) the fix's per-atom sums. */
+     its kinematics from the first pass, computed in blocks of LANES bonds (a vector
+     lane each) and stored field by field; each atom's sums over its links, and for
+     each atom that sums links the slots of its links' first-pass results in ascending
+     evaluation position; the schedule of the pipeline (see map_links). The pipeline
+     needs only the results between the bonds it evaluates and its first pass, and the
+     sums of the atoms between: both are kept in rings of slots (position & link_mask,
+     atom index & sum_mask) sized from the schedule, which stay in cache. The early
+     links have slots of their own, the early and ghost atoms (and all atoms with
+     newton_bond on) the fix's per-atom sums. */
   class FixDEMShellPoisson *poisson_fix;
-  struct LinkStrain {
-    double t[3], eps, kappa;
-    DEMShell::BondRotation rotation;
+  struct LinkBlock {
+    double t[3][DEMShell::LANES], eps[DEMShell::LANES], kappa[DEMShell::LANES];
+    double R[3][3][DEMShell::LANES], th[3][DEMShell::LANES], rl[3][DEMShell::LANES];
+    double len[DEMShell::LANES], arc[DEMShell::LANES], excess[DEMShell::LANES];
+    double tan4[3][DEMShell::LANES];
+    long long overturned[DEMShell::LANES];
+    void kinematics(int l, DEMShell::Kinematics &k) const
+    {
+      for (int a = 0; a < 3; a++)
+        for (int c = 0; c < 3; c++) k.R[a][c] = R[a][c][l];
+      for (int c = 0; c < 3; c++) {
+        k.th[c] = th[c][l];
+        k.rl[c] = rl[c][l];
+        k.tan4[c] = tan4[c][l];
+      }
+      k.len = len[l];
+      k.arc = arc[l];
+      k.excess = excess[l];
+      k.overturned = overturned[l] != 0;
+    }
   };
-  std::vector<LinkStrain> link_ring, early_link_buf;
+  // what the first pass reads of a block's bonds, lane by lane; acts: not broken
+  struct LinkInputs {
+    DEMShell::Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0;
+    DEMShell::Mask4 acts;
+  };
+  // slot s of a ring or buffer of blocks is lane s % LANES of block s / LANES
+  static const LinkBlock &slot_block(const LinkBlock *blocks, int s)
+  {
+    return blocks[static_cast<unsigned>(s) / DEMShell::LANES];
+  }
+  static int slot_lane(int s) { return static_cast<unsigned>(s) % DEMShell::LANES; }
+  std::vector<LinkBlock> link_ring, early_link_buf;
   int link_mask;
   std::vector<double> sum_ring;
   int sum_mask;
@@ -140,8 +169,11 @@ class BondDEMShell : public Bond {
   template <int MODE, bool DAMP> void eval_flags(int, int, int);
   void eval_range(int, int, bool, int);
   void poisson_compute(bool, int);
-  void link_strain(int, LinkStrain &);
-  void gather_links(int, const LinkStrain *, double *);
+  void stage_links(const int *, int, LinkInputs &);
+  void link_strain(const LinkInputs &, LinkBlock &);
+  void link_strains(const int *, int, LinkBlock *, int, int);
+  void link_strain_range(int, int);
+  void gather_links(int, const LinkBlock *, double *);
   void size_rings();
   void coupled_range(int, int, bool, int);
   DEMShell::Transverse transverse(int, int, const double *) const;

@@ -86,33 +86,38 @@ inline void make_reference(double d0, const double *frame_q, const double *qa, c
   qconjmul(qb, frame_q, ref + REF_PB);
 }
 
-// Co-rotational deformation of one bond: mid frame, rotation vector, bond vector.
-struct Kinematics {
-  double R[3][3];    // mid frame, columns e1m e2m e3m in space
-  double th[3];      // twist, out-of-plane bending, in-plane bending
-  double rl[3];      // bond vector in the mid frame
-  double len;        // |r|
-  double arc;        // (|theta|/2) / sin(|theta|/2), for the exact spring torques
-  double excess;     // (arc - 1) / |theta|^2, the same
-  double tan4[3];    // tan(|theta|/4) theta/|theta|, for the exact shear torques
-  bool overturned;   // |theta| > 4 pi / 3: no longer a bond (see bond_kinematics)
+// Co-rotational deformation of one bond (T = double, M = bool) or of a block of bonds,
+// a lane each (Vec4, Mask4): mid frame, rotation vector, bond vector.
+template <class T, class M> struct KinematicsT {
+  T R[3][3];       // mid frame, columns e1m e2m e3m in space
+  T th[3];         // twist, out-of-plane bending, in-plane bending
+  T rl[3];         // bond vector in the mid frame
+  T len;           // |r|
+  T arc;           // (|theta|/2) / sin(|theta|/2), for the exact spring torques
+  T excess;        // (arc - 1) / |theta|^2, the same
+  T tan4[3];       // tan(|theta|/4) theta/|theta|, for the exact shear torques
+  M overturned;    // |theta| > 4 pi / 3: no longer a bond (see bond_rotation)
 };
+using Kinematics = KinematicsT<double, bool>;
 
 // The frame particle a carries, Fa = qa pa, the relative rotation qr = conj(Fa) Fb, and
-// the rotation vector's scalars (see bond_kinematics).
-struct BondRotation {
-  double fa[4], qr[4];
-  double inv;       // 1 / (1 + w)
-  double ratio;     // atan(|t|) / |t| of the quarter-angle vector t = v / (1 + w)
-  double excess;    // (arc - 1) / |theta|^2
+// the rotation vector's scalars (see bond_kinematics); of one bond or a block.
+template <class T> struct BondRotationT {
+  T fa[4], qr[4];
+  T inv;       // 1 / (1 + w)
+  T ratio;     // atan(|t|) / |t| of the quarter-angle vector t = v / (1 + w)
+  T excess;    // (arc - 1) / |theta|^2
 };
+using BondRotation = BondRotationT<double>;
 
-DEMSHELL_INLINE void bond_rotation(const double *__restrict ref, const double *__restrict qa,
-                                   const double *__restrict qb, BondRotation &__restrict rot)
+template <class T>
+DEMSHELL_INLINE void bond_rotation(const T *__restrict pa, const T *__restrict pb,
+                                   const T *__restrict qa, const T *__restrict qb,
+                                   BondRotationT<T> &__restrict rot)
 {
-  double fb_q[4];
-  qmul(qa, ref + REF_PA, rot.fa);
-  qmul(qb, ref + REF_PB, fb_q);
+  T fb_q[4];
+  qmul(qa, pa, rot.fa);
+  qmul(qb, pb, fb_q);
   qconjmul(rot.fa, fb_q, rot.qr);
   /* qr is the identity when the bond is made and moves continuously with the particles'
      quaternions, which integrators never negate. It is taken as it is: turned to the
@@ -123,37 +128,32 @@ DEMSHELL_INLINE void bond_rotation(const double *__restrict ref, const double *_
      Quarter-angle form: t = v / (1 + w) = tan(|theta|/4) n, regular for w > -1;
      theta = 4 atan(|t|)/|t| t, and |v| = sin(|theta|/2) gives arc = theta / (2 |v|). */
   rot.inv = 1.0 / (1.0 + rot.qr[0]);
-  const double t4[3] = {rot.qr[1] * rot.inv, rot.qr[2] * rot.inv, rot.qr[3] * rot.inv};
-  const double x = dot3(t4, t4);
+  const T t4[3] = {rot.qr[1] * rot.inv, rot.qr[2] * rot.inv, rot.qr[3] * rot.inv};
+  const T x = dot3(t4, t4);
   // |theta|^2 = 16 x ratio^2
   quarter_angle_series(x, 16.0 * x, rot.ratio, rot.excess);
 }
 
-// Out-of-plane bending rotation th[1] of bond_kinematics, alone.
-DEMSHELL_INLINE double bond_bending(const BondRotation &rot)
+template <class T, class M>
+DEMSHELL_INLINE void bond_kinematics(const BondRotationT<T> &__restrict rot,
+                                     const T *__restrict r, KinematicsT<T, M> &__restrict k)
 {
-  return 4.0 * rot.inv * rot.ratio * rot.qr[2];
-}
-
-DEMSHELL_INLINE void bond_kinematics(const BondRotation &__restrict rot,
-                                     const double *__restrict r, Kinematics &__restrict k)
-{
-  const double w = rot.qr[0], inv = rot.inv;
-  const double v[3] = {rot.qr[1], rot.qr[2], rot.qr[3]};
+  const T w = rot.qr[0], inv = rot.inv;
+  const T v[3] = {rot.qr[1], rot.qr[2], rot.qr[3]};
   k.overturned = w < -0.5;
   for (int c = 0; c < 3; ++c) k.tan4[c] = v[c] * inv;
   k.excess = rot.excess;
-  const double factor = 4.0 * inv * rot.ratio;
+  const T factor = 4.0 * inv * rot.ratio;
   for (int c = 0; c < 3; ++c) k.th[c] = factor * v[c];
   k.arc = 0.5 * factor;
 
   /* mid frame Fa sqrt(qr), sqrt(qr) = (1 + qr) / |1 + qr|: the matrix of the unnormalised
      p = Fa (1 + qr) is |p|^2 = 2 (1 + w) times the rotation, so no square root is needed */
-  const double one_plus[4] = {1.0 + w, v[0], v[1], v[2]};
-  double p[4];
+  const T one_plus[4] = {1.0 + w, v[0], v[1], v[2]};
+  T p[4];
   qmul(rot.fa, one_plus, p);
   quat_to_mat(p, k.R);
-  const double scale = 0.5 * inv;
+  const T scale = 0.5 * inv;
   for (int a = 0; a < 3; ++a)
     for (int c = 0; c < 3; ++c) k.R[a][c] *= scale;
 
@@ -166,7 +166,7 @@ DEMSHELL_INLINE void bond_kinematics(const double *__restrict ref, const double 
                                      Kinematics &__restrict k)
 {
   BondRotation rot;
-  bond_rotation(ref, qa, qb, rot);
+  bond_rotation(ref + REF_PA, ref + REF_PB, qa, qb, rot);
   bond_kinematics(rot, r, k);
 }
 

@@ -19,7 +19,8 @@
 
 namespace DEMShell {
 
-inline double dot3(const double *a, const double *b)
+// dot3, norm3, qmul, qconjmul and quat_to_mat also work on blocks of bonds (T = Vec4)
+template <class T> inline T dot3(const T *a, const T *b)
 {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
@@ -31,13 +32,8 @@ inline void cross3(const double *a, const double *b, double *c)
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-inline double norm3(const double *a)
-{
-  return std::sqrt(dot3(a, a));
-}
-
 // c = a * b (Hamilton product)
-inline void qmul(const double *a, const double *b, double *c)
+template <class T> inline void qmul(const T *a, const T *b, T *c)
 {
   c[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
   c[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
@@ -46,7 +42,7 @@ inline void qmul(const double *a, const double *b, double *c)
 }
 
 // c = conj(a) * b
-inline void qconjmul(const double *a, const double *b, double *c)
+template <class T> inline void qconjmul(const T *a, const T *b, T *c)
 {
   c[0] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
   c[1] = a[0] * b[1] - a[1] * b[0] - a[2] * b[3] + a[3] * b[2];
@@ -84,10 +80,35 @@ DEMSHELL_INLINE double sum4(const Vec4 &v)
   return (v[0] + v[1]) + (v[2] + v[3]);
 }
 
-// rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
-inline void quat_to_mat(const double *q, double R[3][3])
+/* a block of bonds is computed a lane of Vec4 each: the same arithmetic in every lane,
+   so a bond's result does not depend on its lane or on the other bonds of its block.
+   (Eight lanes in 512-bit registers were slower on this project's test machine, which
+   lowers its clock for them.) Comparisons of Vec4 give Mask4, whose lanes are 0 or -1 */
+constexpr int LANES = 4;
+typedef long long Mask4 __attribute__((vector_size(4 * sizeof(long long))));
+
+inline double root(double x)
 {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  return std::sqrt(x);
+}
+
+// vectorised by the compiler (with -fno-math-errno, as the plugin is built)
+DEMSHELL_INLINE Vec4 root(const Vec4 &v)
+{
+  Vec4 result;
+  for (int l = 0; l < LANES; l++) result[l] = std::sqrt(v[l]);
+  return result;
+}
+
+template <class T> inline T norm3(const T *a)
+{
+  return root(dot3(a, a));
+}
+
+// rotation matrix R(q), row-major: space = R * body; columns are the body axes in space
+template <class T> inline void quat_to_mat(const T *q, T R[3][3])
+{
+  const T w = q[0], x = q[1], y = q[2], z = q[3];
   R[0][0] = w * w + x * x - y * y - z * z;
   R[0][1] = 2.0 * (x * y - w * z);
   R[0][2] = 2.0 * (x * z + w * y);
@@ -138,20 +159,44 @@ inline void frame_to_quat(const double *e1, const double *e2, const double *e3, 
    their value and evaluated by Estrin's scheme so that the two short chains run side by
    side; the closed form of the excess loses digits there by cancellation. Beyond, the
    library atan and the closed form. */
-inline void quarter_angle_series(double x, double theta2_of_ratio_sq, double &ratio,
-                                 double &excess)
+template <class T> DEMSHELL_INLINE void quarter_angle_power_series(const T &x, T &ratio, T &excess)
 {
-  if (x <= 0.0025) {
-    const double x2 = x * x, x4 = x2 * x2;
-    ratio = (1.0 - x * (1.0 / 3.0)) + x2 * (1.0 / 5.0 - x * (1.0 / 7.0)) +
-        x4 * (1.0 / 9.0 - x * (1.0 / 11.0));
-    excess = (1.0 / 24.0 + x * (7.0 / 360.0)) + x2 * (-1.0 / 210.0 + x * (67.0 / 28350.0)) +
-        x4 * (-197.0 / 133650.0 + x * (439441.0 / 425675250.0));
-    return;
-  }
+  const T x2 = x * x, x4 = x2 * x2;
+  ratio = (1.0 - x * (1.0 / 3.0)) + x2 * (1.0 / 5.0 - x * (1.0 / 7.0)) +
+      x4 * (1.0 / 9.0 - x * (1.0 / 11.0));
+  excess = (1.0 / 24.0 + x * (7.0 / 360.0)) + x2 * (-1.0 / 210.0 + x * (67.0 / 28350.0)) +
+      x4 * (-197.0 / 133650.0 + x * (439441.0 / 425675250.0));
+}
+
+inline void quarter_angle_closed_form(double x, double theta2_of_ratio_sq, double &ratio,
+                                      double &excess)
+{
   const double t = std::sqrt(x);
   ratio = std::atan(t) / t;
   excess = ((1.0 + x) * ratio - 1.0) / (theta2_of_ratio_sq * ratio * ratio);
+}
+
+inline void quarter_angle_series(double x, double theta2_of_ratio_sq, double &ratio,
+                                 double &excess)
+{
+  if (x <= 0.0025)
+    quarter_angle_power_series(x, ratio, excess);
+  else
+    quarter_angle_closed_form(x, theta2_of_ratio_sq, ratio, excess);
+}
+
+// the same for a block of rotations: the series in every lane, the closed form where needed
+inline void quarter_angle_series(const Vec4 &x, const Vec4 &theta2_of_ratio_sq, Vec4 &ratio,
+                                 Vec4 &excess)
+{
+  quarter_angle_power_series(x, ratio, excess);
+  for (int l = 0; l < LANES; l++)
+    if (x[l] > 0.0025) {
+      double lane_ratio, lane_excess;
+      quarter_angle_closed_form(x[l], theta2_of_ratio_sq[l], lane_ratio, lane_excess);
+      ratio[l] = lane_ratio;
+      excess[l] = lane_excess;
+    }
 }
 
 }    // namespace DEMShell
