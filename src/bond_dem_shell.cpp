@@ -68,7 +68,7 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     estimate_pending(false), normal_index(-1), id_store(STORE_ID), store_index(-1),
     nhistory(NREF), history_mapped(false), history_dirty(false), history_sync(nullptr),
     fracture_energy_local(0.0), removed_energy_local(0.0), removed_energy_total(0.0),
-    poisson_fix(nullptr), link_mask(0), sum_mask(0), mapped_sums(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
+    poisson_fix(nullptr), kin_mask(0), sum_mask(0), mapped_sums(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
 {
   partial_flag = 1;
   writedata = 1;
@@ -545,7 +545,12 @@ void BondDEMShell::map_history()
     slot_first[row] = h1;
     slot_second[row] = h2;
   }
-  if (poisson_fix) map_links();
+  if (poisson_fix) {
+    map_links();
+  } else {    // the chunk compute() evaluates at a time
+    kin_mask = PIPELINE_CHUNK - 1;
+    kin_ring.resize(PIPELINE_CHUNK / LANES);
+  }
   history_mapped = true;
   history_dirty = false;
   mapped_ncalls = neighbor->ncalls;
@@ -633,7 +638,11 @@ void BondDEMShell::compute(int eflag, int vflag)
   if (poisson_fix)
     poisson_compute(damp, flags);
   else
-    eval_range(0, mode_begin[NMODES], damp, flags);
+    for (int lo = 0; lo < mode_begin[NMODES]; lo += PIPELINE_CHUNK) {
+      const int hi = std::min(lo + PIPELINE_CHUNK, mode_begin[NMODES]);
+      kinematics_range(lo, hi);
+      eval_range(lo, hi, damp, flags);
+    }
   if (nan_guard) check_finite();
   if (estimate_pending && update->setupflag) estimate_critical_timestep();
 }
@@ -875,8 +884,8 @@ void BondDEMShell::map_links()
   for (int i = 0; i < natoms; i++)
     for (int m = links_first[i]; m < links_first[i + 1]; m++)
       links_of_atom[m] = (i < nlocal && early_atom[i]) ? early_slot[links_of_atom[m]]
-                                                       : links_of_atom[m] & link_mask;
-  early_link_buf.resize((early_links.size() + LANES - 1) / LANES);
+                                                       : links_of_atom[m] & kin_mask;
+  early_blocks.resize((early_links.size() + LANES - 1) / LANES);
 
   double **sums = poisson_fix->sums;
   sum_rows.resize(nlocal + atom->nghost);
@@ -897,7 +906,7 @@ void BondDEMShell::size_rings()
 {
   const int nbonds = static_cast<int>(order.size());
   const int nlocal = atom->nlocal;
-  int link_span = std::max(nbonds, 1), atom_span = 1;
+  int kin_span = std::max(nbonds, 1), atom_span = 1;
   if (!force->newton_bond) {
     // the first link of the first atom not yet gathered from index i on, and the first
     // atom not yet evaluated of the bonds from position p on (the live ones)
@@ -913,13 +922,13 @@ void BondDEMShell::size_rings()
         if (i < nlocal && !early_atom[i]) lowest = std::min(lowest, i);
       first_atom[p] = lowest;
     }
-    link_span = atom_span = 1;
+    kin_span = atom_span = 1;
     int passed = 0, gathered = 0, done = 0;
     while (done < nbonds) {
       const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
       // the last block's spare lanes are written too
       const int written = (stop + LANES - 1) / LANES * LANES;
-      link_span = std::max(link_span, written - std::min(done, first_link[gathered]));
+      kin_span = std::max(kin_span, written - std::min(done, first_link[gathered]));
       passed = stop;
       while (gathered < nlocal && atom_gate[gathered] < passed) gathered++;
       int ready = done;
@@ -933,18 +942,18 @@ void BondDEMShell::size_rings()
     while (size < n) size *= 2;
     return size;
   };
-  link_mask = power_of_two(std::max(link_span, LANES)) - 1;
-  link_ring.resize((link_mask + 1) / LANES);
+  kin_mask = power_of_two(std::max(kin_span, LANES)) - 1;
+  kin_ring.resize((kin_mask + 1) / LANES);
   sum_mask = force->newton_bond ? 0 : power_of_two(atom_span) - 1;
   sum_ring.resize(force->newton_bond ? 0 : (sum_mask + 1) * FixDEMShellPoisson::NSUM);
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass: the inputs of a block, the bonds at
-   positions[0, count) (spare lanes repeat the first); new bonds' references
+   first pass: the inputs of a block, the bonds at positions[0, count) (spare lanes
+   repeat the first); new bonds' references
 ------------------------------------------------------------------------- */
 
-DEMSHELL_INLINE void BondDEMShell::stage_links(const int *positions, int count, LinkInputs &in)
+DEMSHELL_INLINE void BondDEMShell::stage_block(const int *positions, int count, BlockInputs &in)
 {
   double **x = atom->x, **quat = atom->quat;
   int **bondlist = neighbor->bondlist;
@@ -970,12 +979,12 @@ DEMSHELL_INLINE void BondDEMShell::stage_links(const int *positions, int count, 
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass of a block of bonds, all lanes at once: their link
-   directions, strains and curvatures (none for broken bonds), and their kinematics
-   for the second pass
+   first pass of a block of bonds, all lanes at once: their kinematics, which the
+   evaluation reads, and their link directions, strains and curvatures, which the
+   Poisson coupling sums (none for broken bonds)
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::link_strain(const LinkInputs &in, LinkBlock &out)
+__attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs &in, BondBlock &out)
 {
   BondRotationT<Vec4> rot;
   bond_rotation(in.pa, in.pb, in.qa, in.qb, rot);
@@ -999,37 +1008,36 @@ __attribute__((noinline)) void BondDEMShell::link_strain(const LinkInputs &in, L
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass of the bonds at positions[0, count), block k into
+   first pass of the bonds at positions[0, count), block k into
    out[(first + k) & mask]; each block's inputs are staged before the one before is
    computed, so that the computation does not wait for the staging stores
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::link_strains(const int *positions, int count, LinkBlock *out, int first,
+void BondDEMShell::kinematics_blocks(const int *positions, int count, BondBlock *out, int first,
                                 int mask)
 {
-  LinkInputs in[2];
+  BlockInputs in[2];
   if (count <= 0) return;
-  stage_links(positions, std::min(LANES, count), in[0]);
+  stage_block(positions, std::min(LANES, count), in[0]);
   for (int k = 0, at = 0; at < count; k++, at += LANES) {
     if (at + LANES < count)
-      stage_links(positions + at + LANES, std::min(LANES, count - at - LANES), in[(k + 1) & 1]);
-    link_strain(in[k & 1], out[(first + k) & mask]);
+      stage_block(positions + at + LANES, std::min(LANES, count - at - LANES), in[(k + 1) & 1]);
+    block_kinematics(in[k & 1], out[(first + k) & mask]);
   }
 }
 
 /* ----------------------------------------------------------------------
-   Poisson coupling, first pass of positions [begin, end) (begin a multiple of LANES)
-   into the ring
+   first pass of positions [begin, end) (begin a multiple of LANES) into the ring
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::link_strain_range(int begin, int end)
+void BondDEMShell::kinematics_range(int begin, int end)
 {
   int positions[PIPELINE_CHUNK];
-  const int ring_mask = static_cast<int>(link_ring.size()) - 1;
+  const int ring_mask = static_cast<int>(kin_ring.size()) - 1;
   for (int lo = begin; lo < end; lo += PIPELINE_CHUNK) {
     const int hi = std::min(lo + PIPELINE_CHUNK, end);
     for (int p = lo; p < hi; p++) positions[p - lo] = p;
-    link_strains(positions, hi - lo, link_ring.data(), (lo & link_mask) / LANES, ring_mask);
+    kinematics_blocks(positions, hi - lo, kin_ring.data(), (lo & kin_mask) / LANES, ring_mask);
   }
 }
 
@@ -1039,13 +1047,13 @@ void BondDEMShell::link_strain_range(int begin, int end)
    registers and written once to sums
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::gather_links(int i, const LinkBlock *links,
+__attribute__((noinline)) void BondDEMShell::gather_links(int i, const BondBlock *links,
                                                           double *sums)
 {
   using P = FixDEMShellPoisson;
   Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
   for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const LinkBlock &block = slot_block(links, links_of_atom[m]);
+    const BondBlock &block = slot_block(links, links_of_atom[m]);
     const int l = slot_lane(links_of_atom[m]);
     const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
     const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
@@ -1079,8 +1087,8 @@ void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
     for (int p = lo; p < hi; p++) {
       const BondEntry &bond = order[p];
       if (bondlist[bond.n][2] <= 0) continue;
-      const LinkBlock &block = slot_block(link_ring.data(), p & link_mask);
-      const int l = slot_lane(p & link_mask);
+      const BondBlock &block = slot_block(kin_ring.data(), p & kin_mask);
+      const int l = slot_lane(p & kin_mask);
       const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
       transverse_slots[p & TRANSVERSE_MASK] = transverse(bond.a, bond.b, t);
     }
@@ -1098,7 +1106,7 @@ void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
    so that what the first writes is still in cache when the second reads it: the atoms
    bonded to ghost atoms and their links come first, then the exchange, then chunk by
    chunk the first pass (the early links again, into the ring), the atoms whose links it
-   has passed, and the bonds whose atoms are summed. link_strain and gather_links are not
+   has passed, and the bonds whose atoms are summed. block_kinematics and gather_links are not
    inlined, so that each bond and atom is computed by the same instructions wherever it
    comes.
 ------------------------------------------------------------------------- */
@@ -1109,8 +1117,8 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
   const int natoms = static_cast<int>(links_first.size()) - 1;
   double **sums = poisson_fix->sums;
   if (force->newton_bond) {
-    link_strain_range(0, nbonds);
-    for (int i = 0; i < natoms; i++) gather_links(i, link_ring.data(), sums[i]);
+    kinematics_range(0, nbonds);
+    for (int i = 0; i < natoms; i++) gather_links(i, kin_ring.data(), sums[i]);
     comm->reverse_comm(poisson_fix);
     comm->forward_comm(poisson_fix);
     coupled_range(0, nbonds, damp, flags);
@@ -1118,17 +1126,17 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
   }
 
   const int nearly = static_cast<int>(early_links.size());
-  link_strains(early_links.data(), nearly, early_link_buf.data(), 0, std::numeric_limits<int>::max());
-  for (const int i : early_atoms) gather_links(i, early_link_buf.data(), sums[i]);
+  kinematics_blocks(early_links.data(), nearly, early_blocks.data(), 0, std::numeric_limits<int>::max());
+  for (const int i : early_atoms) gather_links(i, early_blocks.data(), sums[i]);
   comm->forward_comm(poisson_fix);
 
   int passed = 0, gathered = 0, done = 0;
   while (done < nbonds) {
     const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
-    link_strain_range(passed, stop);
+    kinematics_range(passed, stop);
     passed = stop;
     while (gathered < natoms && atom_gate[gathered] < passed) {
-      if (!early_atom[gathered]) gather_links(gathered, link_ring.data(), sum_rows[gathered]);
+      if (!early_atom[gathered]) gather_links(gathered, kin_ring.data(), sum_rows[gathered]);
       gathered++;
     }
     int ready = done;
@@ -1172,7 +1180,7 @@ DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *
 template <int MODE, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
 void BondDEMShell::eval(int begin, int end)
 {
-  double **x = atom->x, **f = atom->f, **torque = atom->torque, **quat = atom->quat;
+  double **x = atom->x, **f = atom->f, **torque = atom->torque;
   double **v = atom->v, **omega = atom->omega;
   const double *rmass = atom->rmass, *radius = atom->radius;
   const tagint *tag = atom->tag;
@@ -1190,15 +1198,11 @@ void BondDEMShell::eval(int begin, int end)
     const int type = bondlist[n][2];
     if (type <= 0) continue;
     double *ref = &dense[static_cast<size_t>(position) * nhistory];
-    if (!POISSON && ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;
-    if (POISSON)
-      slot_block(link_ring.data(), position & link_mask)
-          .kinematics(slot_lane(position & link_mask), kin);
-    else
-      bond_kinematics(ref, r, quat[a], quat[b], kin);
+    slot_block(kin_ring.data(), position & kin_mask)
+        .kinematics(slot_lane(position & kin_mask), kin);
     const Transverse *tr = POISSON ? &transverse_slots[position & TRANSVERSE_MASK] : nullptr;
     if (DAMP) {
       ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
@@ -1522,7 +1526,7 @@ double BondDEMShell::memory_usage()
   bytes += (double) (slot_first.capacity() + slot_second.capacity()) *
       sizeof(double *);
   bytes += (double) dense.capacity() * sizeof(double);
-  bytes += (double) (link_ring.capacity() + early_link_buf.capacity()) * sizeof(LinkBlock);
+  bytes += (double) (kin_ring.capacity() + early_blocks.capacity()) * sizeof(BondBlock);
   bytes += (double) sum_ring.capacity() * sizeof(double);
   bytes += (double) sum_rows.capacity() * sizeof(double *);
   bytes += (double) (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +

@@ -94,18 +94,20 @@ class BondDEMShell : public Bond {
   std::vector<BondEntry> order;
   int mode_begin[DEMShell::NMODES + 1];
 
-  /* Poisson coupling: its fix; each bond's link direction, strain and curvature and
-     its kinematics from the first pass, computed in blocks of LANES bonds (a vector
-     lane each) and stored field by field; each atom's sums over its links, and for
-     each atom that sums links the slots of its links' first-pass results in ascending
-     evaluation position; the schedule of the pipeline (see map_links). The pipeline
-     needs only the results between the bonds it evaluates and its first pass, and the
-     sums of the atoms between: both are kept in rings of slots (position & link_mask,
-     atom index & sum_mask) sized from the schedule, which stay in cache. The early
-     links have slots of their own, the early and ghost atoms (and all atoms with
-     newton_bond on) the fix's per-atom sums. */
+  /* first pass: each bond's kinematics, computed in blocks of LANES bonds (a vector
+     lane each) and stored field by field in a ring of slots (position & kin_mask), which
+     the evaluation reads; for the Poisson coupling also its link direction, strain and
+     curvature. Without the coupling the ring holds the chunk being evaluated.
+     Poisson coupling: its fix; each atom's sums over its links, and for each atom that
+     sums links the slots of its links' first-pass results in ascending evaluation
+     position; the schedule of the pipeline (see map_links). The pipeline needs only the
+     results between the bonds it evaluates and its first pass, and the sums of the
+     atoms between: the ring, and a ring of sums (atom index & sum_mask), are sized from
+     the schedule, so that they stay in cache. The early links have slots of their own,
+     the early and ghost atoms (and all atoms with newton_bond on) the fix's per-atom
+     sums. */
   class FixDEMShellPoisson *poisson_fix;
-  struct LinkBlock {
+  struct BondBlock {
     double t[3][DEMShell::LANES], eps[DEMShell::LANES], kappa[DEMShell::LANES];
     double R[3][3][DEMShell::LANES], th[3][DEMShell::LANES], rl[3][DEMShell::LANES];
     double len[DEMShell::LANES], arc[DEMShell::LANES], excess[DEMShell::LANES];
@@ -127,18 +129,18 @@ class BondDEMShell : public Bond {
     }
   };
   // what the first pass reads of a block's bonds, lane by lane; acts: not broken
-  struct LinkInputs {
+  struct BlockInputs {
     DEMShell::Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0;
     DEMShell::Mask4 acts;
   };
   // slot s of a ring or buffer of blocks is lane s % LANES of block s / LANES
-  static const LinkBlock &slot_block(const LinkBlock *blocks, int s)
+  static const BondBlock &slot_block(const BondBlock *blocks, int s)
   {
     return blocks[static_cast<unsigned>(s) / DEMShell::LANES];
   }
   static int slot_lane(int s) { return static_cast<unsigned>(s) % DEMShell::LANES; }
-  std::vector<LinkBlock> link_ring, early_link_buf;
-  int link_mask;
+  std::vector<BondBlock> kin_ring, early_blocks;
+  int kin_mask;
   std::vector<double> sum_ring;
   int sum_mask;
   std::vector<double *> sum_rows;    // per atom index, where its sums are
@@ -169,11 +171,11 @@ class BondDEMShell : public Bond {
   template <int MODE, bool DAMP> void eval_flags(int, int, int);
   void eval_range(int, int, bool, int);
   void poisson_compute(bool, int);
-  void stage_links(const int *, int, LinkInputs &);
-  void link_strain(const LinkInputs &, LinkBlock &);
-  void link_strains(const int *, int, LinkBlock *, int, int);
-  void link_strain_range(int, int);
-  void gather_links(int, const LinkBlock *, double *);
+  void stage_block(const int *, int, BlockInputs &);
+  void block_kinematics(const BlockInputs &, BondBlock &);
+  void kinematics_blocks(const int *, int, BondBlock *, int, int);
+  void kinematics_range(int, int);
+  void gather_links(int, const BondBlock *, double *);
   void size_rings();
   void coupled_range(int, int, bool, int);
   DEMShell::Transverse transverse(int, int, const double *) const;
