@@ -958,6 +958,7 @@ DEMSHELL_INLINE void BondDEMShell::stage_block(const int *positions, int count, 
   double **x = atom->x, **quat = atom->quat;
   int **bondlist = neighbor->bondlist;
   in.acts = Mask4{};
+  Vec4 qa[LANES], qb[LANES], pa[LANES], pb[LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = positions[l < count ? l : 0];
     const auto &[n, a, b] = order[p];
@@ -968,14 +969,17 @@ DEMSHELL_INLINE void BondDEMShell::stage_block(const int *positions, int count, 
       if (ref[REF_D0] == 0.0) capture_reference(type, a, b, ref);
     }
     for (int c = 0; c < 3; c++) in.r[c][l] = x[b][c] - x[a][c];
-    for (int c = 0; c < 4; c++) {
-      in.qa[c][l] = quat[a][c];
-      in.qb[c][l] = quat[b][c];
-      in.pa[c][l] = ref[REF_PA + c];
-      in.pb[c][l] = ref[REF_PB + c];
-    }
     in.d0[l] = ref[REF_D0];
+    qa[l] = load4(quat[a]);
+    qb[l] = load4(quat[b]);
+    pa[l] = load4(ref + REF_PA);
+    pb[l] = load4(ref + REF_PB);
   }
+  // the quaternions' rows, one per lane, into components
+  transpose4(qa, in.qa);
+  transpose4(qb, in.qb);
+  transpose4(pa, in.pa);
+  transpose4(pb, in.pb);
 }
 
 /* ----------------------------------------------------------------------

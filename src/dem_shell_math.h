@@ -87,6 +87,25 @@ DEMSHELL_INLINE double sum4(const Vec4 &v)
 constexpr int LANES = 4;
 typedef long long Mask4 __attribute__((vector_size(4 * sizeof(long long))));
 
+// columns[c][l] = rows[l][c]
+DEMSHELL_INLINE void transpose4(const Vec4 rows[4], Vec4 columns[4])
+{
+#if defined(__clang__)
+#define DEMSHELL_SHUFFLE(a, b, i, j, k, l) __builtin_shufflevector(a, b, i, j, k, l)
+#else
+#define DEMSHELL_SHUFFLE(a, b, i, j, k, l) __builtin_shuffle(a, b, Mask4{i, j, k, l})
+#endif
+  const Vec4 even01 = DEMSHELL_SHUFFLE(rows[0], rows[1], 0, 4, 2, 6);
+  const Vec4 odd01 = DEMSHELL_SHUFFLE(rows[0], rows[1], 1, 5, 3, 7);
+  const Vec4 even23 = DEMSHELL_SHUFFLE(rows[2], rows[3], 0, 4, 2, 6);
+  const Vec4 odd23 = DEMSHELL_SHUFFLE(rows[2], rows[3], 1, 5, 3, 7);
+  columns[0] = DEMSHELL_SHUFFLE(even01, even23, 0, 1, 4, 5);
+  columns[1] = DEMSHELL_SHUFFLE(odd01, odd23, 0, 1, 4, 5);
+  columns[2] = DEMSHELL_SHUFFLE(even01, even23, 2, 3, 6, 7);
+  columns[3] = DEMSHELL_SHUFFLE(odd01, odd23, 2, 3, 6, 7);
+#undef DEMSHELL_SHUFFLE
+}
+
 inline double root(double x)
 {
   return std::sqrt(x);
