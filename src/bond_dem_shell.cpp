@@ -1085,17 +1085,9 @@ __attribute__((noinline)) void BondDEMShell::gather_links(int i, const BondBlock
 
 void BondDEMShell::coupled_range(int begin, int end, bool damp, int flags)
 {
-  int **bondlist = neighbor->bondlist;
   for (int lo = begin; lo < end; lo += PIPELINE_CHUNK) {
     const int hi = std::min(lo + PIPELINE_CHUNK, end);
-    for (int p = lo; p < hi; p++) {
-      const BondEntry &bond = order[p];
-      if (bondlist[bond.n][2] <= 0) continue;
-      const BondBlock &block = slot_block(kin_ring.data(), p & kin_mask);
-      const int l = slot_lane(p & kin_mask);
-      const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
-      transverse_slots[p & TRANSVERSE_MASK] = transverse(bond.a, bond.b, t);
-    }
+    for (int first = lo / LANES * LANES; first < hi; first += LANES) transverse(first, lo, hi);
     eval_range(lo, hi, damp, flags);
   }
 }
@@ -1151,32 +1143,50 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
 }
 
 /* ----------------------------------------------------------------------
-   mean strain and curvature of the links transverse to direction t at atoms a and b,
-   each link weighted by sin^2 of its angle to t (1 when perpendicular, 0 when
+   mean strain and curvature of the links transverse to each bond of the block at
+   positions [first, first + LANES) (first a multiple of LANES), at its atoms a and b,
+   each link weighted by sin^2 of its angle to the bond (1 when perpendicular, 0 when
    parallel: on a grid exactly the paper's four transverse links); none when no link
-   is transverse, and the bond is then uniaxial
+   is transverse, and the bond is then uniaxial. Four bonds at once, a vector lane
+   each; kept for the bonds in [lo, hi) that act
 ------------------------------------------------------------------------- */
 
-DEMSHELL_INLINE Transverse BondDEMShell::transverse(int a, int b, const double *t) const
+void BondDEMShell::transverse(int first, int lo, int hi)
 {
   using P = FixDEMShellPoisson;
+  int **bondlist = neighbor->bondlist;
   /* sum_k (1 - (t.t_k)^2) x_k = (I - t t^T) : sum_k x_k t_k t_k^T, the same weights for
-     both atoms, so their sums are added first */
-  const Vec4 c_diagonal = {1.0 - t[0] * t[0], 1.0 - t[1] * t[1], 1.0 - t[2] * t[2], 0.0};
-  const Vec4 c_off = {-2.0 * t[0] * t[1], -2.0 * t[0] * t[2], -2.0 * t[1] * t[2], 0.0};
-  const double *sa = sum_rows[a], *sb = sum_rows[b];
-  auto weighted = [&](int block) {
-    const int off = block + P::OFF_DIAGONAL;
-    return sum4(c_diagonal * (load4(sa + block) + load4(sb + block)) +
-                c_off * (load4(sa + off) + load4(sb + off)));
+     both atoms, so their sums are added first: per lane, the six 4-vector blocks of
+     the sums of a and b, turned into components (xx yy zz 0, xy xz yz 0) across lanes */
+  Vec4 rows[P::NSUM / 4][LANES];
+  for (int l = 0; l < LANES; l++) {
+    const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
+    const double *sa = sum_rows[order[p].a], *sb = sum_rows[order[p].b];
+    for (int k = 0; k < P::NSUM / 4; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
+  }
+  Vec4 sums[P::NSUM / 4][4];
+  for (int k = 0; k < P::NSUM / 4; k++) transpose4(rows[k], sums[k]);
+
+  const BondBlock &block = slot_block(kin_ring.data(), first & kin_mask);
+  const Vec4 t0 = load4(block.t[0]), t1 = load4(block.t[1]), t2 = load4(block.t[2]);
+  const Vec4 c_diagonal[3] = {1.0 - t0 * t0, 1.0 - t1 * t1, 1.0 - t2 * t2};
+  const Vec4 c_off[3] = {-2.0 * t0 * t1, -2.0 * t0 * t2, -2.0 * t1 * t2};
+  auto weighted = [&](int quantity) {
+    const Vec4 *diagonal = sums[quantity / 4], *off = sums[(quantity + P::OFF_DIAGONAL) / 4];
+    return (c_diagonal[0] * diagonal[0] + c_diagonal[1] * diagonal[1] +
+            c_diagonal[2] * diagonal[2]) +
+        (c_off[0] * off[0] + c_off[1] * off[1] + c_off[2] * off[2]);
   };
-  const double weight = weighted(P::DIRS);
-  Transverse tr;
-  tr.present = weight > 1e-6;
-  const double inv_weight = tr.present ? 1.0 / weight : 0.0;
-  tr.eps = weighted(P::EPS_DIRS) * inv_weight;
-  tr.kappa = weighted(P::KAPPA_DIRS) * inv_weight;
-  return tr;
+  const Vec4 weight = weighted(P::DIRS);
+  const Mask4 present = weight > 1e-6;
+  const Vec4 none = {}, inv_weight = present ? 1.0 / weight : none;
+  const Vec4 eps = weighted(P::EPS_DIRS) * inv_weight;
+  const Vec4 kappa = weighted(P::KAPPA_DIRS) * inv_weight;
+  for (int l = 0; l < LANES; l++) {
+    const int p = first + l;
+    if (p < lo || p >= hi || bondlist[order[p].n][2] <= 0) continue;
+    transverse_slots[p & TRANSVERSE_MASK] = {eps[l], kappa[l], present[l] != 0};
+  }
 }
 
 /* ---------------------------------------------------------------------- */

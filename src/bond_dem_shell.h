@@ -178,7 +178,7 @@ class BondDEMShell : public Bond {
   void gather_links(int, const BondBlock *, double *);
   void size_rings();
   void coupled_range(int, int, bool, int);
-  DEMShell::Transverse transverse(int, int, const double *) const;
+  void transverse(int, int, int);
 };
 
 }    // namespace LAMMPS_NS
