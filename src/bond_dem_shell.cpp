@@ -640,7 +640,7 @@ void BondDEMShell::compute(int eflag, int vflag)
   else
     for (int lo = 0; lo < mode_begin[NMODES]; lo += PIPELINE_CHUNK) {
       const int hi = std::min(lo + PIPELINE_CHUNK, mode_begin[NMODES]);
-      kinematics_range(lo, hi);
+      kinematics_range<false>(lo, hi);
       eval_range(lo, hi, damp, flags);
     }
   if (nan_guard) check_finite();
@@ -984,20 +984,19 @@ DEMSHELL_INLINE void BondDEMShell::stage_block(const int *positions, int count, 
 
 /* ----------------------------------------------------------------------
    first pass of a block of bonds, all lanes at once: their kinematics, which the
-   evaluation reads, and their link directions, strains and curvatures, which the
-   Poisson coupling sums (none for broken bonds)
+   evaluation reads; with LINKS (the Poisson coupling) also their link directions and
+   each link's row of products (t t^T with its strain and curvature) that the atoms sum
+   (zero for broken bonds)
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs &in, BondBlock &out)
+template <bool LINKS>
+__attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs &in,
+                                                              BondBlock &out)
 {
   BondRotationT<Vec4> rot;
   bond_rotation(in.pa, in.pb, in.qa, in.qb, rot);
   KinematicsT<Vec4, Mask4> kin;
   bond_kinematics(rot, in.r, kin);
-  const Vec4 inv_d0 = 1.0 / in.d0, inv_len = 1.0 / kin.len, none = {};
-  for (int c = 0; c < 3; c++) store4(out.t[c], in.acts ? in.r[c] * inv_len : none);
-  store4(out.eps, in.acts ? (kin.len - in.d0) * inv_d0 : none);
-  store4(out.kappa, in.acts ? kin.th[1] * inv_d0 : none);
   for (int a = 0; a < 3; a++)
     for (int c = 0; c < 3; c++) store4(out.R[a][c], kin.R[a][c]);
   for (int c = 0; c < 3; c++) {
@@ -1009,6 +1008,23 @@ __attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs 
   store4(out.arc, kin.arc);
   store4(out.excess, kin.excess);
   std::memcpy(out.overturned, &kin.overturned, sizeof(out.overturned));
+  if (!LINKS) return;
+
+  const Vec4 inv_d0 = 1.0 / in.d0, inv_len = 1.0 / kin.len, none = {};
+  Vec4 t[3];
+  for (int c = 0; c < 3; c++) {
+    t[c] = in.acts ? in.r[c] * inv_len : none;
+    store4(out.t[c], t[c]);
+  }
+  const Vec4 eps = in.acts ? (kin.len - in.d0) * inv_d0 : none;
+  const Vec4 kappa = in.acts ? kin.th[1] * inv_d0 : none;
+  const Vec4 diagonal[4] = {t[0] * t[0], t[1] * t[1], t[2] * t[2], eps};
+  const Vec4 off[4] = {t[0] * t[1], t[0] * t[2], t[1] * t[2], kappa};
+  Vec4 rows[LANES];
+  transpose4(diagonal, rows);
+  for (int l = 0; l < LANES; l++) store4(out.links[l], rows[l]);
+  transpose4(off, rows);
+  for (int l = 0; l < LANES; l++) store4(out.links[l] + 4, rows[l]);
 }
 
 /* ----------------------------------------------------------------------
@@ -1017,8 +1033,9 @@ __attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs 
    computed, so that the computation does not wait for the staging stores
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::kinematics_blocks(const int *positions, int count, BondBlock *out, int first,
-                                int mask)
+template <bool LINKS>
+void BondDEMShell::kinematics_blocks(const int *positions, int count, BondBlock *out,
+                                     int first, int mask)
 {
   BlockInputs in[2];
   if (count <= 0) return;
@@ -1026,7 +1043,7 @@ void BondDEMShell::kinematics_blocks(const int *positions, int count, BondBlock 
   for (int k = 0, at = 0; at < count; k++, at += LANES) {
     if (at + LANES < count)
       stage_block(positions + at + LANES, std::min(LANES, count - at - LANES), in[(k + 1) & 1]);
-    block_kinematics(in[k & 1], out[(first + k) & mask]);
+    block_kinematics<LINKS>(in[k & 1], out[(first + k) & mask]);
   }
 }
 
@@ -1034,14 +1051,15 @@ void BondDEMShell::kinematics_blocks(const int *positions, int count, BondBlock 
    first pass of positions [begin, end) (begin a multiple of LANES) into the ring
 ------------------------------------------------------------------------- */
 
-void BondDEMShell::kinematics_range(int begin, int end)
+template <bool LINKS> void BondDEMShell::kinematics_range(int begin, int end)
 {
   int positions[PIPELINE_CHUNK];
   const int ring_mask = static_cast<int>(kin_ring.size()) - 1;
   for (int lo = begin; lo < end; lo += PIPELINE_CHUNK) {
     const int hi = std::min(lo + PIPELINE_CHUNK, end);
     for (int p = lo; p < hi; p++) positions[p - lo] = p;
-    kinematics_blocks(positions, hi - lo, kin_ring.data(), (lo & kin_mask) / LANES, ring_mask);
+    kinematics_blocks<LINKS>(positions, hi - lo, kin_ring.data(), (lo & kin_mask) / LANES,
+                             ring_mask);
   }
 }
 
@@ -1057,17 +1075,15 @@ __attribute__((noinline)) void BondDEMShell::gather_links(int i, const BondBlock
   using P = FixDEMShellPoisson;
   Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
   for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const BondBlock &block = slot_block(links, links_of_atom[m]);
-    const int l = slot_lane(links_of_atom[m]);
-    const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
-    const Vec4 tt = {t[0] * t[0], t[1] * t[1], t[2] * t[2], 0.0};
-    const Vec4 tt_off = {t[0] * t[1], t[0] * t[2], t[1] * t[2], 0.0};
+    const double *row = slot_block(links, links_of_atom[m]).links[slot_lane(links_of_atom[m])];
+    const Vec4 tt = load4(row), tt_off = load4(row + 4);
+    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
     dirs += tt;
     dirs_off += tt_off;
-    eps += block.eps[l] * tt;
-    eps_off += block.eps[l] * tt_off;
-    kappa += block.kappa[l] * tt;
-    kappa_off += block.kappa[l] * tt_off;
+    eps += link_eps * tt;
+    eps_off += link_eps * tt_off;
+    kappa += link_kappa * tt;
+    kappa_off += link_kappa * tt_off;
   }
   store4(sums + P::DIRS, dirs);
   store4(sums + P::DIRS + P::OFF_DIAGONAL, dirs_off);
@@ -1113,7 +1129,7 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
   const int natoms = static_cast<int>(links_first.size()) - 1;
   double **sums = poisson_fix->sums;
   if (force->newton_bond) {
-    kinematics_range(0, nbonds);
+    kinematics_range<true>(0, nbonds);
     for (int i = 0; i < natoms; i++) gather_links(i, kin_ring.data(), sums[i]);
     comm->reverse_comm(poisson_fix);
     comm->forward_comm(poisson_fix);
@@ -1122,14 +1138,15 @@ void BondDEMShell::poisson_compute(bool damp, int flags)
   }
 
   const int nearly = static_cast<int>(early_links.size());
-  kinematics_blocks(early_links.data(), nearly, early_blocks.data(), 0, std::numeric_limits<int>::max());
+  kinematics_blocks<true>(early_links.data(), nearly, early_blocks.data(), 0,
+                          std::numeric_limits<int>::max());
   for (const int i : early_atoms) gather_links(i, early_blocks.data(), sums[i]);
   comm->forward_comm(poisson_fix);
 
   int passed = 0, gathered = 0, done = 0;
   while (done < nbonds) {
     const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
-    kinematics_range(passed, stop);
+    kinematics_range<true>(passed, stop);
     passed = stop;
     while (gathered < natoms && atom_gate[gathered] < passed) {
       if (!early_atom[gathered]) gather_links(gathered, kin_ring.data(), sum_rows[gathered]);

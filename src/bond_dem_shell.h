@@ -108,7 +108,10 @@ class BondDEMShell : public Bond {
      sums. */
   class FixDEMShellPoisson *poisson_fix;
   struct BondBlock {
-    double t[3][DEMShell::LANES], eps[DEMShell::LANES], kappa[DEMShell::LANES];
+    /* Poisson coupling: the link directions, and per lane the link's row
+       xx yy zz eps, xy xz yz kappa of t t^T, its strain and its curvature */
+    enum { LINK_EPS = 3, LINK_KAPPA = 7 };
+    double t[3][DEMShell::LANES], links[DEMShell::LANES][8];
     double R[3][3][DEMShell::LANES], th[3][DEMShell::LANES], rl[3][DEMShell::LANES];
     double len[DEMShell::LANES], arc[DEMShell::LANES], excess[DEMShell::LANES];
     double tan4[3][DEMShell::LANES];
@@ -172,9 +175,9 @@ class BondDEMShell : public Bond {
   void eval_range(int, int, bool, int);
   void poisson_compute(bool, int);
   void stage_block(const int *, int, BlockInputs &);
-  void block_kinematics(const BlockInputs &, BondBlock &);
-  void kinematics_blocks(const int *, int, BondBlock *, int, int);
-  void kinematics_range(int, int);
+  template <bool LINKS> void block_kinematics(const BlockInputs &, BondBlock &);
+  template <bool LINKS> void kinematics_blocks(const int *, int, BondBlock *, int, int);
+  template <bool LINKS> void kinematics_range(int, int);
   void gather_links(int, const BondBlock *, double *);
   void size_rings();
   void coupled_range(int, int, bool, int);

@@ -87,14 +87,9 @@ int FixDEMShellPoisson::pack_forward_comm(int n, int *list, double *buf, int /*p
 void FixDEMShellPoisson::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
-  for (int i = first; i < first + n; i++) {
-    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS}) {
+  for (int i = first; i < first + n; i++)
+    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
       for (const int k : COMPONENTS) sums[i][block + k] = buf[m++];
-      // the vectors' unused slots, which the weighting multiplies by zero: zero, not
-      // whatever the array held (NaN times zero is NaN)
-      sums[i][block + 3] = sums[i][block + OFF_DIAGONAL + 3] = 0.0;
-    }
-  }
 }
 
 /* ---------------------------------------------------------------------- */
