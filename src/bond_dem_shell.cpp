@@ -1013,11 +1013,11 @@ __attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs 
   const Vec4 inv_d0 = 1.0 / in.d0, inv_len = 1.0 / kin.len, none = {};
   Vec4 t[3];
   for (int c = 0; c < 3; c++) {
-    t[c] = in.acts ? in.r[c] * inv_len : none;
+    t[c] = select4(in.acts, in.r[c] * inv_len, none);
     store4(out.t[c], t[c]);
   }
-  const Vec4 eps = in.acts ? (kin.len - in.d0) * inv_d0 : none;
-  const Vec4 kappa = in.acts ? kin.th[1] * inv_d0 : none;
+  const Vec4 eps = select4(in.acts, (kin.len - in.d0) * inv_d0, none);
+  const Vec4 kappa = select4(in.acts, kin.th[1] * inv_d0, none);
   const Vec4 diagonal[4] = {t[0] * t[0], t[1] * t[1], t[2] * t[2], eps};
   const Vec4 off[4] = {t[0] * t[1], t[0] * t[2], t[1] * t[2], kappa};
   Vec4 rows[LANES];
@@ -1196,7 +1196,7 @@ void BondDEMShell::transverse(int first, int lo, int hi)
   };
   const Vec4 weight = weighted(P::DIRS);
   const Mask4 present = weight > 1e-6;
-  const Vec4 none = {}, inv_weight = present ? 1.0 / weight : none;
+  const Vec4 none = {}, inv_weight = select4(present, 1.0 / weight, none);
   const Vec4 eps = weighted(P::EPS_DIRS) * inv_weight;
   const Vec4 kappa = weighted(P::KAPPA_DIRS) * inv_weight;
   for (int l = 0; l < LANES; l++) {

@@ -96,8 +96,9 @@ class BondDEMShell : public Bond {
 
   /* first pass: each bond's kinematics, computed in blocks of LANES bonds (a vector
      lane each) and stored field by field in a ring of slots (position & kin_mask), which
-     the evaluation reads; for the Poisson coupling also its link direction, strain and
-     curvature. Without the coupling the ring holds the chunk being evaluated.
+     the evaluation reads; for the Poisson coupling also its link direction and the
+     products of it, its strain and its curvature that the atoms sum. Without the
+     coupling the ring holds the chunk being evaluated.
      Poisson coupling: its fix; each atom's sums over its links, and for each atom that
      sums links the slots of its links' first-pass results in ascending evaluation
      position; the schedule of the pipeline (see map_links). The pipeline needs only the

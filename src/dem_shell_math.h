@@ -106,6 +106,12 @@ DEMSHELL_INLINE void transpose4(const Vec4 rows[4], Vec4 columns[4])
 #undef DEMSHELL_SHUFFLE
 }
 
+// lane by lane, a where mask is set (-1), b where it is not (0)
+DEMSHELL_INLINE Vec4 select4(const Mask4 &mask, const Vec4 &a, const Vec4 &b)
+{
+  return (Vec4)(((Mask4)a & mask) | ((Mask4)b & ~mask));
+}
+
 inline double root(double x)
 {
   return std::sqrt(x);
