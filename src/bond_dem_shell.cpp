@@ -68,7 +68,8 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     estimate_pending(false), normal_index(-1), id_store(STORE_ID), store_index(-1),
     nhistory(NREF), history_mapped(false), history_dirty(false), history_sync(nullptr),
     fracture_energy_local(0.0), removed_energy_local(0.0), removed_energy_total(0.0),
-    poisson_fix(nullptr), kin_mask(0), sum_mask(0), mapped_sums(nullptr), mapped_ncalls(-1), mapped_array(nullptr), mapped_nbondlist(-1)
+    poisson_fix(nullptr), kin_mask(0), sum_mask(0), mapped_ncalls(-1), mapped_nmax(-1),
+    mapped_array(nullptr), mapped_nbondlist(-1)
 {
   partial_flag = 1;
   writedata = 1;
@@ -554,6 +555,7 @@ void BondDEMShell::map_history()
   history_mapped = true;
   history_dirty = false;
   mapped_ncalls = neighbor->ncalls;
+  mapped_nmax = atom->nmax;
   mapped_array = atom->darray[store_index];
   mapped_nbondlist = nbondlist;
 }
@@ -624,11 +626,10 @@ void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
 void BondDEMShell::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-  if (neighbor->ncalls != mapped_ncalls || atom->darray[store_index] != mapped_array ||
-      neighbor->nbondlist != mapped_nbondlist)
+  // the mapping holds pointers into per-atom arrays, which move when they grow
+  if (neighbor->ncalls != mapped_ncalls || atom->nmax != mapped_nmax ||
+      atom->darray[store_index] != mapped_array || neighbor->nbondlist != mapped_nbondlist)
     map_history();
-  else if (poisson_fix && poisson_fix->sums != mapped_sums)
-    map_links();
 
   bool damp = false;
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (zeta[t] > 0.0);
@@ -893,7 +894,6 @@ void BondDEMShell::map_links()
     sum_rows[i] = (force->newton_bond || i >= nlocal || early_atom[i])
         ? sums[i]
         : &sum_ring[static_cast<size_t>(i & sum_mask) * FixDEMShellPoisson::NSUM];
-  mapped_sums = sums;
 }
 
 /* ----------------------------------------------------------------------
@@ -1010,7 +1010,9 @@ __attribute__((noinline)) void BondDEMShell::block_kinematics(const BlockInputs 
   std::memcpy(out.overturned, &kin.overturned, sizeof(out.overturned));
   if (!LINKS) return;
 
-  const Vec4 inv_d0 = 1.0 / in.d0, inv_len = 1.0 / kin.len, none = {};
+  // broken bonds may never have had a reference (d0 = 0): no division by zero
+  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
+  const Vec4 inv_d0 = 1.0 / select4(in.acts, in.d0, one), inv_len = 1.0 / kin.len;
   Vec4 t[3];
   for (int c = 0; c < 3; c++) {
     t[c] = select4(in.acts, in.r[c] * inv_len, none);
@@ -1196,7 +1198,9 @@ void BondDEMShell::transverse(int first, int lo, int hi)
   };
   const Vec4 weight = weighted(P::DIRS);
   const Mask4 present = weight > 1e-6;
-  const Vec4 none = {}, inv_weight = select4(present, 1.0 / weight, none);
+  // no division by zero, also in lanes that are discarded (trapping builds)
+  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
+  const Vec4 inv_weight = select4(present, 1.0 / select4(present, weight, one), none);
   const Vec4 eps = weighted(P::EPS_DIRS) * inv_weight;
   const Vec4 kappa = weighted(P::KAPPA_DIRS) * inv_weight;
   for (int l = 0; l < LANES; l++) {

@@ -148,7 +148,6 @@ class BondDEMShell : public Bond {
   std::vector<double> sum_ring;
   int sum_mask;
   std::vector<double *> sum_rows;    // per atom index, where its sums are
-  double **mapped_sums;
   // transverse means of the bonds coupled_range evaluates next (position & TRANSVERSE_MASK)
   static constexpr int PIPELINE_CHUNK = 64, TRANSVERSE_MASK = PIPELINE_CHUNK - 1;
   DEMShell::Transverse transverse_slots[PIPELINE_CHUNK];
@@ -156,6 +155,7 @@ class BondDEMShell : public Bond {
   std::vector<char> early_atom;
   std::vector<int> early_atoms, early_links, atom_gate, bond_gate;
   bigint mapped_ncalls;
+  int mapped_nmax;
   double **mapped_array;
   int mapped_nbondlist;
 

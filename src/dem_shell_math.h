@@ -59,8 +59,7 @@ inline void qnormalize(double *q)
   q[3] *= inv;
 }
 
-// four doubles in one vector register (GCC and Clang vector extension); sums of its
-// components in a fixed order, so the same on every rank
+// four doubles in one vector register (GCC and Clang vector extension)
 typedef double Vec4 __attribute__((vector_size(4 * sizeof(double))));
 
 DEMSHELL_INLINE Vec4 load4(const double *p)
@@ -73,11 +72,6 @@ DEMSHELL_INLINE Vec4 load4(const double *p)
 DEMSHELL_INLINE void store4(double *p, const Vec4 &v)
 {
   std::memcpy(p, &v, sizeof(v));
-}
-
-DEMSHELL_INLINE double sum4(const Vec4 &v)
-{
-  return (v[0] + v[1]) + (v[2] + v[3]);
 }
 
 /* a block of bonds is computed a lane of Vec4 each: the same arithmetic in every lane,

@@ -64,7 +64,7 @@ void FixDEMShellPoisson::grow_arrays(int nmax)
 {
   memory->grow(sums, nmax, NSUM, "dem/shell/poisson:sums");
   // rows the bond style does not write (atoms whose sums it keeps elsewhere) are still
-  // communicated: zero, not uninitialised
+  // communicated, and never read: new ones are zeroed so that nothing uninitialised is
   for (int i = nmax_zeroed; i < nmax; i++)
     for (int k = 0; k < NSUM; k++) sums[i][k] = 0.0;
   nmax_zeroed = std::max(nmax_zeroed, nmax);

@@ -23,8 +23,9 @@ class FixDEMShellPoisson : public Fix {
   /* per-atom sums over the atom's links k (unit direction t_k, strain eps_k, curvature
      kappa_k): sum t t^T, sum eps t t^T and sum kappa t t^T, each a symmetric tensor in a
      block of two 4-vectors, diagonal xx yy zz and off-diagonal xy xz yz, each with a
-     fourth slot that is not read, so that the bond style adds them four at a time; the
-     sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding) */
+     fourth slot whose content is not used (the bond style adds whole vectors), so that
+     the bond style adds them four at a time; the sums of 1, eps and kappa are the
+     traces (|t_k| = 1, to rounding) */
   enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
   // the six tensor components of a block, which are communicated (3 x 6 values)
   enum { NCOMM = 18 };
