@@ -416,7 +416,7 @@ void BondDEMShell::init_style()
     update_special = nullptr;
   }
 
-  const int ncols = atom->bond_per_atom * nhistory;
+  const int ncols = atom->bond_per_atom * slot_size();
   if (!modify->get_fix_by_id(id_store))
     modify->add_fix(fmt::format("{} all property/atom d2_{} {} writedata no", id_store,
                                 utils::lowercase(id_store), ncols));
@@ -425,8 +425,8 @@ void BondDEMShell::init_style()
   if (store_index < 0 || flag != 1 || cols != ncols)
     error->all(FLERR,
                "bond_style dem/shell: history store holds {} values per atom, expected {} "
-               "({} bonds per atom x {}); bonds per atom and the plastic modes' history size "
-               "cannot change after the first run",
+               "({} bonds per atom x ({} + the partner's ID)); bonds per atom and the plastic "
+               "modes' history size cannot change after the first run",
                cols, ncols, atom->bond_per_atom, nhistory);
 
   const auto coupling = modify->get_fix_by_style("^dem/shell/poisson$");
@@ -487,8 +487,42 @@ double *BondDEMShell::find_slot(int i, tagint partner)
   const int num = atom->num_bond[i];
   const tagint *partners = atom->bond_atom[i];
   for (int m = 0; m < num; m++)
-    if (partners[m] == partner) return &atom->darray[store_index][i][m * nhistory];
+    if (partners[m] == partner) return &atom->darray[store_index][i][m * slot_size()];
   return nullptr;
+}
+
+/* ----------------------------------------------------------------------
+   local atom i's history slots back in the order of its bond list. Slot m belongs to
+   bond m of the list and records its partner's ID; commands that edit the lists
+   (delete_bonds remove, create_bonds, fixes that break or create bonds) move bonds
+   without their history. A slot is found by its partner's ID; a bond without one is
+   new and gets an empty slot (its reference is taken when it is first evaluated), and
+   slots of bonds no longer listed are cleared. A bond removed and created again
+   between two neighbour-list builds keeps its history
+------------------------------------------------------------------------- */
+
+void BondDEMShell::reconcile_slots(int i)
+{
+  const int num = atom->num_bond[i], size = slot_size();
+  const tagint *partners = atom->bond_atom[i];
+  double *slots = atom->darray[store_index][i];
+  auto partner_of = [&](int k) { return static_cast<tagint>(slots[k * size + nhistory]); };
+  bool in_place = true;
+  for (int m = 0; m < num && in_place; m++) in_place = partner_of(m) == partners[m];
+  if (in_place) return;
+
+  const int capacity = atom->bond_per_atom;
+  std::vector<double> arranged(static_cast<size_t>(capacity) * size, 0.0);
+  for (int m = 0; m < num; m++) {
+    double *slot = &arranged[static_cast<size_t>(m) * size];
+    for (int k = 0; k < capacity; k++)
+      if (partner_of(k) == partners[m]) {
+        std::copy(slots + k * size, slots + (k + 1) * size, slot);
+        break;
+      }
+    slot[nhistory] = static_cast<double>(partners[m]);
+  }
+  std::copy(arranged.begin(), arranged.end(), slots);
 }
 
 /* ----------------------------------------------------------------------
@@ -530,6 +564,7 @@ void BondDEMShell::map_history()
   }
   mode_begin[NMODES] = static_cast<int>(order.size());
 
+  for (int i = 0; i < nlocal; i++) reconcile_slots(i);
   const size_t rows = order.size();
   dense.resize(rows * nhistory);
   slot_first.resize(rows);
@@ -1360,13 +1395,14 @@ void BondDEMShell::remove_slot(int i, tagint partner)
   for (int m = 0; m < num[i]; m++) {
     if (partners[i][m] != partner || type[i][m] >= 0) continue;
     // the last slot fills the hole, with its history
-    const int last = num[i] - 1;
+    const int last = num[i] - 1, size = slot_size();
+    double *slots = atom->darray[store_index][i];
     if (m != last) {
       type[i][m] = type[i][last];
       partners[i][m] = partners[i][last];
-      double *slots = atom->darray[store_index][i];
-      std::memcpy(slots + m * nhistory, slots + last * nhistory, sizeof(double) * nhistory);
+      std::memcpy(slots + m * size, slots + last * size, sizeof(double) * size);
     }
+    slots[last * size + nhistory] = 0.0;    // free
     num[i] = last;
     return;
   }

@@ -63,7 +63,9 @@ class BondDEMShell : public Bond {
   int normal_index;
   std::string id_store;       // fix property/atom holding the per-bond history
   int store_index;
-  int nhistory;               // doubles per bond slot
+  int nhistory;               // history doubles per bond
+  // a bond's slot in the per-atom store: its history, then its partner's atom ID
+  int slot_size() const { return nhistory + 1; }
 
   /* history: between neighbour-list builds a dense array, a row per bond in evaluation
      order; the per-atom slots each row is read from and written back to (the second when
@@ -164,6 +166,7 @@ class BondDEMShell : public Bond {
   void map_history();
   void map_links();
   double *find_slot(int, tagint);
+  void reconcile_slots(int);
   void capture_reference(int, int, int, double *);
   void break_bond(int, double);
   void estimate_r0_max();
