@@ -71,16 +71,10 @@ def random_plate(tmp_path, lammps_instance):
     return lmp, model
 
 
-@pytest.mark.parametrize("poisson", [False, True])
-def test_a_bond_does_not_depend_on_its_companions_in_a_vector_block(tmp_path, lammps_instance,
-                                                                    poisson):
-    """The first pass computes four bonds at once, one per vector lane. Removing the first
-    bond shifts every other bond to another lane and block (and, with the Poisson
-    coupling, to other ring slots), yet every atom away from it must get bit for bit the
-    same force and torque: a bond's arithmetic does not depend on its companions."""
-    nx = 12
-    model = small_plate(nx=nx, ny=9)    # 195 bonds: several 64-bond chunks
-    extra = "fix poisson all dem/shell/poisson\n" if poisson else ""
+def cut_first_bond(tmp_path, lammps_instance, *, nx, ny, extra=""):
+    """A deformed plate with random quaternions, its forces and torques with all bonds
+    and after delete_bonds ... remove of the bond between atoms 1 and 2."""
+    model = small_plate(nx=nx, ny=ny)
     deck = make_case(tmp_path, model, run_block="set group all quat/random 4711\n" + extra +
                      "fix integrate all nve/bpm/sphere\n")
     lmp = load(lammps_instance, deck)
@@ -90,6 +84,20 @@ def test_a_bond_does_not_depend_on_its_companions_in_a_vector_block(tmp_path, la
     lmp.command("group first_bond id 1 2")
     lmp.command("delete_bonds first_bond bond 1* remove")
     f_cut, t_cut = forces(lmp)
+    return lmp, (f_all, t_all), (f_cut, t_cut)
+
+
+@pytest.mark.parametrize("poisson", [False, True])
+def test_a_bond_does_not_depend_on_its_companions_in_a_vector_block(tmp_path, lammps_instance,
+                                                                    poisson):
+    """The first pass computes four bonds at once, one per vector lane. Removing the first
+    bond shifts every other bond to another lane and block (and, with the Poisson
+    coupling, to other ring slots), yet every atom away from it must get bit for bit the
+    same force and torque: a bond's arithmetic does not depend on its companions."""
+    nx = 12    # 12 x 9 nodes, 195 bonds: several 64-bond chunks
+    extra = "fix poisson all dem/shell/poisson\n" if poisson else ""
+    _, (f_all, t_all), (f_cut, t_cut) = cut_first_bond(tmp_path, lammps_instance, nx=nx, ny=9,
+                                                       extra=extra)
     affected = {1, 2}
     if poisson:    # the link's atoms' sums change, and so do their other bonds' forces
         affected |= {1 + 1, 1 + nx, 2 + 1, 2 + nx}    # atom IDs j nx + i + 1
@@ -105,16 +113,7 @@ def test_bond_history_follows_bond_list_edits(tmp_path, lammps_instance):
     create_bonds appends: the history slots follow by partner ID. The remaining bonds
     keep their references (forces as before away from the removed bond), and a bond
     created again gets a fresh reference, in which it exerts no force."""
-    model = small_plate(nx=8, ny=6)
-    deck = make_case(tmp_path, model, run_block="set group all quat/random 4711\n"
-                                                "fix integrate all nve/bpm/sphere\n")
-    lmp = load(lammps_instance, deck)
-    lmp.command("run 0 post no")
-    perturb(lmp, np.random.default_rng(23), dx=2e-6, dangle=2e-3)
-    f_all, _ = forces(lmp)
-    lmp.command("group pair id 1 2")
-    lmp.command("delete_bonds pair bond 1* remove")
-    f_cut, t_cut = forces(lmp)
+    lmp, (f_all, _), (f_cut, t_cut) = cut_first_bond(tmp_path, lammps_instance, nx=8, ny=6)
     away = np.arange(len(f_all)) >= 2
     assert np.array_equal(f_all[away], f_cut[away])
     lmp.command("create_bonds single/bond 1 1 2")
