@@ -957,7 +957,7 @@ void BondDEMShell::size_rings()
         if (i < nlocal && !early_atom[i]) lowest = std::min(lowest, i);
       first_atom[p] = lowest;
     }
-    kin_span = atom_span = 1;
+    kin_span = 1;
     int passed = 0, gathered = 0, done = 0;
     while (done < nbonds) {
       const int stop = std::min(passed + PIPELINE_CHUNK, nbonds);
