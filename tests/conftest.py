@@ -9,18 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from demshell.generate import ALUMINIUM_A6063_T6, ShellModel, plate, write_data, write_deck
+from demshell.generate import ALUMINIUM_A6063_T6, ShellModel, plate
 from demshell.section import critical_timestep
+from demshell.verify import write_case
 
 
 def make_case(workdir: Path, model: ShellModel, *, name: str = "case", run_block: str = "") -> Path:
-    """Data file and deck for `model` in `workdir`; returns the deck."""
-    workdir.mkdir(parents=True, exist_ok=True)
-    info = write_data(model, workdir / f"{name}.data")
-    deck = workdir / f"{name}.in"
-    write_deck(model, deck, data_file=workdir / f"{name}.data", bond_types=info["bond_types"],
-               run_block=run_block)
-    return deck
+    """Data file and deck for `model` in `workdir` (runnable from any folder); returns the deck."""
+    return write_case(model, workdir, name=name, run_block=run_block, absolute_data=True)
 
 
 def small_plate(nx: int = 6, ny: int = 5, dx: float = 1e-3, thickness: float = 0.5e-3) -> ShellModel:

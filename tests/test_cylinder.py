@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from demshell.bench import count_folds, crush_theory, read_dump_positions
+from demshell.impact import count_folds, crush_theory, read_dump_positions
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case

@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from demshell.bench import read_dump_positions
+from demshell.impact import read_dump_positions
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder
-from demshell.perf import plugin_provenance
+from demshell.cost import plugin_provenance
 from demshell.runner import parse_thermo, run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
 

@@ -263,7 +263,7 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
 def test_fracture_energy_closes_the_energy_balance_of_a_breaking_tube(tmp_path, figure):
     """f_DEMSHELL_HISTORY_SYNC counts what broken bonds take away (their work, their other
     springs' energy), which compute bond/local and the potential energy no longer see."""
-    from demshell.bench import _thermo_table
+    from demshell.impact import _thermo_table
     from demshell.scenes import CylinderImpact, write_cylinder_case
 
     case = CylinderImpact(n_around=16, n_along=16, length=50e-3, fracture=0.03,

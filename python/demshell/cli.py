@@ -15,8 +15,7 @@ MATERIALS = {"a6063": ALUMINIUM_A6063_T6, "a2024": ALUMINIUM_A2024_T4}
 
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="demshell", description="Bonded-DEM thin-shell models for LAMMPS.")
-    # Top-level commands (generate now; bench, perf, stress to follow) are
-    # subparsers that set ``func``.
+    # every command is a subparser that sets ``func``
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     generate = commands.add_parser("generate", help="write a LAMMPS data file and input deck")
@@ -103,7 +102,7 @@ def _cylinder_resolution(elements: int) -> tuple[int, int]:
 
 def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
     from demshell.aircraft import spacing_for_elements
-    from demshell.bench import run_aircraft
+    from demshell.impact import run_aircraft
     from demshell.scenes import AircraftCrash
 
     if args.mesh_study or args.self_contact:
@@ -128,7 +127,7 @@ def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from demshell.bench import cylinder_mesh_study, run_cylinder
+    from demshell.impact import cylinder_mesh_study, run_cylinder
     from demshell.scenes import CylinderImpact
 
     out = args.out or Path("results") / args.case
@@ -163,7 +162,7 @@ def _bench(args: argparse.Namespace) -> int:
 def _perf(args: argparse.Namespace) -> int:
     if args.accuracy:
         return _perf_accuracy(args)
-    from demshell.perf import QUICK_SIZES, SIZES, measure, write_perf_report
+    from demshell.cost import QUICK_SIZES, SIZES, measure, write_perf_report
 
     sizes = tuple(args.sizes or (QUICK_SIZES if args.quick else SIZES))
     records = measure(workdir=args.out / "runs", sizes=sizes, ranks=tuple(args.ranks),
@@ -181,7 +180,7 @@ def _perf(args: argparse.Namespace) -> int:
 
 
 def _perf_accuracy(args: argparse.Namespace) -> int:
-    from demshell.accuracy import measure_accuracy, write_accuracy_report
+    from demshell.cost_accuracy import measure_accuracy, write_accuracy_report
 
     records = measure_accuracy(workdir=args.out / "accuracy_runs", quick=args.quick,
                                progress=not args.no_progress)

@@ -2,7 +2,7 @@
 
 A scene writes ``<name>.data`` and ``<name>.in`` into a folder; the deck runs directly
 (``mpirun -np 2 lmp -in <name>.in`` from that folder) and records the thermo columns that
-:mod:`demshell.bench` analyses.
+:mod:`demshell.impact` analyses.
 """
 
 from __future__ import annotations

@@ -55,15 +55,20 @@ class Comparison:
                 f"{self.theory:.6g} {self.unit}, error {100.0 * self.rel_error:+.3f} %")
 
 
-def write_case(model: ShellModel, workdir: Path, *, name: str, run_block: str,
-               header: str = "") -> Path:
-    """Write ``name.data`` and ``name.in`` (model, `header`, run block) into `workdir`."""
+def write_case(model: ShellModel, workdir: Path, *, name: str, run_block: str = "",
+               header: str = "", absolute_data: bool = False) -> Path:
+    """Write ``name.data`` and ``name.in`` (model, `header`, run block) into `workdir`.
+
+    The deck reads the data file by its name, to be run from `workdir`, or with
+    `absolute_data` by its absolute path, to be run from anywhere. Returns the deck.
+    """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    info = write_data(model, workdir / f"{name}.data")
+    data = workdir / f"{name}.data"
+    info = write_data(model, data)
     deck = workdir / f"{name}.in"
-    write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
-               header=header, run_block=run_block)
+    write_deck(model, deck, data_file=data.resolve() if absolute_data else data.name,
+               bond_types=info["bond_types"], header=header, run_block=run_block)
     return deck
 
 
@@ -129,7 +134,7 @@ def cantilever_static(*, workdir: Path, nx: int = 21, ny: int = 1, length: float
     plus the same rate on the spins, run for four first-mode periods. Theory: narrow beam
     P L^3/(3 E I); the wide-plate value (1 - nu^2) times that is in ``details``. `bonds`,
     if given, returns commands that replace the dem/shell bonds (another bond style on the
-    same lattice, masses and time step; see :func:`demshell.perf.peer_bond_block`).
+    same lattice, masses and time step; see :func:`demshell.cost.peer_bond_block`).
     """
     model, weight_sum, inertia, omega1 = _cantilever_model(
         nx=nx, ny=ny, length=length, width=width, thickness=thickness, material=material)

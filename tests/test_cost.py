@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from demshell import accuracy, perf, theory, verify
+from demshell import cost, cost_accuracy, theory, verify
 from demshell.generate import ALUMINIUM_A6063_T6, plate
 from demshell.section import bond_stiffness
 
@@ -21,20 +21,20 @@ PERF_FIELDS = {"style": str, "mode": str, "poisson": bool, "label": str, "partic
 
 @pytest.mark.mpi
 def test_perf_records_and_report(tmp_path):
-    variants = (perf.Variant("dem/shell"), perf.Variant("bpm/rotational"),
-                perf.Variant("harmonic"))
-    records = perf.measure(workdir=tmp_path / "runs", sizes=(16,), ranks=(1, 2), repeats=2,
+    variants = (cost.Variant("dem/shell"), cost.Variant("bpm/rotational"),
+                cost.Variant("harmonic"))
+    records = cost.measure(workdir=tmp_path / "runs", sizes=(16,), ranks=(1, 2), repeats=2,
                            variants=variants, particle_steps=20_000, progress=False)
     assert [(r.label, r.ranks) for r in records] == [
         (v.label, n) for n in (1, 2) for v in variants]
-    perf.write_perf_report(records, tmp_path / "out")
+    cost.write_perf_report(records, tmp_path / "out")
     rows = json.loads((tmp_path / "out" / "perf.json").read_text())
     assert len(rows) == len(records)
     for row in rows:
         for key, kind in PERF_FIELDS.items():
             assert isinstance(row[key], kind), (key, row[key])
         assert row["particles"] == 256 and row["bonds"] == 2 * 16 * 15
-        assert row["steps"] == perf.steps_for(256, particle_steps=20_000) == 78
+        assert row["steps"] == cost.steps_for(256, particle_steps=20_000) == 78
         low, high = row["ns_spread"]
         assert low <= row["ns_per_bond_step"] <= high and low > 0
         assert 0 < row["integrator_share"] < 1
@@ -68,27 +68,27 @@ Nlocal:            500 ave         500 max         500 min
 
 
 def test_ns_normalisation_against_the_timing_breakdown():
-    f = perf.timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2)
+    f = cost.timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2)
     # Bond's average over ranks, times the ranks: core time per bond evaluation
     assert f["ns_per_bond_step"] == pytest.approx(0.2 * 2 / (1980 * 200) * 1e9, rel=1e-15)
     assert f["particle_steps_per_s"] == pytest.approx(1000 * 200 / 0.5, rel=1e-15)
     assert f["integrator_share"] == pytest.approx(0.125 / 0.5, rel=1e-15)
     with pytest.raises(ValueError, match="200 steps on 2 procs, expected 100 steps on 2"):
-        perf.timing_figures(LOG, bonds=1980, particles=1000, steps=100, ranks=2)
+        cost.timing_figures(LOG, bonds=1980, particles=1000, steps=100, ranks=2)
     with pytest.raises(ValueError, match="no 'Loop time'"):
-        perf.timing_figures("nothing", bonds=1, particles=1, steps=1, ranks=1)
+        cost.timing_figures("nothing", bonds=1, particles=1, steps=1, ranks=1)
 
 
 def test_peak_rss_lines_are_summed_even_when_run_together():
     text = "\ndemshell-peak-rss-kib 11 1000demshell-peak-rss-kib 12 3000\nother\n"
-    assert perf.peak_rss_bytes(text, ranks=2) == 4000 * 1024
+    assert cost.peak_rss_bytes(text, ranks=2) == 4000 * 1024
     with pytest.raises(ValueError, match="found 2 peak-RSS lines for 1 rank"):
-        perf.peak_rss_bytes(text, ranks=1)
+        cost.peak_rss_bytes(text, ranks=1)
 
 
 def test_bpm_constants_are_dem_shell_springs_per_bond_type():
     model = plate(nx=4, ny=3, dx=2e-3, thickness=0.5e-3, material=ALUMINIUM_A6063_T6)
-    block = perf.peer_bond_block("bpm/rotational", model)
+    block = cost.peer_bond_block("bpm/rotational", model)
     coeffs = [line.split()[1:] for line in block.splitlines() if line.startswith("bond_coeff")]
     assert [c[0] for c in coeffs] == ["1", "2"]          # edge (half width) and interior
     m = ALUMINIUM_A6063_T6
@@ -97,13 +97,13 @@ def test_bpm_constants_are_dem_shell_springs_per_bond_type():
         assert [float(kr), float(ks), float(kt), float(kb)] == pytest.approx(
             [float(k.normal), float(k.shear), float(k.twist), float(k.bending)], rel=1e-14)
         assert rest == ["1", "1", "1", "1", "0", "0", "0", "0"]
-    harmonic = perf.peer_bond_block("harmonic", model)
+    harmonic = cost.peer_bond_block("harmonic", model)
     assert "bond_coeff      2 " in harmonic and repr(2e-3) in harmonic
     with pytest.raises(ValueError, match="style = 'bpm/spring'"):
-        perf.peer_bond_block("bpm/spring", model)
+        cost.peer_bond_block("bpm/spring", model)
     rectangular = plate(nx=3, ny=3, dx=2e-3, dy=1e-3, thickness=0.5e-3, material=ALUMINIUM_A6063_T6)
     with pytest.raises(ValueError, match="rest lengths from"):
-        perf.peer_bond_block("bpm/rotational", rectangular)   # widths 1 mm: d0 2 mm and 1 mm
+        cost.peer_bond_block("bpm/rotational", rectangular)   # widths 1 mm: d0 2 mm and 1 mm
 
 
 def test_bpm_cantilever_with_mapped_constants_matches_beam_theory(tmp_path):
@@ -111,7 +111,7 @@ def test_bpm_cantilever_with_mapped_constants_matches_beam_theory(tmp_path):
     and its shear spring acts on the same transverse displacement as dem/shell's, so the
     21-node strip must bend like dem/shell's (-0.04 %) and within 0.2 % of P L^3 / 3EI."""
     c = verify.cantilever_static(workdir=tmp_path, nx=21,
-                                 bonds=lambda model: perf.peer_bond_block("bpm/rotational", model))
+                                 bonds=lambda model: cost.peer_bond_block("bpm/rotational", model))
     assert "bpm/rotational" in (tmp_path / "cantilever_static.in").read_text()
     assert abs(c.rel_error) < 2e-3, c
     m = ALUMINIUM_A6063_T6
@@ -122,35 +122,35 @@ def test_bpm_cantilever_with_mapped_constants_matches_beam_theory(tmp_path):
 
 def test_pareto_front():
     points = [(1.0, 0.5), (2.0, 0.6), (2.0, 0.1), (0.5, 0.9), (3.0, 0.1), (4.0, 0.01), (1.0, 0.5)]
-    assert accuracy.pareto_front(points) == [3, 0, 2, 5]
-    assert accuracy.pareto_front([]) == []
+    assert cost_accuracy.pareto_front(points) == [3, 0, 2, 5]
+    assert cost_accuracy.pareto_front([]) == []
 
 
 def _record(style, error, wall, resolution="r"):
-    return accuracy.AccuracyRecord(case="cantilever_static", style=style, poisson=False,
+    return cost_accuracy.AccuracyRecord(case="cantilever_static", style=style, poisson=False,
                                    resolution=resolution, particles=10, ranks=1,
                                    measured=1.0 + error, reference=1.0, unit="m", error=error,
                                    wall_time_s=wall)
 
 
 def test_plugin_builds_are_named_and_a_rebuild_is_flagged():
-    assert perf.describe_builds(["a", "a"]) == "a"
-    assert perf.describe_builds(["", ""]) == "plugin build not recorded"
-    assert perf.describe_builds(["a; b", "a"]).endswith(": a; b")
-    assert "several plugin builds" in perf.describe_builds(["a", "b"])
+    assert cost.describe_builds(["a", "a"]) == "a"
+    assert cost.describe_builds(["", ""]) == "plugin build not recorded"
+    assert cost.describe_builds(["a; b", "a"]).endswith(": a; b")
+    assert "several plugin builds" in cost.describe_builds(["a", "b"])
 
 
 def test_equal_cost_and_the_accuracy_report(tmp_path):
     records = [_record("dem/shell", -0.02, 0.5, "6"), _record("dem/shell", -0.004, 1.0, "11"),
                _record("dem/shell", -0.0004, 3.0, "21"), _record("bpm/rotational", -0.02, 0.8, "6"),
                _record("bpm/rotational", -0.004, 2.0, "11")]
-    s = accuracy.equal_cost(records, "cantilever_static")
+    s = cost_accuracy.equal_cost(records, "cantilever_static")
     assert s["bpm_best"] == {"resolution": "11", "error": -0.004, "wall_time_s": 2.0}
     assert s["dem_at_that_cost"]["resolution"] == "11"
     assert s["dem_reaching_bpm_best"]["wall_time_s"] == 1.0
     assert s["dem_lower"] is False                      # equal error is not lower
-    assert accuracy.equal_cost(records, "plate_static") is None
-    summaries = accuracy.write_accuracy_report(records, tmp_path)
+    assert cost_accuracy.equal_cost(records, "plate_static") is None
+    summaries = cost_accuracy.write_accuracy_report(records, tmp_path)
     data = json.loads((tmp_path / "accuracy.json").read_text())
     assert data["equal_cost"] == summaries == [s]
     assert {k for k in data["records"][0]} >= {"case", "style", "resolution", "particles",

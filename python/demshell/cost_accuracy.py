@@ -11,12 +11,12 @@ Cases, each at increasing resolution, each run timed on the wall clock:
   ``dem/shell`` with ``fix dem/shell/poisson``, ``bpm/rotational`` as it is (it has no
   Poisson coupling). The reference itself is 0.5 % off at b = 4 L (free side edges).
 * ``cylinder_mean_force``: the tube crush of :class:`demshell.scenes.CylinderImpact`
-  (:func:`demshell.bench.run_cylinder`, 2 ranks), mean crushing force against
+  (:func:`demshell.impact.run_cylinder`, 2 ranks), mean crushing force against
   Abramowicz-Jones; ``dem/shell`` only (``bpm/rotational`` has no plasticity).
 
 ``bpm/rotational`` runs the same lattice, data file (so the same particle masses and
 rotary inertia 0.4 m r^2), time step and load, with its springs mapped from the same E,
-nu, h, width and d0 as ``dem/shell``'s (:func:`demshell.perf.peer_bond_block`).
+nu, h, width and d0 as ``dem/shell``'s (:func:`demshell.cost.peer_bond_block`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from . import verify
-from .perf import describe_builds, peer_bond_block, plugin_provenance
+from .cost import describe_builds, peer_bond_block, plugin_provenance
 
 __all__ = ["AccuracyRecord", "CANTILEVER_NODES", "CYLINDER_RESOLUTIONS", "PLATE_NODES",
            "QUICK_CANTILEVER_NODES", "QUICK_CYLINDER_RESOLUTIONS", "QUICK_PLATE_NODES",
@@ -194,7 +194,7 @@ def _plate(workdir: Path, nodes: Sequence[int], report: Callable[[str], None]) -
 
 def _cylinder(workdir: Path, resolutions: Sequence[tuple[int, int]],
               report: Callable[[str], None]) -> list[AccuracyRecord]:
-    from .bench import run_cylinder
+    from .impact import run_cylinder
     from .scenes import CylinderImpact
 
     records = []
