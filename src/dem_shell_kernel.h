@@ -34,7 +34,7 @@ struct Section {
   double GJ;      // G db h^3 / 6      -> kt = GJ / d0                     (eq. 4)
   double EIb;     // E db h^3 / 12     -> kb = EIb / d0, out of plane      (eq. 4)
   double EIi;     // E h db^3 / 12     -> ki = EIi / d0, in-plane bending
-  double zeta;    // ratio of critical damping of each spring (eqs. 7-8), 0 = none
+  double damping_ratio;    // ratio of critical damping of each spring (eqs. 7-8), 0 = none
 };
 
 // Per-bond reference stored in the history: d0, then pa and pb (4 each).
@@ -45,6 +45,14 @@ struct Motion {
   const double *v, *omega;
   double mass, inertia;
 };
+
+// Rotary inertia of a particle, I = SPHERE_INERTIA m r^2, as fix nve/bpm/sphere (a solid
+// sphere's) and fix nve/dem/shell integrate it.
+constexpr double SPHERE_INERTIA = 0.4;
+inline double sphere_inertia(double mass, double radius)
+{
+  return SPHERE_INERTIA * mass * radius * radius;
+}
 
 // Deformation measures and resultants of one bond, for single() and diagnostics.
 struct BondState {
@@ -179,14 +187,14 @@ struct Transverse {
 
 /* Forces and torques of one bond on particles a and b (a = lower tag) from its
    kinematics. r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the
-   energy. MODE selects the material law of the normal and bending springs (it updates
-   the plastic history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
+   energy. Law is the material law of the normal and bending springs (an entry of
+   dem_shell_laws.h; a plastic one updates its history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
    couples the normal and bending springs to the transverse links (plane stress,
    sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
    fibre strain reaches the fracture strain, or that is overturned, sets broken (if its
    type may break), exerts nothing and returns the energy it takes away. Without ENERGY
    an elastic bond that does not break returns 0 (its energy is not needed). */
-template <int MODE, bool DAMP, bool STATE, bool POISSON, bool ENERGY = true>
+template <class Law, bool DAMP, bool STATE, bool POISSON, bool ENERGY = true>
 DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
                             const Kinematics &kin, const double *r, const Transverse *tr,
                             const Motion *ma, const Motion *mb, double *fb, double *ta,
@@ -205,7 +213,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
 
   if (pl.eps_f > 0.0) {
     const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h) * inv_d0;
-    if (MODE != ELASTIC && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
+    if (Law::plastic && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
     if (fibre >= pl.eps_f || kin.overturned) {
       broken = true;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
@@ -213,8 +221,8 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
       // the work done on its normal and bending springs (their energy when elastic)
       const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
                                    ki * th[2] * th[2]);
-      return others + ((MODE == ELASTIC) ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
-                                         : ref[H_WORK]);
+      return others + (!Law::plastic ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
+                                     : ref[H_WORK]);
     }
   }
 
@@ -228,15 +236,13 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
 
   // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
   double fn, m2, energy;
-  if (MODE == ELASTIC) {
+  if constexpr (!Law::plastic) {
     fn = -kn * u;
     m2 = kb * theta;
     // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
     energy = ENERGY ? 0.5 * (kn * u * stretch + kb * theta * th[1]) : 0.0;
   } else {
-    const Resultants res = (MODE == PERFECT)
-        ? perfect_law(sec.law, pl, d0, inv_d0, kb, u, theta, ref)
-        : ludwik_law(sec.law, pl, d0, inv_d0, u, theta, ref);
+    const Resultants res = Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;
@@ -251,7 +257,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0], m3 = ki * th[2];
-  if (ENERGY || MODE != ELASTIC)
+  if (ENERGY || Law::plastic)
     energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] + ki * th[2] * th[2]);
 
   // normal force acts along r, not along e1 of the mid frame
@@ -262,7 +268,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   if (DAMP) {
     const double mred = ma->mass * mb->mass / (ma->mass + mb->mass);
     const double ired = ma->inertia * mb->inertia / (ma->inertia + mb->inertia);
-    const double two_zeta = 2.0 * sec.zeta;
+    const double two_zeta = 2.0 * sec.damping_ratio;
     double vrel[3], wavg[3], wrel[3];
     for (int k = 0; k < 3; ++k) {
       vrel[k] = mb->v[k] - ma->v[k];
@@ -343,7 +349,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
 }
 
 // Kinematics and response of one bond without Poisson coupling.
-template <int MODE, bool DAMP, bool STATE>
+template <class Law, bool DAMP, bool STATE>
 inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
                           const double *r, const double *qa, const double *qb,
                           const Motion *ma, const Motion *mb, double *fb, double *ta,
@@ -351,8 +357,8 @@ inline double bond_kernel(const Section &sec, const Plasticity &pl, double *ref,
 {
   Kinematics kin;
   bond_kinematics(ref, r, qa, qb, kin);
-  return bond_response<MODE, DAMP, STATE, false>(sec, pl, ref, kin, r, nullptr, ma, mb, fb,
-                                                 ta, tb, state, broken);
+  return bond_response<Law, DAMP, STATE, false>(sec, pl, ref, kin, r, nullptr, ma, mb, fb, ta,
+                                                tb, state, broken);
 }
 
 }    // namespace DEMShell

@@ -13,7 +13,7 @@
             (u_n + z theta_b)/d0; N and M integrate the nominal stress sigma~/(1+eps)
             over the initial section (Fig. 7), so normal force and bending couple.
 
-   Shear, twist and in-plane bending stay elastic (paper). Fracture, in every mode with a
+   Shear, twist and in-plane bending stay elastic (paper). Fracture, in every law with a
    fracture strain, when the most stretched fibre reaches it:
    (|r| - d0 + |theta_b| h/2) / d0 >= eps_f, which is eq. 9 without bending and eq. 11
    without stretch.
@@ -27,8 +27,6 @@
 
 namespace DEMShell {
 
-enum Mode { ELASTIC = 0, PERFECT = 1, LUDWIK = 2, NMODES = 3 };
-
 constexpr int MAX_LAYERS = 64;
 
 // A state returned to the yield surface sits on it to round-off; re-evaluating the same
@@ -36,15 +34,16 @@ constexpr int MAX_LAYERS = 64;
 // at once more) must then find it elastic, so yield needs this relative excess.
 constexpr double YIELD_TOLERANCE = 1e-12;
 
-// Per bond type plasticity and fracture parameters.
+// Per bond type law and fracture parameters: the law's input coefficients (parsed and
+// checked by its entry in dem_shell_laws.h) and the data derived from them.
 struct Plasticity {
-  int mode;
-  double sigma_y;            // yield stress
-  double K, n;               // Ludwik hardening coefficient and exponent
-  double eps_f;              // fracture strain, <= 0 for none
-  int nlayer;                // Ludwik: points through the thickness
-  double zeta[MAX_LAYERS];   // point positions z/h in [-1/2, 1/2]
-  double weight[MAX_LAYERS]; // weights, summing to 1
+  int law;                       // index of the law in DEMShell::Laws (0: elastic)
+  double sigma_y;                // yield stress
+  double K, n;                   // Ludwik hardening coefficient and exponent
+  double eps_f;                  // fracture strain, <= 0 for none
+  int nlayer = 9;                // Ludwik: fibres (points) through the thickness
+  double fibre_z[MAX_LAYERS];    // fibre positions z/h in [-1/2, 1/2]
+  double weight[MAX_LAYERS];     // weights, summing to 1
 };
 
 // Plastic history after the 9 reference values (see dem_shell_kernel.h).
@@ -62,16 +61,9 @@ enum {
   H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress
 };
 
-inline int history_size(int mode, int nlayer)
-{
-  if (mode == PERFECT) return H_BACKBONE_P + 1;
-  if (mode == LUDWIK) return H_LAYERS + 2 * nlayer;
-  return 9;
-}
-
 // Gauss-Lobatto points and weights on [-1/2, 1/2]: both surfaces are points, so fracture
 // and first yield are seen where they start; exact for elastic bending from 3 points.
-inline void lobatto_rule(int n, double *zeta, double *weight)
+inline void lobatto_rule(int n, double *z, double *weight)
 {
   const double pi = 3.14159265358979323846;
   const int m = n - 1;    // interior points are the roots of P'_m
@@ -99,7 +91,7 @@ inline void lobatto_rule(int n, double *zeta, double *weight)
       p0 = p1;
       p1 = p2;
     }
-    zeta[i] = 0.5 * x;
+    z[i] = 0.5 * x;
     weight[i] = 0.5 * 2.0 / (m * (m + 1.0) * p1 * p1);
   }
 }
@@ -214,7 +206,7 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
   double normal = 0.0, moment = 0.0;
   double *layer = hist + H_LAYERS;
   for (int k = 0; k < pl.nlayer; k++) {
-    const double z = pl.zeta[k] * sec.h;
+    const double z = pl.fibre_z[k] * sec.h;
     const double eps = std::max((stretch + z * theta) * inv_d0, CRUSH_STRAIN);
     const double sigma_true = ludwik_return(sec.E, pl, std::log1p(eps), layer + 2 * k);
     const double sigma = sigma_true / (1.0 + eps);

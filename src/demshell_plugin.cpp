@@ -40,7 +40,7 @@ void *fix_nve_dem_shell_creator(void *lmp, int argc, char **argv)
 
 void *fix_dem_shell_history_sync_creator(void *lmp, int argc, char **argv)
 {
-  return new FixDEMShellHistorySync(static_cast<LAMMPS *>(lmp), argc, argv);
+  return new FixDEMShellHistory(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 const char AUTHOR[] = "demshell developers";

@@ -14,6 +14,7 @@
 #include <algorithm>
 
 using namespace LAMMPS_NS;
+using namespace DEMShell::PoissonSums;
 
 /* ---------------------------------------------------------------------- */
 
@@ -117,5 +118,5 @@ void FixDEMShellPoisson::unpack_reverse_comm(int n, int *list, double *buf)
 
 double FixDEMShellPoisson::memory_usage()
 {
-  return (double) atom->nmax * NSUM * sizeof(double);
+  return (double) atom->nmax * NSUM * sizeof(double) + schedule.memory_usage();
 }

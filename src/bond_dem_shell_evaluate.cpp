@@ -1,0 +1,219 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   bond_style dem/shell, one evaluation of the bonds: the first pass (every bond's
+   kinematics, dem_shell_first_pass.h), with the Poisson coupling run by its schedule,
+   then the second pass (the material law and the forces, bond by bond, dispatched to the
+   law and the options the run uses), and the NaN guard.
+------------------------------------------------------------------------- */
+
+#include "bond_dem_shell.h"
+
+#include "atom.h"
+#include "dem_shell_laws.h"
+#include "error.h"
+#include "fix_dem_shell_history.h"
+#include "fix_dem_shell_poisson.h"
+#include "force.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+using namespace LAMMPS_NS;
+using namespace DEMShell;
+
+/* ---------------------------------------------------------------------- */
+
+void BondDEMShell::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  if (history->stale()) map_bonds();
+
+  bool damp = false;
+  for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (damping[t] > 0.0);
+  const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0) | (poisson_fix ? 4 : 0);
+
+  history->modified();
+  const FirstPassInputs in = first_pass_inputs();
+  if (poisson_fix) {
+    const Transverse *means = poisson_fix->schedule.transverse_means();
+    poisson_fix->schedule.run(lmp, poisson_fix, in, first_pass, poisson_fix->sums,
+                              [&](int lo, int hi) { eval_range(lo, hi, damp, flags, means); });
+  } else {
+    for (int lo = 0; lo < order.size(); lo += CHUNK) {
+      const int hi = std::min(lo + CHUNK, order.size());
+      first_pass.range<false>(in, lo, hi);
+      eval_range(lo, hi, damp, flags, nullptr);
+    }
+  }
+  if (nan_guard) check_finite();
+  if (estimate_pending && update->setupflag) estimate_critical_timestep();
+}
+
+/* ----------------------------------------------------------------------
+   evaluate the bonds at evaluation positions [begin, end), law by law; `means`: the
+   Poisson coupling's transverse means (position & TRANSVERSE_MASK)
+------------------------------------------------------------------------- */
+
+void BondDEMShell::eval_range(int begin, int end, bool damp, int flags, const Transverse *means)
+{
+  for (int law = 0; law < NLAWS; law++) {
+    const int lo = std::max(begin, order.begin[law]), hi = std::min(end, order.begin[law + 1]);
+    if (lo >= hi) continue;
+    with_law(law, [&](auto entry) {
+      if (damp)
+        eval_flags<decltype(entry), true>(flags, lo, hi, means);
+      else
+        eval_flags<decltype(entry), false>(flags, lo, hi, means);
+    });
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <class Law, bool DAMP>
+void BondDEMShell::eval_flags(int flags, int begin, int end, const Transverse *means)
+{
+  switch (flags) {
+    case 0: eval<Law, DAMP, 0, 0, false>(begin, end, means); break;
+    case 1: eval<Law, DAMP, 1, 0, false>(begin, end, means); break;
+    case 2: eval<Law, DAMP, 0, 1, false>(begin, end, means); break;
+    case 3: eval<Law, DAMP, 1, 1, false>(begin, end, means); break;
+    case 4: eval<Law, DAMP, 0, 0, true>(begin, end, means); break;
+    case 5: eval<Law, DAMP, 1, 0, true>(begin, end, means); break;
+    case 6: eval<Law, DAMP, 0, 1, true>(begin, end, means); break;
+    default: eval<Law, DAMP, 1, 1, true>(begin, end, means);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   second pass: the material law and the forces of the bonds at positions [begin, end),
+   bond by bond, from their first-pass kinematics
+------------------------------------------------------------------------- */
+
+template <class Law, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
+void BondDEMShell::eval(int begin, int end, const Transverse *means)
+{
+  double **x = atom->x, **f = atom->f, **torque = atom->torque;
+  double **v = atom->v, **omega = atom->omega;
+  const double *rmass = atom->rmass, *radius = atom->radius;
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  int **bondlist = neighbor->bondlist;
+  const BondBlock *ring = first_pass.ring();
+  const int ring_mask = first_pass.mask();
+  double fb[3], ta[3], tb[3];
+  Motion ma{}, mb{};
+  /* NaN guard: every input and intermediate of a bond enters the first space component
+     of its force and of both torques (the mid frame's matrix mixes all components), and
+     x * 0 is 0 for finite x, NaN otherwise: one add per bond, no branch */
+  double poison = 0.0;
+
+  for (int position = begin; position < end; position++) {
+    const auto &[n, a, b] = order.bonds[position];
+    const int type = bondlist[n][2];
+    if (type <= 0) continue;
+    double *ref = history->row(position);
+
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    Kinematics kin;
+    slot_block(ring, position & ring_mask).kinematics(slot_lane(position & ring_mask), kin);
+    const Transverse *tr = POISSON ? &means[position & PoissonSchedule::TRANSVERSE_MASK] : nullptr;
+    if (DAMP) {
+      ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
+      mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
+    }
+    bool broken = false;
+    const double ebond = bond_response<Law, DAMP, false, POISSON, EVFLAG != 0>(
+        section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
+        broken);
+    if (broken) {
+      // counted once over the ranks
+      fracture.break_bond(order.bonds[position], a < nlocal ? ebond : 0.0);
+      continue;
+    }
+    if (kin.overturned)
+      error->one(FLERR,
+                 "bond_style dem/shell: the bond between atoms {} and {} has turned by more "
+                 "than 4 pi/3 (relative rotation {} rad) at step {}, which a bond cannot "
+                 "represent; give its type {} a fracture strain, so that such bonds break, or "
+                 "refine the mesh",
+                 tag[a], tag[b], norm3(kin.th), update->ntimestep, type);
+
+    if (NEWTON_BOND || a < nlocal) {
+      for (int k = 0; k < 3; k++) {
+        f[a][k] -= fb[k];
+        torque[a][k] += ta[k];
+      }
+    }
+    if (NEWTON_BOND || b < nlocal) {
+      for (int k = 0; k < 3; k++) {
+        f[b][k] += fb[k];
+        torque[b][k] += tb[k];
+      }
+    }
+    poison += (fb[0] + ta[0] + tb[0]) * 0.0;
+    if (EVFLAG)
+      ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
+  }
+  if (nan_guard && poison != 0.0) nonfinite_seen = true;
+}
+
+/* ----------------------------------------------------------------------
+   NaN guard, when a bond's force or torque was not finite this step (eval): the bonds
+   are evaluated again, without committing their state, to name the first one whose
+   springs give a non-finite force or torque, else the atom whose force is not finite
+------------------------------------------------------------------------- */
+
+void BondDEMShell::check_finite()
+{
+  if (!nonfinite_seen) return;
+  nonfinite_seen = false;
+  const int nlocal = atom->nlocal;
+  double **f = atom->f, **torque = atom->torque;
+  double **x = atom->x, **quat = atom->quat;
+  const tagint *tag = atom->tag;
+  std::vector<double> state(history->history_size());
+  for (int p = 0; p < order.size(); p++) {
+    const auto &[n, a, b] = order.bonds[p];
+    const int type = neighbor->bondlist[n][2];
+    if (type <= 0) continue;
+    const double *ref = history->row(p);
+    std::copy(ref, ref + state.size(), state.begin());
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    double fb[3] = {}, ta[3] = {}, tb[3] = {};
+    bool broken = false;
+    const Plasticity &pl = plasticity[type];
+    with_law(pl.law, [&](auto law) {
+      bond_kernel<decltype(law), false, false>(section[type], pl, state.data(), r, quat[a],
+                                               quat[b], nullptr, nullptr, fb, ta, tb, nullptr,
+                                               broken);
+    });
+    double sum = 0.0;
+    for (int k = 0; k < 3; k++) sum += fb[k] + ta[k] + tb[k];
+    if (!std::isfinite(sum))
+      error->one(FLERR,
+                 "bond_style dem/shell: non-finite force or torque in the bond between atoms {} "
+                 "and {} at step {} (stretch {}, positions ({} {} {}) and ({} {} {})); the time "
+                 "step may be too large or the deformation extreme. 'nanguard no' skips this "
+                 "check",
+                 tag[a], tag[b], update->ntimestep, norm3(r) - ref[REF_D0], x[a][0], x[a][1],
+                 x[a][2], x[b][0], x[b][1], x[b][2]);
+  }
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++)
+      if (!std::isfinite(f[i][k]) || !std::isfinite(torque[i][k]))
+        error->one(FLERR,
+                   "bond_style dem/shell: non-finite force or torque on atom {} at step {}, "
+                   "though its dem/shell bonds' springs are finite: it comes from another "
+                   "force (pair style), from the bonds' dashpots or from the Poisson coupling. "
+                   "'nanguard no' skips this check",
+                   tag[i], update->ntimestep);
+  error->one(FLERR,
+             "bond_style dem/shell: a bond's force or torque was not finite at step {}, though "
+             "its springs and the local atoms' forces are finite: the part on a ghost atom, "
+             "from a dashpot or the Poisson coupling. 'nanguard no' skips this check",
+             update->ntimestep);
+}

@@ -1,0 +1,163 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   The material laws of the normal and bending springs as registered sub-models: each law
+   is one entry of Laws, with its name, the parsing, checks and canonical text of its
+   coefficients, its history size and initial state, and its kernel (dem_shell_material.h).
+   with_law() turns a law's index into its entry, so that code templated on the law (the
+   evaluation, single(), the NaN guard) is written once for every law. A new law is a new
+   entry: a struct of this shape and its name in Laws.
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_LAWS_H
+#define DEMSHELL_LAWS_H
+
+#include "dem_shell_kernel.h"
+
+#include <string>
+#include <tuple>
+#include <utility>
+
+namespace LAMMPS_NS {
+class LAMMPS;
+}
+
+namespace DEMShell {
+
+// The words of a bond_coeff command from a position on, read in order; every reader stops
+// LAMMPS with a message naming the value and what was expected.
+class CoeffReader {
+ public:
+  CoeffReader(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg, int next) :
+      lmp(lmp), narg(narg), arg(arg), next(next)
+  {
+  }
+  bool more() const { return next < narg; }
+  // the next word; `usage` is the command's syntax, named when the word is missing
+  const char *word(const char *usage);
+  // a word as a number (any finite or infinite double LAMMPS accepts)
+  double value(const char *text) const;
+  // finite and > 0 (or >= 0); `what` names the value in the message
+  double positive(const char *usage, const char *what);
+  double non_negative(const char *usage, const char *what);
+  int integer(const char *usage);
+  // stops LAMMPS: "bond_coeff dem/shell: <message>"
+  [[noreturn]] void fail(const std::string &message) const;
+
+ private:
+  LAMMPS_NS::LAMMPS *lmp;
+  int narg;
+  char **arg;
+  int next;
+};
+
+// Members every law has (ElasticLaw shows them all); plastic laws add the words of
+// 'plastic NAME ...' (parse), their keywords, their text and their kernel (respond).
+struct ElasticLaw {
+  static constexpr const char *name = "elastic";    // the default: no 'plastic' keyword
+  static constexpr bool plastic = false;
+  // its keywords besides 'plastic NAME ...', quoted, for messages
+  static constexpr const char *keywords = "";
+  static void parse(CoeffReader &, double, Plasticity &) {}
+  // a keyword of this law's (its words read from the reader); false: not one
+  static bool keyword(const std::string &, CoeffReader &, Plasticity &) { return false; }
+  // the data derived from the coefficients
+  static void derive(Plasticity &) {}
+  // the coefficients as parse() and keyword() read them
+  static std::string text(const Plasticity &) { return ""; }
+  static int history_size(const Plasticity &) { return NREF; }
+  // a new bond's law state (after its reference, all zero)
+  static void init_history(const Plasticity &, const LawSection &, double, double *) {}
+  // mean absolute plastic strain of the bond (compute bond/local b13)
+  static double plastic_strain(const Plasticity &, const double *) { return 0.0; }
+};
+
+// 'plastic perfect stress S | strain e': elastic-perfectly-plastic normal spring and
+// secant bending spring (paper eq. 10)
+struct PerfectLaw : ElasticLaw {
+  static constexpr const char *name = "perfect";
+  static constexpr bool plastic = true;
+  static void parse(CoeffReader &in, double E, Plasticity &pl);
+  static std::string text(const Plasticity &pl);
+  static int history_size(const Plasticity &) { return H_BACKBONE_P + 1; }
+  static void init_history(const Plasticity &, const LawSection &sec, double d0, double *hist)
+  {
+    hist[H_THETASTAR] = sec.yield_curvature * d0;    // theta_y: the backbone is virgin
+  }
+  static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
+                                            double d0, double inv_d0, double kb,
+                                            double stretch, double theta, double *hist)
+  {
+    return perfect_law(sec, pl, d0, inv_d0, kb, stretch, theta, hist);
+  }
+  static double plastic_strain(const Plasticity &, const double *hist)
+  {
+    return std::fabs(hist[H_EPSP]);
+  }
+};
+
+// 'plastic ludwik sigma_y K n [layers N]': Ludwik fibres through the thickness (eqs. 14-19)
+struct LudwikLaw : ElasticLaw {
+  static constexpr const char *name = "ludwik";
+  static constexpr bool plastic = true;
+  static constexpr const char *keywords = "'layers'";
+  static void parse(CoeffReader &in, double E, Plasticity &pl);
+  static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
+  static void derive(Plasticity &pl) { lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight); }
+  static std::string text(const Plasticity &pl);
+  static int history_size(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer; }
+  static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
+                                            double d0, double inv_d0, double /*kb*/,
+                                            double stretch, double theta, double *hist)
+  {
+    return ludwik_law(sec, pl, d0, inv_d0, stretch, theta, hist);
+  }
+  static double plastic_strain(const Plasticity &pl, const double *hist)
+  {
+    double mean = 0.0;
+    for (int k = 0; k < pl.nlayer; k++) mean += pl.weight[k] * std::fabs(hist[H_LAYERS + 2 * k]);
+    return mean;
+  }
+};
+
+// the registry: a law's index is its position here; 0, the elastic law, is the default
+using Laws = std::tuple<ElasticLaw, PerfectLaw, LudwikLaw>;
+constexpr int NLAWS = static_cast<int>(std::tuple_size_v<Laws>);
+
+template <class F, std::size_t... I>
+DEMSHELL_INLINE void with_law(int law, F &f, std::index_sequence<I...>)
+{
+  (void) ((law == static_cast<int>(I) ? (f(std::tuple_element_t<I, Laws>{}), true) : false) ||
+          ...);
+}
+
+// calls f(Law{}) with the entry of law index `law`
+template <class F> DEMSHELL_INLINE void with_law(int law, F &&f)
+{
+  with_law(law, f, std::make_index_sequence<NLAWS>{});
+}
+
+template <class F, std::size_t... I> void for_each_law(F &f, std::index_sequence<I...>)
+{
+  (f(std::tuple_element_t<I, Laws>{}, static_cast<int>(I)), ...);
+}
+
+// calls f(Law{}, index) for every law
+template <class F> void for_each_law(F &&f)
+{
+  for_each_law(f, std::make_index_sequence<NLAWS>{});
+}
+
+// the index of the plastic law named `name`, -1 if there is none
+int plastic_law(const std::string &name);
+// the plastic laws' names for messages: 'perfect' or 'ludwik'
+std::string plastic_law_names();
+// the law whose keyword `key` is (its words read into pl), -1 if none's
+int law_keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
+// every law's keywords for messages: 'layers', ...
+std::string law_keyword_names();
+// the name of law index `law`
+std::string law_name(int law);
+
+}    // namespace DEMShell
+
+#endif

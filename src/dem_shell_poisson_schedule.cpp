@@ -1,0 +1,308 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   The Poisson coupling's schedule, see dem_shell_poisson_schedule.h.
+------------------------------------------------------------------------- */
+
+#include "dem_shell_poisson_schedule.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "force.h"
+#include "lammps.h"
+
+#include <algorithm>
+#include <limits>
+
+using namespace LAMMPS_NS;
+
+namespace DEMShell {
+
+/* ----------------------------------------------------------------------
+   the evaluation positions of each summing atom's bonds (local atoms; with newton_bond
+   on also ghosts, whose partial sums go back to their owners), in ascending order,
+   which is the order of the bonds' atom-ID pairs within each law. With newton_bond off,
+   also the schedule of run(): the atoms bonded to a ghost atom (whose sums other ranks,
+   or periodic images, need) and their bonds, done first; and the gates of the pipeline
+   over the others. Then the rings (size_rings), and the atoms' links as slots
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::map(LAMMPS *lmp, const EvaluationOrder &order, FirstPass &first_pass,
+                          double **sums)
+{
+  Atom *atom = lmp->atom;
+  newton_bond = lmp->force->newton_bond != 0;
+  nlocal = atom->nlocal;
+  nbonds = order.size();
+  const int natoms = newton_bond ? nlocal + atom->nghost : nlocal;
+  const std::vector<BondEntry> &bonds = order.bonds;
+  links_first.assign(natoms + 1, 0);
+  for (const auto &bond : bonds)
+    for (const int i : {bond.a, bond.b})
+      if (i < natoms) links_first[i + 1]++;
+  for (int i = 0; i < natoms; i++) links_first[i + 1] += links_first[i];
+  links_of_atom.resize(links_first[natoms]);
+  std::vector<int> fill(links_first.begin(), links_first.end() - 1);
+  for (int p = 0; p < nbonds; p++)
+    for (const int i : {bonds[p].a, bonds[p].b})
+      if (i < natoms) links_of_atom[fill[i]++] = p;
+
+  early_atom.assign(nlocal, 0);
+  early_atoms.clear();
+  early_links.clear();
+  atom_gate.clear();
+  bond_gate.clear();
+  if (!newton_bond) {
+    std::vector<char> early_link(nbonds, 0);
+    for (const auto &bond : bonds)
+      if (bond.b >= nlocal || bond.a >= nlocal) early_atom[std::min(bond.a, bond.b)] = 1;
+    for (int i = 0; i < nlocal; i++) {
+      if (!early_atom[i]) continue;
+      early_atoms.push_back(i);
+      for (int m = links_first[i]; m < links_first[i + 1]; m++)
+        early_link[links_of_atom[m]] = 1;
+    }
+    for (int p = 0; p < nbonds; p++)
+      if (early_link[p]) early_links.push_back(p);
+
+    // atom i is gathered in index order once the first pass has passed all its links;
+    // bond p is evaluated in position order once the first pass has passed it (the early
+    // links are passed again, into the ring) and its local atoms that are not early are
+    atom_gate.resize(nlocal);
+    int gate = -1;
+    for (int i = 0; i < nlocal; i++) {
+      if (!early_atom[i] && links_first[i + 1] > links_first[i])
+        gate = std::max(gate, links_of_atom[links_first[i + 1] - 1]);
+      atom_gate[i] = gate;
+    }
+    bond_gate.resize(nbonds);
+    gate = 0;
+    for (int p = 0; p < nbonds; p++) {
+      for (const int i : {bonds[p].a, bonds[p].b})
+        if (i < nlocal && !early_atom[i]) gate = std::max(gate, i + 1);
+      bond_gate[p] = gate;
+    }
+  }
+  size_rings(order, first_pass);
+
+  // the slots the atoms gather from: an early atom's links in the early buffer (all its
+  // links are early), every other atom's in the ring
+  std::vector<int> early_slot(nbonds, -1);
+  for (size_t k = 0; k < early_links.size(); k++) early_slot[early_links[k]] = k;
+  for (int i = 0; i < natoms; i++)
+    for (int m = links_first[i]; m < links_first[i + 1]; m++)
+      links_of_atom[m] = (i < nlocal && early_atom[i]) ? early_slot[links_of_atom[m]]
+                                                       : links_of_atom[m] & first_pass.mask();
+  early_blocks.resize((early_links.size() + LANES - 1) / LANES);
+
+  sum_rows.resize(nlocal + atom->nghost);
+  for (int i = 0; i < nlocal + atom->nghost; i++)
+    sum_rows[i] = (newton_bond || i >= nlocal || early_atom[i])
+        ? sums[i]
+        : &sum_ring[static_cast<size_t>(i & sum_mask) * PoissonSums::NSUM];
+}
+
+/* ----------------------------------------------------------------------
+   sizes of the rings: the largest number of consecutive positions whose first-pass
+   results, and of consecutive atoms whose sums, the pipeline holds at once, found by
+   running its schedule; with newton_bond on (no pipeline) every bond's results
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::size_rings(const EvaluationOrder &order, FirstPass &first_pass)
+{
+  const std::vector<BondEntry> &bonds = order.bonds;
+  int kin_span = std::max(nbonds, 1), atom_span = 1;
+  if (!newton_bond) {
+    // the first link of the first atom not yet gathered from index i on, and the first
+    // atom not yet evaluated of the bonds from position p on (the live ones)
+    constexpr int NONE = std::numeric_limits<int>::max();
+    std::vector<int> first_link(nlocal + 1, NONE), first_atom(nbonds + 1, NONE);
+    for (int i = nlocal - 1; i >= 0; i--) {
+      const bool gathers = !early_atom[i] && links_first[i + 1] > links_first[i];
+      first_link[i] = std::min(first_link[i + 1], gathers ? links_of_atom[links_first[i]] : NONE);
+    }
+    for (int p = nbonds - 1; p >= 0; p--) {
+      int lowest = first_atom[p + 1];
+      for (const int i : {bonds[p].a, bonds[p].b})
+        if (i < nlocal && !early_atom[i]) lowest = std::min(lowest, i);
+      first_atom[p] = lowest;
+    }
+    kin_span = 1;
+    int passed = 0, gathered = 0, done = 0;
+    while (done < nbonds) {
+      const int stop = std::min(passed + CHUNK, nbonds);
+      // the last block's spare lanes are written too
+      const int written = (stop + LANES - 1) / LANES * LANES;
+      kin_span = std::max(kin_span, written - std::min(done, first_link[gathered]));
+      passed = stop;
+      while (gathered < nlocal && atom_gate[gathered] < passed) gathered++;
+      int ready = done;
+      while (ready < passed && bond_gate[ready] <= gathered) ready++;
+      if (first_atom[done] != NONE) atom_span = std::max(atom_span, gathered - first_atom[done]);
+      done = ready;
+    }
+  }
+  first_pass.resize(kin_span);
+  int atoms = 1;
+  while (atoms < atom_span) atoms *= 2;
+  sum_mask = newton_bond ? 0 : atoms - 1;
+  sum_ring.resize(newton_bond ? 0 : (sum_mask + 1) * PoissonSums::NSUM);
+}
+
+/* ----------------------------------------------------------------------
+   atom i's sums over its links (first-pass results in links, at the slots
+   links_of_atom gives), in ascending evaluation position, accumulated in registers and
+   written once to sums. Not inlined, so that every atom is summed by the same
+   instructions wherever it comes in the pipeline.
+------------------------------------------------------------------------- */
+
+__attribute__((noinline)) void PoissonSchedule::gather_links(int i, const BondBlock *links,
+                                                             double *sums) const
+{
+  using namespace PoissonSums;
+  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+    const double *row = slot_block(links, links_of_atom[m]).links[slot_lane(links_of_atom[m])];
+    const Vec4 tt = load4(row), tt_off = load4(row + 4);
+    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
+    dirs += tt;
+    dirs_off += tt_off;
+    eps += link_eps * tt;
+    eps_off += link_eps * tt_off;
+    kappa += link_kappa * tt;
+    kappa_off += link_kappa * tt_off;
+  }
+  store4(sums + DIRS, dirs);
+  store4(sums + DIRS + OFF_DIAGONAL, dirs_off);
+  store4(sums + EPS_DIRS, eps);
+  store4(sums + EPS_DIRS + OFF_DIAGONAL, eps_off);
+  store4(sums + KAPPA_DIRS, kappa);
+  store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
+}
+
+/* ----------------------------------------------------------------------
+   second pass over evaluation positions [begin, end), a chunk at a time: the transverse
+   means, in a loop of their own (short iterations that overlap in the processor), then
+   the bonds
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::coupled_range(const FirstPassInputs &in, const FirstPass &first_pass,
+                                    int begin, int end,
+                                    const std::function<void(int, int)> &evaluate)
+{
+  for (int lo = begin; lo < end; lo += CHUNK) {
+    const int hi = std::min(lo + CHUNK, end);
+    for (int first = lo / LANES * LANES; first < hi; first += LANES)
+      transverse(in, first_pass, first, lo, hi);
+    evaluate(lo, hi);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Each atom sums its links, and the bonds are evaluated, in evaluation order: with
+   newton_bond off the same on every rank (each owner holds all its atoms' bonds; with
+   it on, the partial sums depend on the decomposition). With newton_bond off the passes
+   run as a pipeline, so that what the first writes is still in cache when the second
+   reads it: the atoms bonded to ghost atoms and their links come first, then the
+   exchange, then chunk by chunk the first pass (the early links again, into the ring),
+   the atoms whose links it has passed, and the bonds whose atoms are summed.
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
+                          FirstPass &first_pass, double **sums,
+                          const std::function<void(int, int)> &evaluate)
+{
+  const int natoms = static_cast<int>(links_first.size()) - 1;
+  Comm *comm = lmp->comm;
+  if (newton_bond) {
+    first_pass.range<true>(in, 0, nbonds);
+    for (int i = 0; i < natoms; i++) gather_links(i, first_pass.ring(), sums[i]);
+    comm->reverse_comm(coupling);
+    comm->forward_comm(coupling);
+    coupled_range(in, first_pass, 0, nbonds, evaluate);
+    return;
+  }
+
+  const int nearly = static_cast<int>(early_links.size());
+  FirstPass::blocks<true>(in, early_links.data(), nearly, early_blocks.data(), 0,
+                          std::numeric_limits<int>::max());
+  for (const int i : early_atoms) gather_links(i, early_blocks.data(), sums[i]);
+  comm->forward_comm(coupling);
+
+  int passed = 0, gathered = 0, done = 0;
+  while (done < nbonds) {
+    const int stop = std::min(passed + CHUNK, nbonds);
+    first_pass.range<true>(in, passed, stop);
+    passed = stop;
+    while (gathered < natoms && atom_gate[gathered] < passed) {
+      if (!early_atom[gathered]) gather_links(gathered, first_pass.ring(), sum_rows[gathered]);
+      gathered++;
+    }
+    int ready = done;
+    while (ready < passed && bond_gate[ready] <= gathered) ready++;
+    if (ready > done) coupled_range(in, first_pass, done, ready, evaluate);
+    done = ready;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   mean strain and curvature of the links transverse to each bond of the block at
+   positions [first, first + LANES) (first a multiple of LANES), at its atoms a and b,
+   each link weighted by sin^2 of its angle to the bond (1 when perpendicular, 0 when
+   parallel: on a grid exactly the paper's four transverse links); none when no link
+   is transverse, and the bond is then uniaxial. Four bonds at once, a vector lane
+   each; kept for the bonds in [lo, hi) that act
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &first_pass,
+                                 int first, int lo, int hi)
+{
+  using namespace PoissonSums;
+  /* sum_k (1 - (t.t_k)^2) x_k = (I - t t^T) : sum_k x_k t_k t_k^T, the same weights for
+     both atoms, so their sums are added first: per lane, the six 4-vector blocks of
+     the sums of a and b, turned into components (xx yy zz 0, xy xz yz 0) across lanes */
+  Vec4 rows[NSUM / 4][LANES];
+  for (int l = 0; l < LANES; l++) {
+    const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
+    const double *sa = sum_rows[in.bonds[p].a], *sb = sum_rows[in.bonds[p].b];
+    for (int k = 0; k < NSUM / 4; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
+  }
+  Vec4 sums[NSUM / 4][4];
+  for (int k = 0; k < NSUM / 4; k++) transpose4(rows[k], sums[k]);
+
+  const BondBlock &block = slot_block(first_pass.ring(), first & first_pass.mask());
+  const Vec4 t0 = load4(block.t[0]), t1 = load4(block.t[1]), t2 = load4(block.t[2]);
+  const Vec4 c_diagonal[3] = {1.0 - t0 * t0, 1.0 - t1 * t1, 1.0 - t2 * t2};
+  const Vec4 c_off[3] = {-2.0 * t0 * t1, -2.0 * t0 * t2, -2.0 * t1 * t2};
+  auto weighted = [&](int quantity) {
+    const Vec4 *diagonal = sums[quantity / 4], *off = sums[(quantity + OFF_DIAGONAL) / 4];
+    return (c_diagonal[0] * diagonal[0] + c_diagonal[1] * diagonal[1] +
+            c_diagonal[2] * diagonal[2]) +
+        (c_off[0] * off[0] + c_off[1] * off[1] + c_off[2] * off[2]);
+  };
+  const Vec4 weight = weighted(DIRS);
+  const Mask4 present = weight > 1e-6;
+  // no division by zero, also in lanes that are discarded (trapping builds)
+  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
+  const Vec4 inv_weight = select4(present, 1.0 / select4(present, weight, one), none);
+  const Vec4 eps = weighted(EPS_DIRS) * inv_weight;
+  const Vec4 kappa = weighted(KAPPA_DIRS) * inv_weight;
+  for (int l = 0; l < LANES; l++) {
+    const int p = first + l;
+    if (p < lo || p >= hi || in.bondlist[in.bonds[p].n][2] <= 0) continue;
+    transverse_slots[p & TRANSVERSE_MASK] = {eps[l], kappa[l], present[l] != 0};
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PoissonSchedule::memory_usage() const
+{
+  double bytes = early_blocks.capacity() * sizeof(BondBlock);
+  bytes += sum_ring.capacity() * sizeof(double) + sum_rows.capacity() * sizeof(double *);
+  bytes += (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +
+            bond_gate.capacity() + early_atoms.capacity() + early_links.capacity()) *
+      sizeof(int);
+  return bytes;
+}
+
+}    // namespace DEMShell

@@ -1,0 +1,76 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   The Poisson coupling's schedule, owned by fix dem/shell/poisson: which atoms sum which
+   links, the pipeline of first pass, sums, exchange and evaluation, and the transverse
+   means each bond is evaluated with (paper eqs. 12-13).
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_POISSON_SCHEDULE_H
+#define DEMSHELL_POISSON_SCHEDULE_H
+
+#include "dem_shell_first_pass.h"
+
+#include <functional>
+#include <vector>
+
+namespace LAMMPS_NS {
+class Fix;
+class LAMMPS;
+}    // namespace LAMMPS_NS
+
+namespace DEMShell {
+
+/* per-atom sums over the atom's links k (unit direction t_k, strain eps_k, curvature
+   kappa_k): sum t t^T, sum eps t t^T and sum kappa t t^T, each a symmetric tensor in a
+   block of two 4-vectors, diagonal xx yy zz and off-diagonal xy xz yz, each with a fourth
+   slot whose content is not used (whole vectors are added), so that they are added four
+   at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding) */
+namespace PoissonSums {
+  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
+  // the six tensor components of a block, which are communicated (3 x 6 values)
+  enum { NCOMM = 18 };
+  constexpr int COMPONENTS[6] = {0, 1, 2, 4, 5, 6};
+}    // namespace PoissonSums
+
+class PoissonSchedule {
+ public:
+  // after a neighbour-list build: the schedule of the bonds in `order`, the first pass's
+  // ring sized for it; `sums` are the coupling's per-atom sums
+  void map(LAMMPS_NS::LAMMPS *, const EvaluationOrder &order, FirstPass &, double **sums);
+  // every bond's first pass, the atoms' sums, the ghost atoms' sums (by `coupling`'s
+  // communication) and the transverse means, then evaluate(lo, hi) of every bond, whose
+  // means are at transverse_means()[position & TRANSVERSE_MASK]
+  void run(LAMMPS_NS::LAMMPS *, LAMMPS_NS::Fix *coupling, const FirstPassInputs &, FirstPass &,
+           double **sums, const std::function<void(int, int)> &evaluate);
+  static constexpr int TRANSVERSE_MASK = CHUNK - 1;
+  const Transverse *transverse_means() const { return transverse_slots; }
+  double memory_usage() const;
+
+ private:
+  bool newton_bond = false;
+  int nlocal = 0, nbonds = 0;
+  // each summing atom's links, ascending in evaluation position: positions, then slots
+  std::vector<int> links_first, links_of_atom;
+  // atoms bonded to a ghost atom (their sums are exchanged first) and their links
+  std::vector<char> early_atom;
+  std::vector<int> early_atoms, early_links;
+  std::vector<BondBlock> early_blocks;
+  // pipeline gates: atom i is summed once the first pass is past atom_gate[i]; bond p is
+  // evaluated once the atoms below bond_gate[p] are summed
+  std::vector<int> atom_gate, bond_gate;
+  // the pipeline's atoms' sums (atom index & sum_mask), and where every atom's sums are
+  std::vector<double> sum_ring;
+  int sum_mask = 0;
+  std::vector<double *> sum_rows;
+  Transverse transverse_slots[CHUNK];
+
+  void size_rings(const EvaluationOrder &, FirstPass &);
+  void gather_links(int i, const BondBlock *links, double *sums) const;
+  void transverse(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
+  void coupled_range(const FirstPassInputs &, const FirstPass &, int begin, int end,
+                     const std::function<void(int, int)> &evaluate);
+};
+
+}    // namespace DEMShell
+
+#endif
