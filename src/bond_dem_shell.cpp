@@ -48,7 +48,7 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     damping(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
     r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
-    nan_guard(true), nonfinite_seen(false), critical_dt(0.0), estimate_pending(false),
+    nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0), estimate_pending(false),
     history(nullptr), fracture(_lmp), poisson_fix(nullptr)
 {
   partial_flag = 1;
@@ -105,6 +105,7 @@ void BondDEMShell::allocate()
 
 /* ----------------------------------------------------------------------
    bond_style dem/shell [normals NAME] [contact yes|no] [nanguard yes|no]
+                        [timestep_limit error|warn]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::settings(int narg, char **arg)
@@ -124,10 +125,21 @@ void BondDEMShell::settings(int narg, char **arg)
       if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "bond_style dem/shell contact", error);
       contact_after_break = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
       iarg += 2;
+    } else if (strcmp(arg[iarg], "timestep_limit") == 0) {
+      if (iarg + 1 >= narg)
+        utils::missing_cmd_args(FLERR, "bond_style dem/shell timestep_limit", error);
+      const std::string choice = arg[iarg + 1];
+      if (choice != "error" && choice != "warn")
+        error->all(FLERR,
+                   "bond_style dem/shell timestep_limit {}: expected 'error' (a time step above "
+                   "the estimated critical step stops the run) or 'warn'",
+                   choice);
+      timestep_warn = choice == "warn";
+      iarg += 2;
     } else {
       error->all(FLERR,
-                 "Unknown bond_style dem/shell keyword '{}': expected 'normals', 'contact' or "
-                 "'nanguard'",
+                 "Unknown bond_style dem/shell keyword '{}': expected 'normals', 'contact', "
+                 "'nanguard' or 'timestep_limit'",
                  arg[iarg]);
     }
   }
@@ -501,13 +513,18 @@ FirstPassInputs BondDEMShell::first_pass_inputs() const
 }
 
 /* ----------------------------------------------------------------------
-   printed at setup; a warning when the time step exceeds it
+   printed at setup; a time step above it stops the run (timestep_limit error) or warns
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::estimate_critical_timestep()
 {
   estimate_pending = false;
-  if (force->newton_bond) return;
+  if (force->newton_bond) {
+    if (comm->me == 0)
+      utils::logmesg(lmp, "  dem/shell: no critical time step estimate with newton_bond on "
+                          "(it needs every bond of each atom on the atom's rank)\n");
+    return;
+  }
   const double dt = gershgorin_timestep(lmp, order, history->data(), history->history_size(),
                                         section, poisson_fix != nullptr);
   if (!(dt > 0.0)) return;
@@ -515,11 +532,15 @@ void BondDEMShell::estimate_critical_timestep()
   if (comm->me == 0)
     utils::logmesg(lmp, "  dem/shell: estimated critical time step {:.6g}, time step {:.6g} ({:.3g} of it)\n",
                    critical_dt, update->dt, update->dt / critical_dt);
-  if (update->dt > critical_dt && comm->me == 0)
-    error->warning(FLERR,
-                   "Time step {} exceeds the estimated critical time step {} of bond_style "
-                   "dem/shell: the run is likely to be unstable",
-                   update->dt, critical_dt);
+  if (!(update->dt > critical_dt)) return;
+  const std::string message = fmt::format(
+      "Time step {} is {:.3g} times the estimated critical time step {} of bond_style "
+      "dem/shell: the run is likely to be unstable",
+      update->dt, update->dt / critical_dt, critical_dt);
+  if (!timestep_warn)
+    error->all(FLERR, message + "; reduce the time step, or add 'timestep_limit warn' to "
+                                "bond_style dem/shell to run anyway");
+  if (comm->me == 0) error->warning(FLERR, message);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -648,8 +669,8 @@ void BondDEMShell::write_restart_settings(FILE *fp)
   const int len = normal_name.size() + 1;
   fwrite(&len, sizeof(int), 1, fp);
   fwrite(normal_name.c_str(), sizeof(char), len, fp);
-  const int contact = contact_after_break ? 1 : 0;
-  fwrite(&contact, sizeof(int), 1, fp);
+  const int flags[3] = {contact_after_break, nan_guard, timestep_warn};
+  fwrite(flags, sizeof(int), 3, fp);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -663,10 +684,12 @@ void BondDEMShell::read_restart_settings(FILE *fp)
   if (comm->me == 0) utils::sfread(FLERR, buf.data(), sizeof(char), len, fp, nullptr, error);
   MPI_Bcast(buf.data(), len, MPI_CHAR, 0, world);
   normal_name = buf.data();
-  int contact = 0;
-  if (comm->me == 0) utils::sfread(FLERR, &contact, sizeof(int), 1, fp, nullptr, error);
-  MPI_Bcast(&contact, 1, MPI_INT, 0, world);
-  contact_after_break = contact == 1;
+  int flags[3] = {0, 1, 0};
+  if (comm->me == 0) utils::sfread(FLERR, flags, sizeof(int), 3, fp, nullptr, error);
+  MPI_Bcast(flags, 3, MPI_INT, 0, world);
+  contact_after_break = flags[0] == 1;
+  nan_guard = flags[1] == 1;
+  timestep_warn = flags[2] == 1;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -58,6 +58,7 @@ class BondDEMShell : public Bond {
   int normal_index;
   bool contact_after_break;   // broken bonds leave the special lists (pair contact on)
   bool nan_guard;             // stop at a bond whose force is not finite
+  bool timestep_warn;         // a time step above the estimate warns (else: an error)
   bool nonfinite_seen;        // a bond's force or torque was not finite this step
   double critical_dt;         // estimate of the stable time step
   bool estimate_pending;      // estimate at the next setup force evaluation

@@ -104,6 +104,8 @@ void BondDEMShell::eval(int begin, int end, const Transverse *means)
   int **bondlist = neighbor->bondlist;
   const BondBlock *ring = first_pass.ring();
   const int ring_mask = first_pass.mask();
+  double *const rows = history->data();
+  const size_t nhistory = history->history_size();
   double fb[3], ta[3], tb[3];
   Motion ma{}, mb{};
   /* NaN guard: every input and intermediate of a bond enters the first space component
@@ -115,7 +117,7 @@ void BondDEMShell::eval(int begin, int end, const Transverse *means)
     const auto &[n, a, b] = order.bonds[position];
     const int type = bondlist[n][2];
     if (type <= 0) continue;
-    double *ref = history->row(position);
+    double *ref = rows + position * nhistory;
 
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     Kinematics kin;

@@ -211,10 +211,11 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
   const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
 
-  if (pl.eps_f > 0.0) {
+  // the most stretched fibre: plastic laws record the largest reached, fracture tests it
+  if (Law::plastic || pl.eps_f > 0.0) {
     const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h) * inv_d0;
     if (Law::plastic && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
-    if (fibre >= pl.eps_f || kin.overturned) {
+    if (pl.eps_f > 0.0 && (fibre >= pl.eps_f || kin.overturned)) {
       broken = true;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
       // what the bond takes with it: its shear, twist and in-plane bending energy, and

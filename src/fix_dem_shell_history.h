@@ -54,6 +54,7 @@ class FixDEMShellHistory : public Fix {
   // the rows of the bonds in `order`, read from their atoms' slots (new bonds: zero)
   void map(const std::vector<DEMShell::BondEntry> &order);
   double *row(int position) { return &rows[static_cast<size_t>(position) * nhistory]; }
+  double *data() { return rows.data(); }
   const double *data() const { return rows.data(); }
   // the rows are about to change: they must be written back before atoms move
   void modified() { dirty = true; }

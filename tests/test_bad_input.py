@@ -79,7 +79,12 @@ CASES = {
     "nanguard not a boolean": (replace("bond_style      dem/shell", "bond_style      dem/shell nanguard 2"),
                                "Expected boolean parameter instead of '2'"),
     "unknown style keyword": (replace("bond_style      dem/shell", "bond_style      dem/shell normal d2_normal"),
-                              "Unknown bond_style dem/shell keyword 'normal': expected 'normals', 'contact' or 'nanguard'"),
+                              "Unknown bond_style dem/shell keyword 'normal': expected 'normals', 'contact', "
+                              "'nanguard' or 'timestep_limit'"),
+    "timestep_limit not a choice": (replace("bond_style      dem/shell", "bond_style      dem/shell timestep_limit maybe"),
+                                    "timestep_limit maybe: expected 'error'"),
+    "timestep_limit without a value": (replace("bond_style      dem/shell", "bond_style      dem/shell timestep_limit"),
+                                       "bond_style dem/shell timestep_limit"),
     "missing normals": (replace("d2_normal 3 ghost yes", "d2_nrm 3 ghost yes"),
                         "requires per-atom shell normals 'd2_normal 3'"),
     "normals not on ghosts": (replace("d2_normal 3 ghost yes", "d2_normal 3"),

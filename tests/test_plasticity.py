@@ -95,6 +95,17 @@ def test_ludwik_unloading_is_elastic_with_slope_E(tmp_path, lammps_instance):
     assert slope == pytest.approx(E, rel=1e-6)
 
 
+
+@pytest.mark.parametrize("law", [f"plastic ludwik {SY} {K} {N}", f"plastic perfect stress {SY}"])
+def test_largest_fibre_strain_is_recorded_without_fracture(tmp_path, lammps_instance, law):
+    """b12 holds the largest (u_n + |theta_b| h/2)/d0 reached, with 'fracture no' too."""
+    bond = DrivenBond(lammps_instance, tmp_path, f"{law} fracture no")
+    rotation = 2e-3
+    for strain in (0.005, 0.01, 0.004):
+        out = bond.set(strain, rotation)
+    assert out[6] > 0.0                                   # it flowed plastically
+    assert out[5] == pytest.approx(0.01 + rotation * H / (2 * D0), rel=1e-9)
+
 def test_perfect_plateau_and_moment_curvature(tmp_path, lammps_instance):
     bond = DrivenBond(lammps_instance, tmp_path, f"plastic perfect stress {SY} fracture 0.3")
     for strain in (0.5 * SY / E, 2 * SY / E, 0.01, 0.05):

@@ -11,7 +11,9 @@ from demshell.section import critical_timestep
 from conftest import energy_block, make_case, small_plate, wavy_velocity_block
 
 
-def sweep_run(tmp_path, model, factor):
+def sweep_run(tmp_path, model, factor, *, limit="warn", check=True):
+    """A short undamped run at `factor` times the estimate; `limit`: the bond style's
+    timestep_limit (the sweep runs above the estimate on purpose)."""
     run = "\n".join([
         wavy_velocity_block(model, amplitude=0.01),
         f"timestep {critical_timestep(model) * factor!r}",
@@ -19,8 +21,10 @@ def sweep_run(tmp_path, model, factor):
         energy_block(),
         "thermo_style custom step v_energy", "thermo_modify format float %.10g",
         "thermo 500", "run 5000"]) + "\n"
-    deck = make_case(tmp_path / str(factor), model, run_block=run)
-    return run_lammps(deck, cwd=deck.parent)
+    deck = make_case(tmp_path / f"{factor}_{limit}", model, run_block=run)
+    deck.write_text(deck.read_text().replace("bond_style      dem/shell",
+                                             f"bond_style      dem/shell timestep_limit {limit}"))
+    return run_lammps(deck, cwd=deck.parent, check=check)
 
 
 def stable(tmp_path, model, factor) -> bool:
@@ -33,12 +37,27 @@ def stable(tmp_path, model, factor) -> bool:
 
 def test_estimate_is_printed_and_matches_the_python_one(tmp_path):
     model = small_plate(nx=10, ny=7)
-    out = sweep_run(tmp_path, model, 0.5).stdout
+    out = sweep_run(tmp_path, model, 0.5, limit="error").stdout
     printed = float(re.search(r"dem/shell: estimated critical time step (\S+),", out).group(1))
     assert printed == pytest.approx(critical_timestep(model), rel=1e-5)
-    assert "exceeds the estimated critical time step" not in out
-    warned = sweep_run(tmp_path, model, 1.2).stdout
-    assert "WARNING: Time step" in warned and "exceeds the estimated critical time step" in warned
+    assert "times the estimated critical time step" not in out
+
+
+def test_timestep_above_the_estimate_stops_the_run(tmp_path):
+    """The default (timestep_limit error) stops at setup naming both values; 'warn' runs."""
+    model = small_plate(nx=10, ny=7)
+    with pytest.raises(LammpsError) as failure:
+        sweep_run(tmp_path, model, 1.5, limit="error")
+    dt = critical_timestep(model)
+    message = failure.value.error_line
+    found = re.search(r"Time step (\S+) is 1\.5 times the estimated critical time step (\S+) "
+                      r"of bond_style dem/shell", message)
+    assert found, message
+    assert float(found.group(1)) == pytest.approx(1.5 * dt, rel=1e-12)
+    assert float(found.group(2)) == pytest.approx(dt, rel=1e-5)
+    assert "timestep_limit warn" in message
+    warned = sweep_run(tmp_path, model, 1.2, limit="warn").stdout
+    assert "WARNING: Time step" in warned and "times the estimated critical time step" in warned
 
 
 def test_measured_stability_limit_is_within_a_factor_two(tmp_path, figure):
