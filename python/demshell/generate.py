@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -24,6 +24,7 @@ __all__ = [
     "ShellModel",
     "cylinder",
     "plate",
+    "square_tube",
     "write_data",
     "write_deck",
 ]
@@ -129,6 +130,23 @@ class ShellModel:
         (M, 3) shell normal of each bond's own section, for links whose strip is not
         part of the surface the node normals describe (webs joining two skins); a zero
         row, the default, takes the normal from the bond's two nodes.
+    bond_thickness : numpy.ndarray, optional
+        (M,) shell thickness of each bond's strip (m), for models of several parts;
+        default `thickness` for every bond. Bonds of different thickness get different
+        bond types.
+    materials : sequence of Material, optional
+        Materials that `bond_material` indexes; default ``(material,)``. Entry 0 should
+        be `material`, the model's main one.
+    bond_material : numpy.ndarray, optional
+        (M,) index into `materials` of each bond's material; default 0. Bonds of
+        different materials get different bond types.
+    node_masses : numpy.ndarray, optional
+        (N,) mass of each node (kg) before `density_factors`; default
+        ``material.rho * areas * thickness``. Meshes of several parts give each node the
+        sum of rho h A / 4 over its elements.
+    cells : numpy.ndarray, optional
+        (K, 4) 0-based node indices of the quadrilateral cells the links were made from,
+        in the order that gives the shell normal (for VTK output); none by default.
     """
 
     positions: np.ndarray
@@ -144,6 +162,11 @@ class ShellModel:
     density_factors: np.ndarray | None = None
     stiffness_factors: np.ndarray | None = None
     bond_normals: np.ndarray | None = None
+    bond_thickness: np.ndarray | None = None
+    materials: Sequence[Material] = ()
+    bond_material: np.ndarray | None = None
+    node_masses: np.ndarray | None = None
+    cells: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, dtype=float)
@@ -186,6 +209,30 @@ class ShellModel:
         self.thickness = _positive_finite("thickness", self.thickness)
         if not isinstance(self.material, Material):
             raise ValueError(f"material must be a Material, got {self.material!r}")
+        self.bond_thickness = self._per_item("bond_thickness", self.bond_thickness, (m,), self.thickness)
+        _check_positive_array("bond_thickness", self.bond_thickness)
+        self.materials = tuple(self.materials) or (self.material,)
+        for k, material in enumerate(self.materials):
+            if not isinstance(material, Material):
+                raise ValueError(f"materials[{k}] must be a Material, got {material!r}")
+        if self.bond_material is None:
+            self.bond_material = np.zeros(m, dtype=np.int64)
+        self.bond_material = np.asarray(self.bond_material)
+        if self.bond_material.shape != (m,) or (m and not np.issubdtype(self.bond_material.dtype, np.integer)):
+            raise ValueError(f"bond_material must be ({m},) integers, got shape {self.bond_material.shape} "
+                             f"of {self.bond_material.dtype}")
+        self.bond_material = self.bond_material.astype(np.int64)
+        if m and (self.bond_material.min() < 0 or self.bond_material.max() >= len(self.materials)):
+            raise ValueError(f"bond_material indices must lie in 0..{len(self.materials) - 1} "
+                             f"(one per entry of materials), got {int(self.bond_material.max())}")
+        if self.node_masses is not None:
+            self.node_masses = self._per_item("node_masses", self.node_masses, (n,), 0.0)
+            _check_positive_array("node_masses", self.node_masses)
+        if self.cells is not None:
+            cells = np.asarray(self.cells, dtype=np.int64)
+            if cells.ndim != 2 or cells.shape[1] != 4 or (cells.size and (cells.min() < 0 or cells.max() >= n)):
+                raise ValueError(f"cells must be (K, 4) node indices in 0..{n - 1}, got shape {cells.shape}")
+            self.cells = cells
         groups = {}
         for name, ids in self.groups.items():
             ids = np.asarray(ids, dtype=np.int64).ravel()
@@ -211,7 +258,19 @@ class ShellModel:
     @property
     def masses(self) -> np.ndarray:
         """(N,) mass of the shell tile carried by each node (kg)."""
+        if self.node_masses is not None:
+            return self.node_masses * self.density_factors
         return self.material.rho * self.density_factors * self.areas * self.thickness
+
+    @property
+    def bond_E(self) -> np.ndarray:
+        """(M,) Young's modulus of each bond (Pa), its stiffness factor included."""
+        return np.array([m.E for m in self.materials])[self.bond_material] * self.stiffness_factors
+
+    @property
+    def bond_nu(self) -> np.ndarray:
+        """(M,) Poisson ratio of each bond's material."""
+        return np.array([m.nu for m in self.materials])[self.bond_material]
 
     @property
     def bond_lengths(self) -> np.ndarray:
@@ -408,6 +467,120 @@ def cylinder(
     )
 
 
+def square_tube(
+    *,
+    width: float,
+    thickness: float,
+    length: float,
+    cell: float,
+    material: Material,
+) -> ShellModel:
+    """Thin-walled square tube along z, b x b x t, base ring at z = 0.
+
+    `width` is the outer width b (as the cylinder's outer diameter): the mid-surface is a
+    square of side a = b - t centred on the z axis. Each side is cut into
+    m = round(a / cell) cells (at least 2) of s = a / m, and the length into
+    round(length / cell) cells of dz. Node (k, j), k around (counter-clockwise from the
+    corner at (a/2, -a/2), so that the first side faces +x) and j along, has index
+    j 4m + k.
+
+    Corners: sharp, with no rounding radius. The corner node line is shared by the two
+    faces; each corner node carries half a cell of each face (area s dz, the same as any
+    other node), the links around the corner are the faces' own links (width dz, length
+    s), the links along the corner line have width s (s/2 on each face), so the
+    corner's stiffness is that of the face lattice folded by 90 degrees. The corner
+    nodes' normal is the bisector of the two faces' normals; a link's frame takes the
+    component of its two nodes' normals orthogonal to it, which for a link leaving the
+    corner along a face is that face's normal. A mesh of the same grid read with
+    :func:`demshell.mesh.read` gives the same model.
+
+    Parameters
+    ----------
+    width : float
+        Outer width b of the square section (m).
+    thickness : float
+        Wall thickness t (m), below b / 2.
+    length : float
+        Tube length (m).
+    cell : float
+        Target cell size (m); the cells are s = (b - t) / m around and length / n along.
+    material : Material
+        Tube material.
+
+    Returns
+    -------
+    ShellModel
+        With outward normals, quadrilateral cells and groups ``bottom``/``clamped``
+        (ring 0), ``top``/``impacted`` (last ring), ``corners`` (the four corner lines)
+        and ``all``.
+
+    Raises
+    ------
+    ValueError
+        For non-positive sizes, a wall thicker than b / 2 or a cell too coarse for two
+        cells per side and two along.
+    """
+    width = _positive_finite("width", width)
+    thickness = _positive_finite("thickness", thickness)
+    length = _positive_finite("length", length)
+    cell = _positive_finite("cell", cell)
+    if thickness >= 0.5 * width:
+        raise ValueError(f"thickness {thickness!r} must be smaller than half the width {0.5 * width!r}")
+    side = width - thickness
+    per_side = int(round(side / cell))
+    n_along = int(round(length / cell)) + 1
+    if per_side < 2 or n_along < 3:
+        raise ValueError(f"cell {cell!r} is too coarse: it gives {per_side} cell(s) per side of "
+                         f"{side!r} and {n_along - 1} along {length!r}; at least 2 of each are needed")
+    s = side / per_side
+    dz = length / (n_along - 1)
+    n_around = 4 * per_side
+    starts = 0.5 * side * np.array([[1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0]])
+    directions = np.array([[0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [1.0, 0.0]])
+    face_normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    k = np.arange(n_around)
+    face, t = k // per_side, k % per_side
+    ring = starts[face] + (t * s)[:, None] * directions[face]
+    ring_normals = face_normals[face].copy()
+    corner = t == 0
+    bisector = face_normals[face[corner]] + face_normals[(face[corner] - 1) % 4]
+    ring_normals[corner] = bisector / np.linalg.norm(bisector, axis=1)[:, None]
+
+    j = np.repeat(np.arange(n_along), n_around)
+    positions = np.column_stack([np.tile(ring, (n_along, 1)), j * dz])
+    normals = np.column_stack([np.tile(ring_normals, (n_along, 1)), np.zeros(j.size)])
+    wz = _edge_weights(n_along)
+    areas = s * dz * wz[j]
+
+    index = np.arange(n_around * n_along).reshape(n_along, n_around)
+    around = np.sort(np.column_stack([index.ravel(), np.roll(index, -1, axis=1).ravel()]), axis=1)
+    around_widths = np.repeat(dz * wz, n_around)
+    along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
+    along_widths = np.full(len(along), s)
+    cells = np.column_stack([index[:-1, :].ravel(), np.roll(index, -1, axis=1)[:-1, :].ravel(),
+                             np.roll(index, -1, axis=1)[1:, :].ravel(), index[1:, :].ravel()])
+    groups = {
+        "bottom": index[0].copy(), "clamped": index[0].copy(),
+        "top": index[-1].copy(), "impacted": index[-1].copy(),
+        "corners": index[:, corner].ravel().copy(),
+        "all": index.ravel().copy(),
+    }
+    return ShellModel(
+        positions=positions,
+        normals=normals,
+        areas=areas,
+        bonds=np.vstack([around, along]),
+        bond_widths=np.concatenate([around_widths, along_widths]),
+        thickness=thickness,
+        material=material,
+        groups=groups,
+        diameter=min(dz, s),
+        description=(f"square_tube {n_around}x{n_along} width={_fmt(width)} "
+                     f"thickness={_fmt(thickness)} length={_fmt(length)}"),
+        cells=cells,
+    )
+
+
 def _edge_weights(n: int) -> np.ndarray:
     w = np.ones(n)
     w[[0, -1]] = 0.5
@@ -421,30 +594,36 @@ class BondType(NamedTuple):
     width: float                                  # section width (m)
     stiffness_factor: float = 1.0                 # factor on Young's modulus
     normal: tuple[float, float, float] | None = None  # own section normal, or from the nodes
+    thickness: float | None = None                # shell thickness (m); None: the model's
+    material: int = 0                             # index into the model's materials
 
 
 def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, list[BondType]]:
-    """Assign one bond type per distinct (width, stiffness factor, own normal).
+    """Assign one bond type per distinct (width, stiffness factor, own normal, thickness,
+    material).
 
-    Bonds are grouped by exact stiffness factor and normal first; within a group,
+    Bonds are grouped by exact stiffness factor, normal, thickness and material first
+    (a model of one thickness and material gets the types it had before these existed);
+    within a group,
     widths within `tolerance` (relative) of the smallest width of a type join that
     type. Comparing against the type's first width, not the previous one, stops
     slowly drifting widths from chaining into one type. Types are numbered by
     group, then by increasing width.
     """
     widths = model.bond_widths
-    keys = np.column_stack([model.stiffness_factors, model.bond_normals])
+    keys = np.column_stack([model.stiffness_factors, model.bond_normals, model.bond_thickness,
+                            model.bond_material.astype(float)])
     groups, group_of = np.unique(keys, axis=0, return_inverse=True)
     types = np.empty(widths.size, dtype=np.int64)
     table: list[BondType] = []
     for g, key in enumerate(groups):
-        normal = tuple(float(c) for c in key[1:]) if np.any(key[1:]) else None
+        normal = tuple(float(c) for c in key[1:4]) if np.any(key[1:4]) else None
         members = np.flatnonzero(group_of.ravel() == g)
         first = len(table)
         for k in members[np.argsort(widths[members], kind="stable")]:
             w = float(widths[k])
             if len(table) == first or w - table[-1].width > tolerance * w:
-                table.append(BondType(len(table) + 1, w, float(key[0]), normal))
+                table.append(BondType(len(table) + 1, w, float(key[0]), normal, float(key[4]), int(key[5])))
             types[k] = table[-1].type
     return types, table
 
@@ -489,6 +668,12 @@ def write_data(model: ShellModel, path: str | Path, *, bond_type_tolerance: floa
     return {"bond_types": table, "natoms": natoms, "nbonds": nbonds}
 
 
+#: end of a data file's first line: how to read its Normals section (without it LAMMPS
+#: says only "Unknown identifier in data file: Normals")
+_DATA_FILE_NOTE = ("; read with 'fix normals all property/atom d2_normal 3 ghost yes' then "
+                   "'read_data FILE fix normals NULL Normals'")
+
+
 def _data_header(model: ShellModel, natoms: int, nbonds: int, nbond_types: int) -> str:
     # Padding leaves room for the shell to deflect and gives a non-zero z
     # extent to a flat plate.
@@ -496,7 +681,7 @@ def _data_header(model: ShellModel, natoms: int, nbonds: int, nbond_types: int) 
     lo = model.positions.min(axis=0) - pad
     hi = model.positions.max(axis=0) + pad
     lines = [
-        f"LAMMPS data file: demshell {model.description}".rstrip(),
+        f"LAMMPS data file: demshell {model.description}".rstrip() + _DATA_FILE_NOTE,
         "",
         f"{natoms} atoms",
         f"{nbonds} bonds",
@@ -541,6 +726,9 @@ def write_deck(
     bond_types: Iterable[BondType],
     run_block: str = "",
     header: str = "",
+    style_options: str = "",
+    coeff_suffix: Callable[[BondType], str] | None = None,
+    setup_comment: str = "",
 ) -> None:
     """Write a LAMMPS input deck that reads `model` and defines its bonds.
 
@@ -562,6 +750,13 @@ def write_deck(
         Commands appended at the end of the deck.
     header : str, optional
         Commands inserted after the group definitions, before `run_block`.
+    style_options : str, optional
+        Keywords appended to ``bond_style dem/shell`` (e.g. ``" timestep_limit warn"``).
+    coeff_suffix : callable, optional
+        Called with each :class:`BondType`; its text is appended to that type's
+        ``bond_coeff`` line (a plastic law, fracture, damping).
+    setup_comment : str, optional
+        Comment lines (each starting with ``#``) written after the deck's first line.
 
     Raises
     ------
@@ -569,8 +764,8 @@ def write_deck(
         If a group name is not a valid LAMMPS group ID or a group is empty.
     """
     parts = [
-        _setup_block(model, data_file),
-        _bond_block(model, bond_types),
+        _setup_block(model, data_file, setup_comment),
+        _bond_block(model, bond_types, style_options, coeff_suffix),
         _group_block(model),
     ]
     parts += [_ensure_newline(text) for text in (header, run_block) if text]
@@ -581,7 +776,7 @@ def _ensure_newline(text: str) -> str:
     return text if text.endswith("\n") else text + "\n"
 
 
-def _setup_block(model: ShellModel, data_file: str | Path) -> str:
+def _setup_block(model: ShellModel, data_file: str | Path, comment: str = "") -> str:
     # Ghost atoms must reach the far end of every bond, with margin for
     # stretching; LAMMPS has no pair cutoff here to size the ghost shell.
     cutoff = 3.0 * float(model.bond_lengths.max(initial=model.diameter))
@@ -590,6 +785,7 @@ def _setup_block(model: ShellModel, data_file: str | Path) -> str:
         data = f'"{data}"'
     return "\n".join([
         f"# demshell deck: {model.description}".rstrip(),
+        *([comment.rstrip("\n")] if comment else []),
         "units           si",
         "dimension       3",
         "boundary        s s s",
@@ -603,15 +799,19 @@ def _setup_block(model: ShellModel, data_file: str | Path) -> str:
     ]) + "\n"
 
 
-def _bond_block(model: ShellModel, bond_types: Iterable[BondType]) -> str:
-    m = model.material
-    lines = ["bond_style      dem/shell"]
+def _bond_block(model: ShellModel, bond_types: Iterable[BondType], style_options: str = "",
+                coeff_suffix: Callable[[BondType], str] | None = None) -> str:
+    lines = [f"bond_style      dem/shell{style_options}".rstrip()]
     for bond_type in bond_types:
         t = BondType(*bond_type)
+        m = model.materials[t.material]
+        thickness = model.thickness if t.thickness is None else t.thickness
         line = (f"bond_coeff      {t.type} {_fmt(m.E * t.stiffness_factor)} {_fmt(m.nu)} "
-                f"{_fmt(model.thickness)} {_fmt(t.width)}")
+                f"{_fmt(thickness)} {_fmt(t.width)}")
         if t.normal is not None:
             line += " normal " + " ".join(_fmt(c) for c in t.normal)
+        if coeff_suffix is not None:
+            line += coeff_suffix(t)
         lines.append(line)
     return "\n".join(lines) + "\n"
 

@@ -24,25 +24,26 @@ class BondStiffness:
     inplane: np.ndarray       # E h db^3 / (12 d0)
 
 
-def bond_stiffness(*, E, nu: float, thickness: float, width, d0) -> BondStiffness:
+def bond_stiffness(*, E, nu, thickness, width, d0) -> BondStiffness:
     """Spring constants of ``dem/shell`` bonds.
 
     Parameters
     ----------
     E : float or array_like
         Young's modulus (Pa), per bond if an array.
-    nu : float
-        Poisson ratio.
-    thickness : float
-        Shell thickness h (m).
+    nu : float or array_like
+        Poisson ratio, per bond if an array.
+    thickness : float or array_like
+        Shell thickness h (m), per bond if an array.
     width, d0 : array_like
         Section width db and rest length of each bond (m).
     """
     E = np.asarray(E, dtype=float)
+    nu = np.asarray(nu, dtype=float)
     width = np.asarray(width, dtype=float)
     d0 = np.asarray(d0, dtype=float)
     G = E / (2.0 * (1.0 + nu))
-    h = thickness
+    h = np.asarray(thickness, dtype=float)
     return BondStiffness(
         normal=E * width * h / d0,
         shear=2.0 * G * width * h / d0,
@@ -52,18 +53,25 @@ def bond_stiffness(*, E, nu: float, thickness: float, width, d0) -> BondStiffnes
     )
 
 
-def critical_timestep(model: ShellModel) -> float:
+def critical_timestep(model: ShellModel, *, poisson: bool = False) -> float:
     """Upper bound of the highest angular frequency turned into a time step 2/omega_max.
 
     Gershgorin's bound on each particle's row of the mass-scaled stiffness matrix
     (translation: normal and shear springs; rotation: rotational springs plus the shear
     spring's lever d0/2 and its coupling to translation), with the rotary inertia
     0.4 m r^2 of ``fix nve/dem/shell`` (and ``nve/bpm/sphere``) and r = diameter / 2. The bound is an
-    over-estimate of omega_max, so the step is on the safe side.
+    over-estimate of omega_max, so the step is on the safe side. Each bond uses its own
+    material, thickness and stiffness factor. With `poisson` (``fix dem/shell/poisson``
+    in the deck) the normal and out-of-plane bending stiffnesses are raised by
+    1/(1 - nu), as the bond style's own estimate does.
     """
-    m = model.material
-    k = bond_stiffness(E=m.E * model.stiffness_factors, nu=m.nu, thickness=model.thickness,
+    nu = model.bond_nu
+    k = bond_stiffness(E=model.bond_E, nu=nu, thickness=model.bond_thickness,
                        width=model.bond_widths, d0=model.bond_lengths)
+    if poisson:
+        coupling = 1.0 / (1.0 - nu)
+        k = BondStiffness(normal=coupling * k.normal, shear=k.shear, twist=k.twist,
+                          bending=coupling * k.bending, inplane=k.inplane)
     mass = model.masses
     inertia = 0.1 * mass * model.diameter**2
     d0 = model.bond_lengths
