@@ -314,7 +314,7 @@ def plate(
     Returns
     -------
     ShellModel
-        The plate, with groups ``clamped``/``left`` (column 0),
+        The plate, with its quadrilateral cells (``ny > 1``) and groups ``clamped``/``left`` (column 0),
         ``loaded``/``right`` (column nx-1), ``bottom`` (row 0), ``top``
         (row ny-1), ``all`` and, for ``ny > 1``, ``corners`` ordered
         (0,0), (nx-1,0), (nx-1,ny-1), (0,ny-1).
@@ -366,6 +366,10 @@ def plate(
     }
     if ny > 1:
         groups["corners"] = np.array([index[0, 0], index[0, -1], index[-1, -1], index[-1, 0]])
+        cells = np.column_stack([index[:-1, :-1].ravel(), index[:-1, 1:].ravel(),
+                                 index[1:, 1:].ravel(), index[1:, :-1].ravel()])
+    else:
+        cells = None
 
     return ShellModel(
         positions=positions,
@@ -378,6 +382,7 @@ def plate(
         groups=groups,
         diameter=min(dx, dy) if ny > 1 else dx,
         description=f"plate nx={nx} ny={ny} dx={_fmt(dx)} dy={_fmt(dy)} thickness={_fmt(thickness)}",
+        cells=cells,
     )
 
 
@@ -464,6 +469,8 @@ def cylinder(
         diameter=min(dz, arc),
         description=(f"cylinder {n_around}x{n_along} length={_fmt(length)} "
                      f"outer_diameter={_fmt(outer_diameter)} thickness={_fmt(thickness)}"),
+        cells=np.column_stack([index[:-1, :].ravel(), np.roll(index, -1, axis=1)[:-1, :].ravel(),
+                               np.roll(index, -1, axis=1)[1:, :].ravel(), index[1:, :].ravel()]),
     )
 
 
