@@ -612,7 +612,8 @@ class _QuadGeometry:
         scale = np.maximum(np.linalg.norm(across_13, axis=1), np.linalg.norm(across_02, axis=1))
         if np.any(flat_area <= 1e-12 * scale**2):
             k = int(np.argmin(flat_area / scale**2))
-            raise MeshError(f"element with nodes {(used[q[k]] + 1).tolist()} is degenerate: zero area")
+            raise MeshError(f"element with nodes {(used[q[k]] + 1).tolist()} is degenerate: zero area "
+                             "(collinear nodes, or nodes out of cyclic order whose halves cancel)")
         unit = vector / flat_area[:, None]
         # convexity: each corner turns the same way as the element normal
         for c in range(4):
@@ -679,12 +680,12 @@ def _check_units(geometry: _QuadGeometry, part_h, part_names, part_of) -> None:
         median = float(np.median(lengths))
         ratio = median / part_h[k]
         if ratio > 1000.0:
-            raise MeshError(f"part {name!r}: the median element edge {median!r} m is {ratio:.0f} times "
-                            f"its thickness {part_h[k]!r} m: is the mesh in mm? Pass unit_scale=1e-3 "
+            raise MeshError(f"part {name!r}: the median element edge {median:.4g} m is {ratio:.0f} times "
+                            f"its thickness {float(part_h[k])!r} m: is the mesh in mm? Pass unit_scale=1e-3 "
                             "(file units to m), or check_units=False if the part really is this coarse")
         if ratio < 1.0:
-            raise MeshError(f"part {name!r}: the median element edge {median!r} m is shorter than its "
-                            f"thickness {part_h[k]!r} m, which a shell model cannot represent: is the "
+            raise MeshError(f"part {name!r}: the median element edge {median:.4g} m is shorter than its "
+                            f"thickness {float(part_h[k])!r} m, which a shell model cannot represent: is the "
                             "thickness in mm while the mesh is in m (or the mesh in m given unit_scale="
                             "1e-3)? check_units=False accepts it")
 
