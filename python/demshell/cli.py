@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from demshell.generate import ALUMINIUM_A2024_T4, ALUMINIUM_A6063_T6, plate, write_data, write_deck
+from demshell.generate import ALUMINIUM_A2024_T4, ALUMINIUM_A6063_T6
 
 MATERIALS = {"a6063": ALUMINIUM_A6063_T6, "a2024": ALUMINIUM_A2024_T4}
 
@@ -18,22 +17,88 @@ def _build_parser() -> argparse.ArgumentParser:
     # every command is a subparser that sets ``func``
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    generate = commands.add_parser("generate", help="write a LAMMPS data file and input deck")
+    generate = commands.add_parser(
+        "generate", help="write a scene file and its runnable case (LAMMPS data file and deck)",
+        description="Write OUT/NAME.toml (a scene file to edit and run with 'demshell run') and the "
+                    "runnable case beside it: OUT/NAME.data and OUT/NAME.in (time step, integrator, "
+                    "Poisson coupling, material law, thermo, dumps, energy watchdog). Lengths in m.")
     shapes = generate.add_subparsers(dest="shape", required=True, metavar="SHAPE")
+
+    def common(p: argparse.ArgumentParser, name: str) -> None:
+        p.add_argument("--material", choices=sorted(MATERIALS), default="a6063", help="base material (default a6063)")
+        p.add_argument("--E", type=float, help="override Young's modulus (Pa)")
+        p.add_argument("--nu", type=float, help="override Poisson ratio")
+        p.add_argument("--rho", type=float, help="override density (kg/m^3)")
+        p.add_argument("--law", choices=["elastic", "perfect", "ludwik"], default="elastic",
+                       help="material law (default elastic); perfect needs --yield-stress, ludwik also "
+                            "--hardening-K and --hardening-n")
+        p.add_argument("--yield-stress", type=float, help="yield stress (Pa)")
+        p.add_argument("--hardening-K", type=float, help="Ludwik hardening coefficient K (Pa)")
+        p.add_argument("--hardening-n", type=float, help="Ludwik hardening exponent n")
+        p.add_argument("--fracture", type=float, help="fracture strain (default none)")
+        p.add_argument("--no-poisson", action="store_true", help="no Poisson coupling (fix dem/shell/poisson)")
+        p.add_argument("--duration", type=float, default=1e-4, help="simulated time of the run (s, default 1e-4)")
+        p.add_argument("--timestep-safety", type=float, default=0.5,
+                       help="fraction of the estimated critical time step (default 0.5)")
+        p.add_argument("--out", type=Path, required=True, help="output directory")
+        p.add_argument("--name", default=name, help=f"base name of the files (default {name})")
 
     p = shapes.add_parser("plate", help="rectangular flat plate in the x-y plane")
     p.add_argument("--nx", type=int, required=True, help="nodes along x (>= 2)")
     p.add_argument("--ny", type=int, required=True, help="nodes along y (>= 1; 1 gives a strip)")
     p.add_argument("--dx", type=float, required=True, help="node spacing along x (m)")
     p.add_argument("--dy", type=float, help="node spacing along y, or strip width when ny=1 (m); default dx")
-    p.add_argument("--thickness", type=float, required=True, help="shell thickness (m)")
-    p.add_argument("--material", choices=sorted(MATERIALS), default="a6063", help="base material (default a6063)")
-    p.add_argument("--E", type=float, help="override Young's modulus (Pa)")
-    p.add_argument("--nu", type=float, help="override Poisson ratio")
-    p.add_argument("--rho", type=float, help="override density (kg/m^3)")
-    p.add_argument("--out", type=Path, required=True, help="output directory")
-    p.add_argument("--name", default="plate", help="base name of NAME.data and NAME.in (default plate)")
-    p.set_defaults(func=_generate_plate)
+    p.add_argument("--thickness", type=float, required=True, help="shell thickness (m), below the spacing")
+    common(p, "plate")
+    p = shapes.add_parser("cylinder", help="thin-walled circular tube along z")
+    p.add_argument("--n-around", type=int, default=39, help="nodes around (default 39)")
+    p.add_argument("--n-along", type=int, default=68, help="rings (default 68)")
+    p.add_argument("--length", type=float, default=100e-3, help="length (m, default 0.1)")
+    p.add_argument("--outer-diameter", type=float, default=17e-3, help="outer diameter (m, default 0.017)")
+    p.add_argument("--thickness", type=float, default=0.6e-3, help="wall thickness (m, default 6e-4)")
+    common(p, "cylinder")
+    p = shapes.add_parser("square_tube", help="thin-walled square tube along z, sharp corners")
+    p.add_argument("--width", type=float, required=True, help="outer width b of the b x b section (m)")
+    p.add_argument("--thickness", type=float, required=True, help="wall thickness (m)")
+    p.add_argument("--length", type=float, required=True, help="length (m)")
+    p.add_argument("--cell", type=float, required=True, help="target cell size (m)")
+    common(p, "square_tube")
+    p = shapes.add_parser("aircraft", help="the paper's simplified Boeing 777-200 (A2024-T4 skin)")
+    p.add_argument("--spacing", type=float, help="node spacing (m; default that of the paper's 2895 nodes)")
+    common(p, "aircraft")
+    p.set_defaults(material="a2024")
+    p = shapes.add_parser("mesh", help="a quadrilateral surface mesh (Gmsh .msh, Abaqus .inp, Nastran .bdf, "
+                                       "VTK .vtk/.vtu, ... anything meshio reads)")
+    p.add_argument("file", type=Path, help="mesh file")
+    p.add_argument("--thickness", type=float, required=True, help="shell thickness (m); per part: use a scene file")
+    p.add_argument("--unit-scale", type=float, default=1.0,
+                   help="factor from the mesh's length unit to m (1e-3 for a mesh in mm)")
+    common(p, "mesh")
+    generate.set_defaults(func=_generate)
+
+    run = commands.add_parser("run", help="run a scene file and write its report",
+                              description="Write the scene's case (OUT/case: data file, deck), run it "
+                                          "under mpirun with a progress bar and write OUT/report.md, "
+                                          "report.json, plots and OUT/vtk/NAME.pvd (ParaView).")
+    run.add_argument("scene", type=Path, help="scene file (TOML)")
+    run.add_argument("--np", type=int, default=1, help="MPI ranks (default 1)")
+    run.add_argument("--out", type=Path, help="output folder (default results/<scene name>)")
+    run.add_argument("--no-progress", action="store_true", help="no progress output")
+    run.set_defaults(func=_run)
+
+    vtk = commands.add_parser("vtk", help="VTK series (.vtu + .pvd) of dumps, for ParaView",
+                              description="Turn LAMMPS text dumps (id x y z, more columns become fields) "
+                                          "of a run into OUT/NAME_*.vtu and OUT/NAME.pvd: the deformed "
+                                          "shell as quadrilaterals (4-cycles of the links) and its links "
+                                          "as lines.")
+    vtk.add_argument("dumps", type=Path, nargs="+", help="atom dumps, in time order")
+    vtk.add_argument("--data", type=Path, required=True, help="the run's data file (reference positions, links)")
+    vtk.add_argument("--links", type=Path, nargs="*", default=[],
+                     help="links dumps (dump local c_pairs[1] c_pairs[2] [b13]): broken links, plastic strain")
+    vtk.add_argument("--timestep", type=float, help="time step (s), for the series' times")
+    vtk.add_argument("--out", type=Path, required=True, help="output folder")
+    vtk.add_argument("--name", default="shell", help="base name (default shell)")
+    vtk.set_defaults(func=_vtk)
 
     perf = commands.add_parser("perf", help="cost per bond-step beside bpm/rotational and harmonic; "
                                "--accuracy: run time against error")
@@ -198,19 +263,104 @@ def _perf_accuracy(args: argparse.Namespace) -> int:
     return 0
 
 
-def _generate_plate(args: argparse.Namespace) -> int:
-    overrides = {k: getattr(args, k) for k in ("E", "nu", "rho") if getattr(args, k) is not None}
-    material = dataclasses.replace(MATERIALS[args.material], **overrides)
-    model = plate(nx=args.nx, ny=args.ny, dx=args.dx, dy=args.dy, thickness=args.thickness, material=material)
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(value)
+
+
+def _generate(args: argparse.Namespace) -> int:
+    """Scene file and runnable case of one generator (or mesh file), no supports or load."""
+    from demshell.scenefile import load_scene, write_scene_case
+
+    material = {"base": args.material, "law": args.law}
+    for key in ("E", "nu", "rho"):
+        if getattr(args, key) is not None:
+            material[key] = getattr(args, key)
+    law_options = {"yield_stress": args.yield_stress, "hardening_K": args.hardening_K,
+                   "hardening_n": args.hardening_n}
+    for key, value in law_options.items():
+        if value is not None:
+            if args.law == "elastic" or (args.law == "perfect" and key != "yield_stress"):
+                raise ValueError(f"--{key.replace('_', '-')} is not an option of --law {args.law}")
+            material[key] = value
+    if args.fracture is not None:
+        material["fracture"] = args.fracture
+    part = {"name": "shell", "generator": args.shape.replace("-", "_"), "material": "shell"}
+    if args.shape == "plate":
+        spacing = args.dx if args.ny == 1 or args.dy is None else min(args.dx, args.dy)
+        if args.thickness > spacing:
+            raise ValueError(f"--thickness {args.thickness!r} exceeds the node spacing {spacing!r}: a "
+                             "shell's cells must be wider than it is thick (lengths are in m)")
+        part.update(nx=args.nx, ny=args.ny, dx=args.dx, thickness=args.thickness)
+        if args.dy is not None:
+            part["dy"] = args.dy
+    elif args.shape == "cylinder":
+        part.update(n_around=args.n_around, n_along=args.n_along, length=args.length,
+                    outer_diameter=args.outer_diameter, thickness=args.thickness)
+    elif args.shape == "square_tube":
+        part.update(width=args.width, thickness=args.thickness, length=args.length, cell=args.cell)
+    elif args.shape == "aircraft":
+        if args.spacing is not None:
+            part["spacing"] = args.spacing
+    else:
+        part.update(file=str(args.file.resolve()), thickness=args.thickness, unit_scale=args.unit_scale)
+    text = "\n".join([
+        f"# scene written by: demshell {' '.join(sys.argv[1:]) if sys.argv[1:] else 'generate'}",
+        "# add [[supports]] and an [impactor] (see README, 'Your own structure'), then: demshell run FILE",
+        f"name = {_toml(args.name)}",
+        f"description = {_toml(args.shape + ' from demshell generate')}",
+        f"poisson = {_toml(not args.no_poisson)}",
+        "",
+        "[materials.shell]",
+        *[f"{k} = {_toml(v)}" for k, v in material.items()],
+        "",
+        "[[parts]]",
+        *[f"{k} = {_toml(v)}" for k, v in part.items()],
+        "",
+        "[run]",
+        f"duration = {_toml(args.duration)}",
+        f"timestep_safety = {_toml(args.timestep_safety)}",
+        "",
+    ])
     args.out.mkdir(parents=True, exist_ok=True)
-    data_path = args.out / f"{args.name}.data"
-    deck_path = args.out / f"{args.name}.in"
-    info = write_data(model, data_path)
-    # The deck names the data file relative to itself: run LAMMPS in --out.
-    write_deck(model, deck_path, data_file=data_path.name, bond_types=info["bond_types"])
-    widths = ", ".join(f"{t.type}:{t.width!r}" for t in info["bond_types"])
-    print(f"wrote {data_path} and {deck_path}")
-    print(f"atoms {info['natoms']}, bonds {info['nbonds']}, bond types {len(info['bond_types'])} (type:width {widths})")
+    scene_path = args.out / f"{args.name}.toml"
+    scene_path.write_text(text)
+    case = write_scene_case(load_scene(scene_path), args.out)
+    types = len({line.split()[1] for line in case.deck.read_text().splitlines() if line.startswith("bond_coeff")})
+    print(f"wrote {scene_path}, {case.data} and {case.deck} (run it from {args.out}: lmp -in {case.deck.name})")
+    print(f"atoms {len(case.model.positions)}, bonds {len(case.model.bonds)}, bond types {types}, "
+          f"time step {case.timestep!r} s ({args.timestep_safety!r} of the estimated critical "
+          f"{case.critical_timestep!r} s), {case.steps} steps")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from demshell.scenefile import run_scene
+
+    report = run_scene(args.scene, ranks=args.np, out=args.out, progress=not args.no_progress)
+    for key in ("nodes", "links", "ranks", "timestep_s", "steps", "wall_time_s", "broken_bonds",
+                "energy_residual", "peak_wall_force_N", "wall_travel_m"):
+        if key in report:
+            print(f"{key:24s} {report[key]}")
+    out = args.out or Path("results") / report["scene"]
+    print(f"report: {out / 'report.md'}" + (f"; ParaView: {out / report['vtk']}" if "vtk" in report else ""))
+    return 0
+
+
+def _vtk(args: argparse.Namespace) -> int:
+    from demshell.vtk import write_vtk_series
+
+    for path in [*args.dumps, args.data, *args.links]:
+        if not path.is_file():
+            raise ValueError(f"{path}: no such file")
+    pvd = write_vtk_series(args.dumps, data=args.data, out=args.out, name=args.name,
+                           link_dumps=args.links, timestep=args.timestep)
+    print(f"wrote {pvd} ({len(list(args.out.glob(args.name + '_*.vtu')))} frames): open it in ParaView")
     return 0
 
 
@@ -233,6 +383,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         print(f"demshell: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:            # a failed LAMMPS run (LammpsError), the watchdog's stop
+        print(f"demshell: error: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -258,6 +258,13 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     return report
 
 
+def _wavelength(mm: float, folds: int) -> str:
+    """The fold wavelength, or why there is none (it needs two folds)."""
+    if math.isfinite(mm):
+        return f"{mm:.2f} mm"
+    return f"– ({folds} fold{'' if folds == 1 else 's'}: a wavelength needs two)"
+
+
 def _markdown(r: dict) -> str:
     e = r["energy_J"]
     t = r["theory"]
@@ -272,7 +279,7 @@ def _markdown(r: dict) -> str:
         "| quantity | model | reference |",
         "|---|---|---|",
         f"| folds | {r['folds']} | 3 (paper, experiment) |",
-        f"| fold wavelength | {r['fold_wavelength_mm']:.2f} mm | 2 x {t['alexander_half_length_mm']:.2f} mm (Alexander) |",
+        f"| fold wavelength | {_wavelength(r['fold_wavelength_mm'], r['folds'])} | 2 x {t['alexander_half_length_mm']:.2f} mm (Alexander) |",
         f"| mean crushing force | {r['mean_force_N']:.0f} N | Alexander {t['alexander_N']:.0f} N, "
         f"Abramowicz-Jones {t['abramowicz_jones_N']:.0f} N ({t['abramowicz_jones_effective_N']:.0f} N "
         "with effective crushing distance) |",
@@ -313,7 +320,7 @@ def cylinder_mesh_study(*, resolutions=((39, 68), (52, 91), (78, 135)), ranks: i
     (out / "mesh_study.json").write_text(json.dumps(rows, indent=2) + "\n")
     header = "| elements | folds | wavelength (mm) | mean force (N) | crush (mm) | residual | wall time (s) |"
     table = [header, "|---|---|---|---|---|---|---|"] + [
-        f"| {r['elements']} | {r['folds']} | {r['fold_wavelength_mm']:.2f} | {r['mean_force_N']:.0f} "
+        f"| {r['elements']} | {r['folds']} | {_wavelength(r['fold_wavelength_mm'], r['folds'])} | {r['mean_force_N']:.0f} "
         f"| {r['crush_mm']:.2f} | {r['energy_residual']:+.4f} | {r['wall_time_s']:.1f} |" for r in rows]
     (out / "mesh_study.md").write_text("\n".join(table) + "\n")
     import matplotlib

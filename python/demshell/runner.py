@@ -152,17 +152,22 @@ def run_lammps_streaming(deck: Path, *, np: int = 1, cwd: str | Path | None = No
     Thermo rows are read as they come; column `time_column` is the simulated time
     (the decks of :mod:`demshell.scenes` print ``step time ...``), and `status`
     (column, format) adds one more column beside the bar, e.g. ``(3, "wall {:.1f} m/s")``
-    for a run that ends before `total_time`. Returns the screen output; raises
-    :class:`LammpsError` as :func:`run_lammps` does.
+    for a run that ends before `total_time`. In a terminal the bar updates in place;
+    outside one (output piped to a file or a CI log) it prints a plain line every
+    :data:`PLAIN_PROGRESS_STEP` of the run instead of thousands of carriage-return
+    updates. Returns the screen output; raises :class:`LammpsError` as
+    :func:`run_lammps` does.
     """
     from tqdm import tqdm
 
     cmd = _command(Path(deck), np, {}, log)
     lines = []
+    tty = sys.stderr.isatty()
+    bar_class = tqdm if tty else _PlainProgress
     with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           text=True, env=_mpi_environment(np)) as proc, \
-            tqdm(total=total_time * 1e3, unit="ms", disable=not progress,
-                 bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} ms simulated [{elapsed}<{remaining}]") as bar:
+            bar_class(total=total_time * 1e3, unit="ms", disable=not progress,
+                      bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} ms simulated [{elapsed}<{remaining}]") as bar:
         for line in proc.stdout:
             lines.append(line)
             fields = line.split()
@@ -178,6 +183,48 @@ def run_lammps_streaming(deck: Path, *, np: int = 1, cwd: str | Path | None = No
     completed = subprocess.CompletedProcess(cmd, proc.returncode, "".join(lines), stderr)
     _check(completed, Path(deck))
     return completed.stdout
+
+
+#: outside a terminal, the progress of a run is printed as a line per this fraction
+PLAIN_PROGRESS_STEP = 0.05
+
+
+class _PlainProgress:
+    """A stand-in for tqdm outside a terminal: a plain line on stderr every
+    PLAIN_PROGRESS_STEP of the total (and at the end), no carriage returns."""
+
+    def __init__(self, *, total: float, disable: bool = False, **_: object) -> None:
+        import time
+
+        self.total, self.n, self.disable = total, 0.0, disable
+        self.next = PLAIN_PROGRESS_STEP * total
+        self.postfix = ""
+        self.start = time.perf_counter()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if not self.disable and self.n < self.next:
+            self._print()
+
+    def update(self, amount: float) -> None:
+        self.n += amount
+        if not self.disable and self.n >= self.next:
+            self._print()
+            while self.next <= self.n:
+                self.next += PLAIN_PROGRESS_STEP * self.total
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        self.postfix = text
+
+    def _print(self) -> None:
+        import time
+
+        share = self.n / self.total if self.total else 1.0
+        extra = f", {self.postfix}" if self.postfix else ""
+        print(f"{100 * share:5.1f} % {self.n:.4g}/{self.total:.4g} ms simulated, "
+              f"{time.perf_counter() - self.start:.1f} s{extra}", file=sys.stderr, flush=True)
 
 
 def _check(proc: subprocess.CompletedProcess, deck: Path) -> None:

@@ -541,6 +541,12 @@ def _part_model(scene: Scene, part: Part):
                                  f"cell_limit = {limit}")
     except TypeError as exc:
         raise SceneError(f"parts.{part.name} ({part.generator}): {exc}") from exc
+    if part.generator != "mesh":
+        spacing = float(model.bond_lengths.min())
+        if model.thickness > spacing:
+            raise SceneError(f"parts.{part.name}: thickness {model.thickness!r} m exceeds the node spacing "
+                             f"{spacing!r} m: a shell's cells must be wider than it is thick (is the "
+                             "thickness in mm? the scene's lengths are in m)")
     return model, None
 
 
@@ -706,6 +712,9 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     ke_bodies = 0.5 * float(np.sum(masses * np.sum(built.velocities**2, axis=1)))
     ke_wall = 0.5 * imp.mass * imp.velocity**2 if imp is not None and imp.velocity else 0.0
     brought = ke_bodies + ke_wall
+    # with nothing brought in, the watchdog's scale is the strain energy at a strain of 1e-4
+    strain_scale = 0.5 * 1e-8 * float(np.sum(model.materials[0].E * model.areas * model.thickness))
+    reference = brought if brought > 0 else strain_scale
     used = set()
     for p in scene.parts:
         used |= set(p.material.values()) if isinstance(p.material, dict) else {p.material}
@@ -729,6 +738,9 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
         add("special_bonds   lj 0 1 1 coul 1 1 1")
         add("pair_style      bpm/spring")
         add(f"pair_coeff      * * {_fmt(E * h)} {_fmt(h)} 0.0")
+    else:
+        add("# no pair style, so no bins to sort atoms by (LAMMPS would warn that sorting is off)")
+        add("atom_modify     sort 0 0.0")
     add("")
     add(f"# time step: {scene.timestep_safety!r} of the estimated critical step {dt_crit!r} s"
         if scene.timestep is None else f"# time step given: {dt / dt_crit:.3g} of the estimated critical step {dt_crit!r} s")
@@ -791,10 +803,11 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     add("compute         pairs all property/local batom1 batom2")
     add("# energy watchdog: the total energy may not exceed the energy put in (initial kinetic")
     add(f"# energy of the bodies, {ke_bodies!r} J, plus the wall's work) by more than "
-        f"{100 * scene.energy_margin:g} % of the energy brought in ({brought!r} J)")
+        f"{100 * scene.energy_margin:g} % of the energy brought in ({brought!r} J)"
+        + ("" if brought > 0 else " or, with none, of the strain energy at a strain of 1e-4"))
     add(f"variable        e_total equal c_ekin+c_erot+c_epot+c_plastic+f_DEMSHELL_HISTORY_SYNC{wall_terms}")
     add(f"variable        e_input equal {_fmt(ke_bodies)}{work}")
-    add(f"variable        e_excess equal v_e_total-v_e_input-{_fmt(scene.energy_margin * brought)}")
+    add(f"variable        e_excess equal v_e_total-v_e_input-{_fmt(scene.energy_margin * reference)}")
     watchdog = f"energy_exceeds_input_by_{_pct(scene.energy_margin)}pct"
     add(f"fix             {watchdog} all halt {thermo_every} v_e_excess > 0.0 error hard message yes")
     columns += ["kinetic", "rotational", "elastic", "plastic_work", "fracture_energy", "broken_bonds",
@@ -822,16 +835,21 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
         f"#   lmp -in {scene.name}.in     or     mpirun -np 2 lmp -in {scene.name}.in",
         f"# {len(model.positions)} nodes, {len(model.bonds)} links, {steps} steps of {_fmt(dt)} s "
         f"({scene.duration!r} s)",
-        "# flat models on several ranks: 'processors * * 1' avoids the warning "
-        "'Proc sub-domain size < neighbor skin'",
+        "# a flat model has 'boundary ... m' and 'processors ... 1' across its thickness: with 's' the",
+        "# box would shrink to zero thickness and LAMMPS warn 'Proc sub-domain size < neighbor skin'",
     ])
-    flat = float(np.ptp(model.positions[:, 2])) == 0.0
-    header = "processors      * * 1\n" if flat else ""
+    flat = [float(np.ptp(model.positions[:, k])) == 0.0 for k in range(3)]
     write_deck(model, deck, data_file=data.name, bond_types=info["bond_types"], run_block="\n".join(lines) + "\n",
                style_options=" timestep_limit warn" if scene.timestep_limit == "warn" else "",
                coeff_suffix=coeff, setup_comment=comment)
-    if header:
-        text = deck.read_text().replace("units           si\n", "units           si\n" + header, 1)
+    if any(flat):
+        # a flat model: 'boundary s' would shrink the box to zero thickness (LAMMPS warns "Proc
+        # sub-domain size < neighbor skin"); 'm' keeps the data file's padding as a minimum,
+        # and the ranks do not split the thickness
+        text = deck.read_text()
+        text = text.replace("boundary        s s s", "boundary        " + " ".join("m" if f else "s" for f in flat), 1)
+        text = text.replace("units           si\n", "units           si\nprocessors      "
+                            + " ".join("1" if f else "*" for f in flat) + "\n", 1)
         deck.write_text(text)
     (folder / f"{scene.name}.toml").write_text(scene.source)
     return SceneCase(scene=scene, folder=folder, deck=deck, data=data, model=model, timestep=dt,
