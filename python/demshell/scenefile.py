@@ -545,7 +545,7 @@ def _part_model(scene: Scene, part: Part):
         spacing = float(model.bond_lengths.min())
         if model.thickness > spacing:
             raise SceneError(f"parts.{part.name}: thickness {model.thickness!r} m exceeds the node spacing "
-                             f"{spacing!r} m: a shell's cells must be wider than it is thick (is the "
+                             f"{spacing:.4g} m: a shell's cells must be wider than it is thick (is the "
                              "thickness in mm? the scene's lengths are in m)")
     return model, None
 
@@ -703,7 +703,7 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
                          f"({dt / dt_crit:.3g} of it): the run would be unstable. Lower it, or set "
                          "run.timestep_limit = 'warn' to run it anyway")
     steps = int(math.ceil(scene.duration / dt - 1e-9))
-    thermo_every = max(int(round((scene.thermo_interval or scene.duration / 500) / dt)), 1)
+    thermo_every = max(int(round((scene.thermo_interval or scene.duration / 200) / dt)), 1)
     dump_every = max(int(round((scene.snapshot_interval or scene.duration / 10) / dt)), 1)
 
     data = folder / f"{scene.name}.data"
@@ -818,16 +818,16 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     add("thermo_modify   format float %.10g norm no")
     add(f"thermo          {thermo_every}")
     add(f"dump            shape all custom {dump_every} shape.*.dump id x y z vx vy vz v_damage")
-    add("dump_modify     shape sort id format float %.10g")
+    add("dump_modify     shape sort id format float %.17g")
     add(f"dump            links all local {dump_every} links.*.dump c_pairs[1] c_pairs[2] c_bondstate[2]")
-    add("dump_modify     links format float %.10g")
+    add("dump_modify     links format float %.17g")
     if scene.stop == "wall_stops":
         add("# the wall stops, then rebounds: the impact is over")
         add("variable        wall_speed equal f_wall[2]")
         add(f"fix             stop all halt {thermo_every} v_wall_speed <= 0.0 error continue")
     add(f"run             {steps}")
-    add("write_dump      all custom final.dump id x y z vx vy vz v_damage modify sort id format float %.10g")
-    add("write_dump      all local final_links.dump c_pairs[1] c_pairs[2] c_bondstate[2] modify format float %.10g")
+    add("write_dump      all custom final.dump id x y z vx vy vz v_damage modify sort id format float %.17g")
+    add("write_dump      all local final_links.dump c_pairs[1] c_pairs[2] c_bondstate[2] modify format float %.17g")
     deck = folder / f"{scene.name}.in"
     comment = "\n".join([
         f"# scene {scene.name}: {scene.description}".rstrip(),
