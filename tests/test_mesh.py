@@ -46,7 +46,7 @@ def write_mesh(path, points, cells, **options):
 
 def by_link(model):
     return {tuple(b): (w, t, k) for b, w, t, k in zip(model.bonds.tolist(), model.bond_widths,
-                                                      model.bond_thickness, model.bond_material)}
+                                                      model.section_thickness, model.material_index)}
 
 
 def assert_same_model(read, made, rtol):
@@ -124,11 +124,11 @@ def test_parts_carry_their_thickness_material_and_mass(tmp_path):
     for (a, b), (width, h, k) in links.items():
         xa, xb = x[a], x[b]
         if max(xa, xb) <= 2e-3 and not (xa == xb == 2e-3):
-            assert (h, model.materials[k]) == (0.5e-3, ALUMINIUM_A6063_T6)
+            assert (h, model.material_table[k]) == (0.5e-3, ALUMINIUM_A6063_T6)
         elif min(xa, xb) >= 2e-3 and not (xa == xb == 2e-3):
-            assert (h, model.materials[k]) == (0.8e-3, STEEL)
+            assert (h, model.material_table[k]) == (0.8e-3, STEEL)
         else:
-            assert (h, model.materials[k]) == (0.5e-3, ALUMINIUM_A6063_T6)
+            assert (h, model.material_table[k]) == (0.5e-3, ALUMINIUM_A6063_T6)
     info = write_data(model, tmp_path / "parts.data")
     assert {(t.thickness, t.material) for t in info["bond_types"]} == {(0.5e-3, 0), (0.8e-3, 1)}
     assert set(model.groups) >= {"skin", "doubler", "fixed", "all"}

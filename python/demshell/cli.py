@@ -291,9 +291,24 @@ def _generate(args: argparse.Namespace) -> int:
     if args.fracture is not None:
         material["fracture"] = args.fracture
     part = {"name": "shell", "generator": args.shape.replace("-", "_"), "material": "shell"}
+    # the generator checks its own arguments first, in its own words
+    import dataclasses
+
+    from demshell.generate import cylinder, plate, square_tube
+
+    checked = dataclasses.replace(MATERIALS[args.material],
+                                  **{k: getattr(args, k) for k in ("E", "nu", "rho") if getattr(args, k) is not None})
+    if args.shape == "plate":
+        plate(nx=args.nx, ny=args.ny, dx=args.dx, dy=args.dy, thickness=args.thickness, material=checked)
+    elif args.shape == "cylinder":
+        cylinder(n_around=args.n_around, n_along=args.n_along, length=args.length,
+                 outer_diameter=args.outer_diameter, thickness=args.thickness, material=checked)
+    elif args.shape == "square_tube":
+        square_tube(width=args.width, thickness=args.thickness, length=args.length, cell=args.cell,
+                    material=checked)
     if args.shape == "plate":
         spacing = args.dx if args.ny == 1 or args.dy is None else min(args.dx, args.dy)
-        if args.thickness > spacing:
+        if 0.0 < spacing < args.thickness:       # (a bad spacing is the generator's to refuse)
             raise ValueError(f"--thickness {args.thickness!r} exceeds the node spacing {spacing!r}: a "
                              "shell's cells must be wider than it is thick (lengths are in m)")
         part.update(nx=args.nx, ny=args.ny, dx=args.dx, thickness=args.thickness)

@@ -209,22 +209,25 @@ class ShellModel:
         self.thickness = _positive_finite("thickness", self.thickness)
         if not isinstance(self.material, Material):
             raise ValueError(f"material must be a Material, got {self.material!r}")
-        self.bond_thickness = self._per_item("bond_thickness", self.bond_thickness, (m,), self.thickness)
-        _check_positive_array("bond_thickness", self.bond_thickness)
-        self.materials = tuple(self.materials) or (self.material,)
+        # the per-bond and per-material fields stay None (or empty) unless given, so that
+        # dataclasses.replace with other bonds or another material keeps a valid model
+        if self.bond_thickness is not None:
+            self.bond_thickness = self._per_item("bond_thickness", self.bond_thickness, (m,), 0.0)
+            _check_positive_array("bond_thickness", self.bond_thickness)
+        self.materials = tuple(self.materials)
         for k, material in enumerate(self.materials):
             if not isinstance(material, Material):
                 raise ValueError(f"materials[{k}] must be a Material, got {material!r}")
-        if self.bond_material is None:
-            self.bond_material = np.zeros(m, dtype=np.int64)
-        self.bond_material = np.asarray(self.bond_material)
-        if self.bond_material.shape != (m,) or (m and not np.issubdtype(self.bond_material.dtype, np.integer)):
-            raise ValueError(f"bond_material must be ({m},) integers, got shape {self.bond_material.shape} "
-                             f"of {self.bond_material.dtype}")
-        self.bond_material = self.bond_material.astype(np.int64)
-        if m and (self.bond_material.min() < 0 or self.bond_material.max() >= len(self.materials)):
-            raise ValueError(f"bond_material indices must lie in 0..{len(self.materials) - 1} "
-                             f"(one per entry of materials), got {int(self.bond_material.max())}")
+        if self.bond_material is not None:
+            index = np.asarray(self.bond_material)
+            if index.shape != (m,) or (m and not np.issubdtype(index.dtype, np.integer)):
+                raise ValueError(f"bond_material must be ({m},) integers, got shape {index.shape} "
+                                 f"of {index.dtype}")
+            index = index.astype(np.int64)
+            if m and (index.min() < 0 or index.max() >= len(self.material_table)):
+                raise ValueError(f"bond_material indices must lie in 0..{len(self.material_table) - 1} "
+                                 f"(one per entry of materials), got {int(index.max())}")
+            self.bond_material = index
         if self.node_masses is not None:
             self.node_masses = self._per_item("node_masses", self.node_masses, (n,), 0.0)
             _check_positive_array("node_masses", self.node_masses)
@@ -263,14 +266,33 @@ class ShellModel:
         return self.material.rho * self.density_factors * self.areas * self.thickness
 
     @property
+    def material_table(self) -> tuple[Material, ...]:
+        """The materials that :attr:`material_index` indexes: `materials`, or ``(material,)``."""
+        return self.materials or (self.material,)
+
+    @property
+    def material_index(self) -> np.ndarray:
+        """(M,) index into :attr:`material_table` of each bond's material."""
+        if self.bond_material is None:
+            return np.zeros(len(self.bonds), dtype=np.int64)
+        return self.bond_material
+
+    @property
+    def section_thickness(self) -> np.ndarray:
+        """(M,) shell thickness of each bond (m): `bond_thickness`, or `thickness`."""
+        if self.bond_thickness is None:
+            return np.full(len(self.bonds), self.thickness)
+        return self.bond_thickness
+
+    @property
     def bond_E(self) -> np.ndarray:
         """(M,) Young's modulus of each bond (Pa), its stiffness factor included."""
-        return np.array([m.E for m in self.materials])[self.bond_material] * self.stiffness_factors
+        return np.array([m.E for m in self.material_table])[self.material_index] * self.stiffness_factors
 
     @property
     def bond_nu(self) -> np.ndarray:
         """(M,) Poisson ratio of each bond's material."""
-        return np.array([m.nu for m in self.materials])[self.bond_material]
+        return np.array([m.nu for m in self.material_table])[self.material_index]
 
     @property
     def bond_lengths(self) -> np.ndarray:
@@ -618,8 +640,8 @@ def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, l
     group, then by increasing width.
     """
     widths = model.bond_widths
-    keys = np.column_stack([model.stiffness_factors, model.bond_normals, model.bond_thickness,
-                            model.bond_material.astype(float)])
+    keys = np.column_stack([model.stiffness_factors, model.bond_normals, model.section_thickness,
+                            model.material_index.astype(float)])
     groups, group_of = np.unique(keys, axis=0, return_inverse=True)
     types = np.empty(widths.size, dtype=np.int64)
     table: list[BondType] = []
@@ -811,7 +833,7 @@ def _bond_block(model: ShellModel, bond_types: Iterable[BondType], style_options
     lines = [f"bond_style      dem/shell{style_options}".rstrip()]
     for bond_type in bond_types:
         t = BondType(*bond_type)
-        m = model.materials[t.material]
+        m = model.material_table[t.material]
         thickness = model.thickness if t.thickness is None else t.thickness
         line = (f"bond_coeff      {t.type} {_fmt(m.E * t.stiffness_factor)} {_fmt(m.nu)} "
                 f"{_fmt(thickness)} {_fmt(t.width)}")

@@ -588,7 +588,7 @@ def _merge(models: list[ShellModel], parts) -> ShellModel:
     start = 0
     for model, part in zip(models, parts):
         index = []
-        for m in model.materials:
+        for m in model.material_table:
             if m not in materials:
                 materials.append(m)
             index.append(materials.index(m))
@@ -598,8 +598,8 @@ def _merge(models: list[ShellModel], parts) -> ShellModel:
         bonds.append(model.bonds + start)
         widths.append(model.bond_widths)
         masses.append(model.masses)
-        thickness.append(model.bond_thickness)
-        mat_index.append(np.asarray(index, dtype=np.int64)[model.bond_material])
+        thickness.append(model.section_thickness)
+        mat_index.append(np.asarray(index, dtype=np.int64)[model.material_index])
         factors.append(model.stiffness_factors)
         bond_normals.append(model.bond_normals)
         cells.append(None if model.cells is None else model.cells + start)
@@ -713,7 +713,7 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     ke_wall = 0.5 * imp.mass * imp.velocity**2 if imp is not None and imp.velocity else 0.0
     brought = ke_bodies + ke_wall
     # with nothing brought in, the watchdog's scale is the strain energy at a strain of 1e-4
-    strain_scale = 0.5 * 1e-8 * float(np.sum(model.materials[0].E * model.areas * model.thickness))
+    strain_scale = 0.5 * 1e-8 * float(np.sum(model.material_table[0].E * model.areas * model.thickness))
     reference = brought if brought > 0 else strain_scale
     used = set()
     for p in scene.parts:
@@ -726,13 +726,13 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
                              "laws: give them different constants")
 
     def coeff(t: BondType) -> str:
-        return law_of[model.materials[t.material]].coeff()
+        return law_of[model.material_table[t.material]].coeff()
 
     lines = []
     add = lines.append
-    radius = imp.radius if imp is not None and imp.radius is not None else 0.5 * float(model.bond_thickness.max())
+    radius = imp.radius if imp is not None and imp.radius is not None else 0.5 * float(model.section_thickness.max())
     if scene.self_contact:
-        h = float(model.bond_thickness.max())
+        h = float(model.section_thickness.max())
         E = float(model.bond_E.max())
         add("# self-contact: non-bonded particles repel within one wall thickness (bonded pairs excluded)")
         add("special_bonds   lj 0 1 1 coul 1 1 1")

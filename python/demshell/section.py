@@ -66,7 +66,7 @@ def critical_timestep(model: ShellModel, *, poisson: bool = False) -> float:
     1/(1 - nu), as the bond style's own estimate does.
     """
     nu = model.bond_nu
-    k = bond_stiffness(E=model.bond_E, nu=nu, thickness=model.bond_thickness,
+    k = bond_stiffness(E=model.bond_E, nu=nu, thickness=model.section_thickness,
                        width=model.bond_widths, d0=model.bond_lengths)
     if poisson:
         coupling = 1.0 / (1.0 - nu)
