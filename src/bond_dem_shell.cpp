@@ -534,9 +534,9 @@ void BondDEMShell::estimate_critical_timestep()
                    critical_dt, update->dt, update->dt / critical_dt);
   if (!(update->dt > critical_dt)) return;
   const std::string message = fmt::format(
-      "Time step {} is {:.3g} times the estimated critical time step {} of bond_style "
-      "dem/shell: the run is likely to be unstable",
-      update->dt, update->dt / critical_dt, critical_dt);
+      "Time step {} exceeds the estimated critical time step {} of bond_style dem/shell "
+      "({:.3g} times it): the run is likely to be unstable",
+      update->dt, critical_dt, update->dt / critical_dt);
   if (!timestep_warn)
     error->all(FLERR, message + "; reduce the time step, or add 'timestep_limit warn' to "
                                 "bond_style dem/shell to run anyway");

@@ -40,7 +40,7 @@ def test_estimate_is_printed_and_matches_the_python_one(tmp_path):
     out = sweep_run(tmp_path, model, 0.5, limit="error").stdout
     printed = float(re.search(r"dem/shell: estimated critical time step (\S+),", out).group(1))
     assert printed == pytest.approx(critical_timestep(model), rel=1e-5)
-    assert "times the estimated critical time step" not in out
+    assert "exceeds the estimated critical time step" not in out
 
 
 def test_timestep_above_the_estimate_stops_the_run(tmp_path):
@@ -50,14 +50,14 @@ def test_timestep_above_the_estimate_stops_the_run(tmp_path):
         sweep_run(tmp_path, model, 1.5, limit="error")
     dt = critical_timestep(model)
     message = failure.value.error_line
-    found = re.search(r"Time step (\S+) is 1\.5 times the estimated critical time step (\S+) "
-                      r"of bond_style dem/shell", message)
+    found = re.search(r"Time step (\S+) exceeds the estimated critical time step (\S+) of "
+                      r"bond_style dem/shell \(1\.5 times it\)", message)
     assert found, message
     assert float(found.group(1)) == pytest.approx(1.5 * dt, rel=1e-12)
     assert float(found.group(2)) == pytest.approx(dt, rel=1e-5)
     assert "timestep_limit warn" in message
     warned = sweep_run(tmp_path, model, 1.2, limit="warn").stdout
-    assert "WARNING: Time step" in warned and "times the estimated critical time step" in warned
+    assert "WARNING: Time step" in warned and "exceeds the estimated critical time step" in warned
 
 
 def test_measured_stability_limit_is_within_a_factor_two(tmp_path, figure):
