@@ -450,6 +450,9 @@ def test_an_overturned_bond_breaks_or_stops_the_run(tmp_path, fracture):
                      "compute bonds all reduce sum c_nb", "thermo_style custom step c_bonds",
                      "thermo 10", "run 250"]) + "\n"
     deck = make_case(tmp_path, model, run_block=run)
+    # the particles are frozen and turned at a prescribed rate: no stability limit applies
+    deck.write_text(deck.read_text().replace("bond_style      dem/shell",
+                                             "bond_style      dem/shell timestep_limit warn"))
     if fracture:
         deck.write_text(deck.read_text().replace("0.001\n", f"0.001 {fracture}\n", 1))
         t = parse_thermo(run_lammps(deck, cwd=tmp_path).stdout)[-1]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import numbers
 import os
 import re
@@ -56,10 +57,37 @@ def _format_value(value: object) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
+@functools.lru_cache(maxsize=None)
+def _wheel_lammps() -> tuple[str, dict[str, str]] | None:
+    """The LAMMPS binary of the ``lammps`` wheel and the environment its ``lmp`` wrapper
+    would give it (the ``lammps.plugins`` entry points' folders on LAMMPS_PLUGIN_PATH, the
+    ``mpich`` wheel's library folder on LD_LIBRARY_PATH), so that runs skip the wrapper's
+    Python start-up (0.3-0.6 s a process); None when a piece is missing (then the
+    environment's ``lmp`` runs)."""
+    try:
+        from importlib import metadata
+        from importlib.util import find_spec
+
+        spec = find_spec("lammps")
+        binary = Path(spec.submodule_search_locations[0]) / "lmp"
+        plugins = [str(ep.load()()) for ep in metadata.entry_points(group="lammps.plugins")]
+        mpi = [f for f in metadata.files("mpich") or [] if "libmpi.so" in str(f)]
+        if not (binary.is_file() and mpi):
+            return None
+    except Exception:      # noqa: BLE001 - any failure: the wrapper does the same job
+        return None
+    extra = {"LD_LIBRARY_PATH": str(Path(mpi[0].locate()).parent)}
+    if plugins:
+        extra["LAMMPS_PLUGIN_PATH"] = ":".join(plugins)
+    return str(binary), extra
+
+
 def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None,
              launcher: Sequence[str] | None = None) -> list[str]:
     # absolute, because LAMMPS runs in its own working directory
-    cmd = [*(launcher or [str(venv_bin() / "lmp")]), "-in", str(Path(deck).resolve())]
+    wheel = _wheel_lammps()
+    default = [wheel[0]] if wheel else [str(venv_bin() / "lmp")]
+    cmd = [*(launcher or default), "-in", str(Path(deck).resolve())]
     for name, value in variables.items():
         if not name or any(c.isspace() for c in name):
             raise ValueError(f"LAMMPS variable name must be non-empty without whitespace, got {name!r}")
@@ -72,9 +100,14 @@ def _command(deck: Path, np: int, variables: dict[str, object], log: Path | None
 
 
 def _mpi_environment(np: int) -> dict[str, str]:
-    """MPICH busy-polls while it waits; with more ranks than cores that starves the rank
-    that has work, so let waiting ranks yield the processor."""
+    """The wheel's LAMMPS environment (see _wheel_lammps); and as MPICH busy-polls while
+    it waits, with more ranks than cores, waiting ranks yield the processor (else they
+    starve the rank that has work)."""
     env = dict(os.environ)
+    wheel = _wheel_lammps()
+    if wheel:
+        for name, value in wheel[1].items():
+            env[name] = ":".join(filter(None, [value, env.get(name, "")]))
     if np > (os.cpu_count() or 1):
         env.setdefault("MPIR_CVAR_CH4_PROGRESS_THROTTLE", "1")
         env.setdefault("MPIR_CVAR_ENABLE_HEAVY_YIELD", "1")
@@ -92,7 +125,8 @@ def run_lammps(
     check: bool = True,
     launcher: Sequence[str] | None = None,
 ) -> subprocess.CompletedProcess:
-    """Run ``lmp -in deck`` from the current virtual environment.
+    """Run ``lmp -in deck`` from the current virtual environment (the wheel's LAMMPS
+    binary directly, with the environment its ``lmp`` wrapper gives it).
 
     Parameters
     ----------
@@ -133,7 +167,8 @@ def run_lammps(
     if isinstance(np, bool) or not isinstance(np, numbers.Integral) or np < 1:
         raise ValueError(f"np must be an integer >= 1, got {np!r}")
     cmd = _command(Path(deck), np, variables or {}, log, launcher)
-    for exe in ([] if launcher else [venv_bin() / "lmp"]) + ([venv_bin() / "mpirun"] if np > 1 else []):
+    default = [] if launcher or _wheel_lammps() else [venv_bin() / "lmp"]
+    for exe in default + ([venv_bin() / "mpirun"] if np > 1 else []):
         if not exe.is_file():
             raise FileNotFoundError(f"{exe} not found; is LAMMPS installed in this environment?")
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout,

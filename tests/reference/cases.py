@@ -25,11 +25,9 @@ from a random-number library whose stream could change.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import math
-import os
 import re
 import subprocess
 from dataclasses import dataclass
@@ -345,39 +343,14 @@ def _thermo_values(row: dict[str, float]) -> dict:
     }
 
 
-@functools.lru_cache(maxsize=None)
-def direct_launcher() -> tuple[str, ...] | None:
-    """The LAMMPS binary of the wheel with the environment its `lmp` wrapper would give
-    it (plugin folders of the `lammps.plugins` entry points, the mpich wheel's library
-    folder): the wrapper is a Python program whose start costs more than these runs
-    (0.3-0.6 s each). None, for run_lammps' own `lmp`, if any piece is missing."""
-    try:
-        import importlib.metadata as metadata
-        import importlib.util
-
-        spec = importlib.util.find_spec("lammps")
-        binary = Path(spec.submodule_search_locations[0]) / "lmp"
-        plugins = [str(ep.load()()) for ep in metadata.entry_points(group="lammps.plugins")]
-        mpi = [p for p in metadata.files("mpich") or [] if p.name == "libmpi.so.12"]
-        if not (binary.is_file() and plugins and mpi):
-            return None
-    except Exception:      # noqa: BLE001 - any failure: use the wrapper
-        return None
-    library = ":".join(filter(None, [os.environ.get("LD_LIBRARY_PATH", ""),
-                                     str(Path(mpi[0].locate()).parent)]))
-    path = ":".join(filter(None, plugins + [os.environ.get("LAMMPS_PLUGIN_PATH", "")]))
-    return ("env", f"LAMMPS_PLUGIN_PATH={path}", f"LD_LIBRARY_PATH={library}", str(binary))
-
-
 def run(case: Case, folder: Path, *, mode: str = "reference", ranks: int = 1,
         newton: str = "on off", data: str | Path | None = None, launcher=None) -> dict:
     """Run one deck; returns {"lammps_version": ..., "checkpoints": {name: values}}
     for the checkpoints the deck reaches. `launcher`: see demshell.runner.run_lammps
-    (e.g. a wrapper that runs LAMMPS with another build of the plugin); by default
-    `direct_launcher`."""
+    (e.g. a wrapper that runs LAMMPS with another build of the plugin)."""
     path = deck(case, folder, mode=mode, newton=newton, data=data)
     out = run_lammps(path, np=ranks, cwd=folder, log=folder / f"{path.stem}.log",
-                     timeout=120, launcher=launcher or direct_launcher()).stdout
+                     timeout=120, launcher=launcher).stdout
     blocks = [{k: float(v[-1]) for k, v in block.items()} for block in parse_thermo(out)]
     if mode == "continue":
         names = {"dynamics": blocks[-1]}
