@@ -67,12 +67,26 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
 
+    verify = commands.add_parser("verify", help="curved-shell convergence studies (verify.md, verify.json)")
+    verify.add_argument("--quick", action="store_true", help="the coarser meshes only")
+    verify.add_argument("--np", type=int, default=1, help="MPI ranks of each run (default 1)")
+    verify.add_argument("--out", type=Path, default=Path("results/verify"), help="output folder")
+    verify.set_defaults(func=_verify)
+
     stress = commands.add_parser("stress", help="run the robustness tests and tabulate their figures")
     stress.add_argument("--tests", type=Path, default=Path("tests"),
                         help="the project's tests folder (default tests, from the repository root)")
     stress.add_argument("--out", type=Path, default=Path("results/stress"), help="report folder")
     stress.set_defaults(func=_stress)
     return parser
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from demshell.verify_curved import report
+
+    report(args.out, quick=args.quick, ranks=args.np)
+    print(f"report: {args.out / 'verify.md'}")
+    return 0
 
 
 def _stress(args: argparse.Namespace) -> int:

@@ -41,6 +41,7 @@ __all__ = [
     "convergence",
     "linearity",
     "pinched_hemisphere",
+    "report",
     "ring_diametral",
     "scordelis_lo",
     "spring_overrides",
@@ -409,3 +410,108 @@ def linearity(case, *, workdir: Path, **options) -> tuple[Comparison, Comparison
     full = case(workdir=Path(workdir) / "full", load_scale=scale, **options)
     half = case(workdir=Path(workdir) / "half", load_scale=0.5 * scale, **options)
     return full, half, (half.measured - full.measured) / full.measured
+
+
+#: meshes of the report: (quick, full)
+REPORT_MESHES = {
+    "scordelis_lo": ((4, 8, 16), (4, 8, 16, 32)),
+    "pinched_hemisphere": ((4, 8), (4, 8, 16)),
+    "ring_diametral": ((8, 16, 32), (8, 16, 32, 64, 128)),
+    "tube_pressure": ((8, 16, 32), (8, 16, 32, 64)),
+}
+
+
+def _study(name: str, case, meshes, workdir: Path, **options) -> dict:
+    rows = convergence(case, meshes, workdir=workdir / name, **options)
+    return {"case": name, "options": options,
+            "rows": [{"mesh": r.mesh, "nodes": r.extra.get("nodes"), "measured": r.measured,
+                      "reference": r.reference, "error": r.error,
+                      "last_change": r.last_change, "converged": r.extra.get("converged"),
+                      **{k: r.extra[k] for k in ("uout", "uin", "other_measured", "other_theory")
+                         if k in r.extra}} for r in rows]}
+
+
+def report(out: Path, *, quick: bool = False, ranks: int = 1, progress: bool = True) -> dict:
+    """Run the curved-shell convergence studies and write ``verify.json`` and ``verify.md``.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        Output folder (the runs go to ``out/runs``).
+    quick : bool, optional
+        Coarser meshes only (see `REPORT_MESHES`).
+    ranks : int, optional
+        MPI ranks of each run.
+    progress : bool, optional
+        Print each study as it finishes.
+
+    Returns
+    -------
+    dict
+        The content of ``verify.json``.
+    """
+    out = Path(out)
+    runs = out / "runs"
+    pick = 0 if quick else 1
+    studies = []
+    plan = [
+        ("scordelis_lo", scordelis_lo, {}),
+        ("pinched_hemisphere", pinched_hemisphere, {"poisson": True}),
+        ("pinched_hemisphere", pinched_hemisphere, {"poisson": False}),
+        ("ring_diametral", ring_diametral, {}),
+        ("tube_pressure", tube_pressure, {"poisson": True}),
+        ("tube_pressure", tube_pressure, {"poisson": False}),
+    ]
+    for name, case, options in plan:
+        tag = name + ("" if "poisson" not in options else
+                      ("_poisson" if options["poisson"] else "_no_poisson"))
+        study = _study(tag, case, REPORT_MESHES[name][pick], runs, ranks=ranks, **options)
+        studies.append(study)
+        if progress:
+            print(_study_table(study), flush=True)
+    full, half, diff = linearity(scordelis_lo, workdir=runs / "linearity", n=8, ranks=ranks)
+    result = {"quick": quick, "studies": studies,
+              "linearity": {"case": "scordelis_lo 8x8", "load_scale": full.details["load_scale"],
+                            "measured_full": full.measured, "measured_half": half.measured,
+                            "relative_difference": diff}}
+    out.mkdir(parents=True, exist_ok=True)
+    import json
+    (out / "verify.json").write_text(json.dumps(result, indent=2) + "\n")
+    lines = ["# Curved-shell verification", "",
+             "Linear static solutions by damped dynamics (`demshell.verify_curved`); the "
+             "measured figure is divided by the load scale. Error = (measured - reference) / "
+             "reference; last change = relative change of the figure over the last quarter "
+             "period of the damped run.", ""]
+    for study in studies:
+        lines += [_study_table(study), ""]
+    lin = result["linearity"]
+    lines += [f"Linearity ({lin['case']}): load x{lin['load_scale']:g} gives "
+              f"{lin['measured_full']:.6g}, half of it {lin['measured_half']:.6g} (load-"
+              f"normalised), relative difference {lin['relative_difference']:.2e}.", ""]
+    (out / "verify.md").write_text("\n".join(lines))
+    return result
+
+
+_TITLES = {
+    "scordelis_lo": "Scordelis-Lo roof, vertical deflection at the middle of a free edge "
+                    "(whole roof, cells around x along; reference 0.3024)",
+    "pinched_hemisphere_poisson": "Pinched hemisphere, radial displacement under a load, "
+                                  "with fix dem/shell/poisson (full model; cells along the "
+                                  "meridian x around; reference 0.094)",
+    "pinched_hemisphere_no_poisson": "Pinched hemisphere, without the Poisson fix",
+    "ring_diametral": "Ring under diametral loads, change of the loaded diameter / "
+                      "(P R^3/EI) (nodes; reference pi/4 - 2/pi)",
+    "tube_pressure_poisson": "Open tube under internal pressure, w / (p R^2/Eh) x 1e-5 R "
+                             "(nodes around x cells along), with fix dem/shell/poisson",
+    "tube_pressure_no_poisson": "Open tube under internal pressure, without the Poisson fix",
+}
+
+
+def _study_table(study: dict) -> str:
+    lines = [f"**{_TITLES.get(study['case'], study['case'])}**", "",
+             "| mesh | nodes | measured | reference | error | last change |",
+             "|---|---|---|---|---|---|"]
+    for r in study["rows"]:
+        lines.append(f"| {r['mesh']} | {r['nodes']} | {r['measured']:.6g} | {r['reference']:.6g} | "
+                     f"{100 * r['error']:+.2f} % | {r['last_change']:.1e} |")
+    return "\n".join(lines)

@@ -1,0 +1,213 @@
+"""Curved shells: generators, and the Scordelis-Lo roof, pinched hemisphere, ring and
+pressurised tube against their classical values (demshell.verify_curved).
+
+Bands marked "regression band" hold the value measured when the test was written (a
+deviation means the model changed), not an accuracy target; the targets of the issue
+are asserted separately, as strict xfails where the lattice misses them today.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from demshell import verify_curved as vc
+from demshell.curved import hemisphere, ring, roof
+from demshell.generate import Material
+
+MAT = Material(E=1.0e7, nu=0.3, rho=1.0)
+
+
+# --- generators ---------------------------------------------------------------------
+
+def test_roof_geometry_areas_widths_normals():
+    m = roof(n_around=8, n_along=6, radius=25.0, length=50.0, half_angle_deg=40.0,
+             thickness=0.25, material=MAT)
+    assert m.positions.shape == (9 * 7, 3)
+    assert len(m.bonds) == 8 * 7 + 9 * 6
+    arc = 25.0 * math.radians(80.0)
+    assert math.isclose(m.areas.sum(), arc * 50.0, rel_tol=1e-12)
+    axis = m.positions.copy()
+    axis[:, 1] = 0.0
+    axis[:, 2] += 25.0                     # centre of the arc at z = -R
+    assert np.allclose(m.normals, axis / 25.0, atol=1e-12)   # outward (upward) normals
+    # widths: cell size across the link along the surface, halved on edges
+    d = m.bond_lengths
+    around = np.isclose(m.positions[m.bonds[:, 0], 1], m.positions[m.bonds[:, 1], 1])
+    assert set(np.round(m.bond_widths[around], 12)) == {50.0 / 6, 25.0 / 6}
+    assert set(np.round(m.bond_widths[~around], 12)) == {round(arc / 8, 12), round(arc / 16, 12)}
+    # each family covers the surface once with arc lengths (chords are shorter)
+    assert math.isclose((m.bond_widths[~around] * d[~around]).sum(), arc * 50.0, rel_tol=1e-12)
+    assert set(m.groups["edge_mid"]) == {3 * 9, 3 * 9 + 8}
+    assert m.positions[m.groups["crown_mid"][0]].tolist() == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
+
+
+def test_hemisphere_geometry():
+    m = hemisphere(n_meridian=6, radius=10.0, thickness=0.04, material=MAT)
+    assert m.positions.shape == (24 * 7, 3)
+    assert np.allclose(np.linalg.norm(m.positions, axis=1), 10.0)
+    assert np.allclose(m.normals * 10.0, m.positions)
+    assert math.isclose(m.areas.sum(), 2 * math.pi * 100.0 * math.sin(math.radians(72.0)),
+                        rel_tol=1e-12)
+    assert m.positions[m.groups["load_out"]].tolist() == pytest.approx(
+        [[10.0, 0.0, 0.0], [-10.0, 0.0, 0.0]], abs=1e-12)
+    assert m.positions[m.groups["load_in"]].tolist() == pytest.approx(
+        [[0.0, 10.0, 0.0], [0.0, -10.0, 0.0]], abs=1e-12)
+    top = math.radians(72.0)
+    assert np.allclose(m.positions[m.groups["hole_edge"], 2], 10.0 * math.sin(top))
+
+
+def test_ring_geometry():
+    m = ring(n=16, radius=10.0, width=1.0, thickness=0.1, material=MAT)
+    assert len(m.bonds) == 16
+    assert math.isclose(m.areas.sum(), 2 * math.pi * 10.0, rel_tol=1e-12)
+    assert np.allclose(m.normals * 10.0, m.positions)
+
+
+@pytest.mark.parametrize("make,kwargs,match", [
+    (roof, dict(n_around=1), "n_around"),
+    (roof, dict(half_angle_deg=180.0), "half_angle_deg"),
+    (roof, dict(radius=-1.0), "radius"),
+    (roof, dict(thickness=30.0), "thickness"),
+    (hemisphere, dict(n_around=18), "multiple of 4"),
+    (hemisphere, dict(hole_deg=90.0), "hole_deg"),
+    (hemisphere, dict(n_meridian=1.5), "n_meridian"),
+    (ring, dict(n=10), "multiple of 4"),
+    (ring, dict(width=0.0), "width"),
+])
+def test_generators_reject_bad_input(make, kwargs, match):
+    base = {
+        roof: dict(n_around=4, n_along=4, radius=25.0, length=50.0, half_angle_deg=40.0,
+                   thickness=0.25, material=MAT),
+        hemisphere: dict(n_meridian=4, radius=10.0, thickness=0.04, material=MAT),
+        ring: dict(n=16, radius=10.0, width=1.0, thickness=0.1, material=MAT),
+    }[make]
+    with pytest.raises(ValueError, match=match):
+        make(**{**base, **kwargs})
+
+
+def test_generators_take_keywords_only():
+    with pytest.raises(TypeError):
+        ring(16, 10.0, 1.0, 0.1, MAT)
+
+
+# --- ring: pure bending of a curved beam ------------------------------------------------
+
+def polygon_frame_coefficient(n: int) -> float:
+    """Change of the loaded diameter / (P R^3/EI) of the polygonal frame that the lattice
+    is: n straight chords, each link carrying one moment (its midpoint's, by statics) on
+    the chord length, inextensible and shear-rigid (force method, closed form)."""
+    a = 2 * math.pi / n
+    phi = (np.arange(n) + 0.5) * a
+    x = np.abs(np.cos(phi)) * math.cos(a / 2)        # link midpoints of the polygon
+    return 2 * math.sin(a / 2) * float(np.sum((x - x.mean()) ** 2)) / 4
+
+
+@pytest.mark.parametrize("n", [16, 32, 64])
+def test_ring_is_the_polygonal_frame(tmp_path, n, figure):
+    """The ring's whole error is the polygon's: the lattice reproduces the closed-form
+    polygonal frame to 0.1 % (the rest is its shear and axial compliance), which
+    converges to the curved beam as -0.63 (2 pi / n)^2."""
+    c = vc.ring_diametral(workdir=tmp_path, n=n)
+    print(c, c.details["last_change"])
+    figure(100 * c.rel_error, "%", f"ring {n} nodes, loaded diameter")
+    assert c.details["converged"] and c.details["last_change"] < 1e-6
+    frame = polygon_frame_coefficient(n)
+    assert abs(c.measured / frame - 1) < 1e-3
+    assert abs(c.rel_error / (2 * math.pi / n) ** 2 + 0.63) < 0.02
+    if n >= 64:
+        assert abs(c.rel_error) < 0.01           # the issue's 1 % target
+
+
+# --- tube under internal pressure: membrane ----------------------------------------------
+
+def tube_prediction(n: int, nu: float, poisson: bool) -> float:
+    """w / (p R^2 / E h) of the lattice tube: arc/chord (the load on the arc's tributary
+    area, the stretch of the chord) and, with the Poisson fix, 1/f with f the hoop
+    stiffness the fix gives when it counts the neighbouring chord of a curved row as
+    transverse with weight s = sin^2(2 pi / n) (see README, Curved shells)."""
+    a = 2 * math.pi / n
+    ratio = a / (2 * math.sin(a / 2))
+    if not poisson:
+        return ratio
+    s = math.sin(a) ** 2
+    f = (1 + nu * (s - 2 * nu) / (2 + s)) / (1 - nu**2)
+    return ratio / f
+
+
+@pytest.mark.parametrize("n,poisson", [(16, False), (16, True), (32, False), (32, True)])
+def test_tube_pressure(tmp_path, n, poisson, figure):
+    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson)
+    print(c, c.details["last_change"])
+    figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}")
+    assert c.details["converged"] and c.details["last_change"] < 1e-6
+    # the lattice's value, to 0.05 % (end rings)
+    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson) - 1) < 5e-4
+    if n >= 32:
+        assert abs(c.rel_error) < 0.01           # the issue's 1 % target
+
+
+# --- Scordelis-Lo roof -------------------------------------------------------------------
+
+#: measured free-edge deflection error at n x n cells (regression bands, +-0.3 points)
+ROOF_MEASURED = {8: -0.19945, 16: -0.08222, 32: -0.0290}
+
+
+@pytest.fixture(scope="module")
+def roof_results(tmp_path_factory):
+    work = tmp_path_factory.mktemp("roof")
+    return {n: vc.scordelis_lo(workdir=work / f"n{n}", n=n) for n in (8, 16)}
+
+
+def test_scordelis_lo_converges_from_below(roof_results, figure):
+    """Too stiff, error falling with refinement (regression band around the measured
+    values; not an accuracy target)."""
+    for n, c in roof_results.items():
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - ROOF_MEASURED[n]) < 0.003
+    e8, e16 = (roof_results[n].rel_error for n in (8, 16))
+    assert e8 < e16 < 0.0
+    figure(100 * e16, "%", "Scordelis-Lo 16x16, free-edge deflection")
+
+
+@pytest.mark.xfail(strict=True, reason="measured -8.2 % at 16 x 16 cells (whole roof): the "
+                   "lattice is too stiff on coarse curved meshes (README, Curved shells)")
+def test_scordelis_lo_target(roof_results):
+    assert abs(roof_results[16].rel_error) < 0.03
+
+
+def test_scordelis_lo_is_linear(tmp_path):
+    full, half, diff = vc.linearity(vc.scordelis_lo, workdir=tmp_path, n=8)
+    print(full, half, diff)
+    assert abs(diff) < 1e-4
+
+
+@pytest.mark.stress
+def test_scordelis_lo_fine(tmp_path, figure):
+    c = vc.scordelis_lo(workdir=tmp_path, n=32)
+    print(c, c.details["last_change"])
+    figure(100 * c.rel_error, "%", "Scordelis-Lo 32x32, free-edge deflection")
+    assert c.details["converged"]
+    assert abs(c.rel_error - ROOF_MEASURED[32]) < 0.003
+
+
+# --- pinched hemisphere -------------------------------------------------------------------
+
+#: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points)
+HEMISPHERE_MEASURED = {4: -0.91983, 8: -0.23057}
+
+
+def test_pinched_hemisphere_coarse(tmp_path, figure):
+    """Far too stiff on coarse meshes, falling fast with refinement (regression band);
+    the two load pairs agree (the response is symmetric)."""
+    errors = {}
+    for n in (4, 8):
+        c = vc.pinched_hemisphere(workdir=tmp_path / f"n{n}", n=n)
+        print(c, c.details)
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4
+        assert abs(c.rel_error - HEMISPHERE_MEASURED[n]) < 0.005
+        errors[n] = c.rel_error
+    assert errors[4] < errors[8] < 0.0
+    figure(100 * errors[8], "%", "pinched hemisphere 8 cells along the meridian")
