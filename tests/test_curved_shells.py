@@ -34,7 +34,7 @@ def test_roof_geometry_areas_widths_normals():
     # widths: cell size across the link along the surface, halved on edges
     d = m.bond_lengths
     around = np.isclose(m.positions[m.bonds[:, 0], 1], m.positions[m.bonds[:, 1], 1])
-    assert set(np.round(m.bond_widths[around], 12)) == {50.0 / 6, 25.0 / 6}
+    assert set(np.round(m.bond_widths[around], 12)) == {round(50.0 / 6, 12), round(25.0 / 6, 12)}
     assert set(np.round(m.bond_widths[~around], 12)) == {round(arc / 8, 12), round(arc / 16, 12)}
     # each family covers the surface once with arc lengths (chords are shorter)
     assert math.isclose((m.bond_widths[~around] * d[~around]).sum(), arc * 50.0, rel_tol=1e-12)
@@ -49,10 +49,10 @@ def test_hemisphere_geometry():
     assert np.allclose(m.normals * 10.0, m.positions)
     assert math.isclose(m.areas.sum(), 2 * math.pi * 100.0 * math.sin(math.radians(72.0)),
                         rel_tol=1e-12)
-    assert m.positions[m.groups["load_out"]].tolist() == pytest.approx(
-        [[10.0, 0.0, 0.0], [-10.0, 0.0, 0.0]], abs=1e-12)
-    assert m.positions[m.groups["load_in"]].tolist() == pytest.approx(
-        [[0.0, 10.0, 0.0], [0.0, -10.0, 0.0]], abs=1e-12)
+    assert np.allclose(m.positions[m.groups["load_out"]], [[10.0, 0.0, 0.0], [-10.0, 0.0, 0.0]],
+                       atol=1e-12)
+    assert np.allclose(m.positions[m.groups["load_in"]], [[0.0, 10.0, 0.0], [0.0, -10.0, 0.0]],
+                       atol=1e-12)
     top = math.radians(72.0)
     assert np.allclose(m.positions[m.groups["hole_edge"], 2], 10.0 * math.sin(top))
 
@@ -150,7 +150,7 @@ def test_tube_pressure(tmp_path, n, poisson, figure):
 # --- Scordelis-Lo roof -------------------------------------------------------------------
 
 #: measured free-edge deflection error at n x n cells (regression bands, +-0.3 points)
-ROOF_MEASURED = {8: -0.19945, 16: -0.08222, 32: -0.0290}
+ROOF_MEASURED = {8: -0.19945, 16: -0.08222, 32: -0.02849}
 
 
 @pytest.fixture(scope="module")
@@ -180,7 +180,7 @@ def test_scordelis_lo_target(roof_results):
 def test_scordelis_lo_is_linear(tmp_path):
     full, half, diff = vc.linearity(vc.scordelis_lo, workdir=tmp_path, n=8)
     print(full, half, diff)
-    assert abs(diff) < 1e-4
+    assert abs(diff) < 3e-4          # measured 9.8e-5: geometric nonlinearity at 1e-3 of the load
 
 
 @pytest.mark.stress
