@@ -211,3 +211,35 @@ def test_pinched_hemisphere_coarse(tmp_path, figure):
         errors[n] = c.rel_error
     assert errors[4] < errors[8] < 0.0
     figure(100 * errors[8], "%", "pinched hemisphere 8 cells along the meridian")
+
+
+# --- diagnostic spring overrides -----------------------------------------------------------
+
+@pytest.mark.parametrize("knob,changed", [
+    ("membrane", {"normal", "shear"}), ("bending", {"bending", "twist"}),
+    ("inplane", {"inplane"}), ("shear_twist", {"shear", "twist"})])
+def test_spring_overrides_scale_one_family(knob, changed):
+    """The bond_coeff overrides of verify_curved multiply exactly the named springs."""
+    from demshell.generate import write_data
+    from demshell.section import bond_stiffness
+    m = roof(n_around=4, n_along=4, radius=25.0, length=50.0, half_angle_deg=40.0,
+             thickness=0.25, material=Material(E=4.32e8, nu=0.0, rho=1.0))
+    from demshell.generate import _bond_type_table
+    _, types = _bond_type_table(m, 1e-9)
+    text, largest = vc.spring_overrides(m, types, {knob: 1.7})
+    assert largest == 1.7
+    for line, t in zip(text.splitlines(), types):
+        _, _, E, nu, h, width = line.split()[:6]
+        before = bond_stiffness(E=m.material.E, nu=0.0, thickness=m.thickness, width=t.width, d0=1.0)
+        after = bond_stiffness(E=float(E), nu=float(nu), thickness=float(h), width=float(width), d0=1.0)
+        for name in ("normal", "shear", "twist", "bending", "inplane"):
+            ratio = float(getattr(after, name) / getattr(before, name))
+            assert ratio == pytest.approx(1.7 if name in changed else 1.0, rel=1e-12), name
+
+
+def test_spring_overrides_reject_bad_knobs():
+    m = ring(n=8, radius=1.0, width=0.1, thickness=0.01, material=Material(E=1.0, nu=0.0, rho=1.0))
+    with pytest.raises(ValueError, match="knobs"):
+        vc.spring_overrides(m, [], {"normal": 2.0})
+    with pytest.raises(ValueError, match="nu"):
+        vc.spring_overrides(m, [], {"shear_twist": 0.5})
