@@ -243,3 +243,15 @@ def test_spring_overrides_reject_bad_knobs():
         vc.spring_overrides(m, [], {"normal": 2.0})
     with pytest.raises(ValueError, match="nu"):
         vc.spring_overrides(m, [], {"shear_twist": 0.5})
+
+
+@pytest.mark.stress
+def test_pinched_hemisphere_target(tmp_path, figure):
+    """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
+    with the Poisson fix. Measured -3.4 % (solved to a relative change of 3e-3 only; the
+    run is long: about 10 quarter periods of 10^5 steps on 1088 nodes)."""
+    c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
+    print(c, c.details)
+    figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
+    assert c.details["converged"]
+    assert abs(c.rel_error) < 0.05
