@@ -198,19 +198,27 @@ def test_scordelis_lo_fine(tmp_path, figure):
 HEMISPHERE_MEASURED = {4: -0.91983, 8: -0.23057}
 
 
-def test_pinched_hemisphere_coarse(tmp_path, figure):
-    """Far too stiff on coarse meshes, falling fast with refinement (regression band);
-    the two load pairs agree (the response is symmetric)."""
-    errors = {}
-    for n in (4, 8):
-        c = vc.pinched_hemisphere(workdir=tmp_path / f"n{n}", n=n)
-        print(c, c.details)
-        assert c.details["converged"] and c.details["last_change"] < 1e-6
-        assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4
-        assert abs(c.rel_error - HEMISPHERE_MEASURED[n]) < 0.005
-        errors[n] = c.rel_error
-    assert errors[4] < errors[8] < 0.0
-    figure(100 * errors[8], "%", "pinched hemisphere 8 cells along the meridian")
+def _hemisphere_checked(workdir, n):
+    c = vc.pinched_hemisphere(workdir=workdir, n=n)
+    print(c, c.details)
+    assert c.details["converged"] and c.details["last_change"] < 1e-6
+    assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4   # symmetric response
+    assert abs(c.rel_error - HEMISPHERE_MEASURED[n]) < 0.005      # regression band
+    return c
+
+
+def test_pinched_hemisphere_coarse(tmp_path):
+    """4 cells along the meridian: far too stiff (regression band; the case's set-up)."""
+    _hemisphere_checked(tmp_path, 4)
+
+
+@pytest.mark.stress
+def test_pinched_hemisphere_converges(tmp_path, figure):
+    """8 cells: the error falls fast with refinement (regression band)."""
+    e4 = HEMISPHERE_MEASURED[4]
+    e8 = _hemisphere_checked(tmp_path, 8).rel_error
+    assert e4 < e8 < 0.0
+    figure(100 * e8, "%", "pinched hemisphere 8 cells along the meridian")
 
 
 # --- diagnostic spring overrides -----------------------------------------------------------
@@ -248,10 +256,25 @@ def test_spring_overrides_reject_bad_knobs():
 @pytest.mark.stress
 def test_pinched_hemisphere_target(tmp_path, figure):
     """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
-    with the Poisson fix. Measured -3.4 % (solved to a relative change of 3e-3 only; the
-    run is long: about 10 quarter periods of 10^5 steps on 1088 nodes)."""
+    with the Poisson fix. Measured -3.345 % (0.0908559, last change 2.5e-9 at tol 1e-7; the
+    run is long: 11 quarter periods of about 10^5 steps on 1088 nodes)."""
     c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
     print(c, c.details)
     figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
     assert c.details["converged"]
     assert abs(c.rel_error) < 0.05
+
+
+def test_verify_report_writes_tables(tmp_path, monkeypatch):
+    """`demshell verify` (verify_curved.report) on the coarsest meshes: both files, one
+    table per study, the linearity line."""
+    import json
+    for name, meshes in {"scordelis_lo": (4,), "pinched_hemisphere": (4,),
+                         "ring_diametral": (8,), "tube_pressure": (8,)}.items():
+        monkeypatch.setitem(vc.REPORT_MESHES, name, (meshes, meshes))
+    result = vc.report(tmp_path, quick=True, progress=False)
+    data = json.loads((tmp_path / "verify.json").read_text())
+    assert len(data["studies"]) == 6 and data == json.loads(json.dumps(result))
+    text = (tmp_path / "verify.md").read_text()
+    assert text.count("| mesh | nodes |") == 6 and "Linearity" in text
+    assert all(r["converged"] for s in data["studies"] for r in s["rows"])
