@@ -232,7 +232,7 @@ def test_spring_overrides_scale_one_family(knob, changed):
     from demshell.section import bond_stiffness
     m = roof(n_around=4, n_along=4, radius=25.0, length=50.0, half_angle_deg=40.0,
              thickness=0.25, material=Material(E=4.32e8, nu=0.0, rho=1.0))
-    from demshell.generate import _bond_type_table
+    from demshell.lammps_input import _bond_type_table
     _, types = _bond_type_table(m, 1e-9)
     text, largest = vc.spring_overrides(m, types, {knob: 1.7})
     assert largest == 1.7

@@ -14,9 +14,10 @@ import meshio
 import numpy as np
 import pytest
 
-from demshell import scenefile
+from demshell import scene_case
 from demshell.runner import LammpsError, run_lammps, venv_bin
-from demshell.scenefile import SceneError, load_scene, parse_scene, run_scene, write_scene_case
+from demshell.scene_case import run_scene, write_scene_case
+from demshell.scenefile import SceneError, load_scene, parse_scene
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -198,7 +199,7 @@ def test_energy_watchdog_stops_a_run_that_makes_energy(tmp_path):
 
 def test_scene_refuses_a_time_step_above_the_estimate(tmp_path):
     scene = load_scene(EXAMPLES / "plate_punch" / "plate_punch.toml")
-    dt = 1.5 * scenefile.critical_timestep(scenefile.scene_model(scene), poisson=True)
+    dt = 1.5 * scene_case.critical_timestep(scene_case.scene_model(scene), poisson=True)
     text = scene.source.replace("timestep_safety = 0.5", f"timestep = {dt!r}")
     with pytest.raises(SceneError, match=r"exceeds the estimated critical time step .* \(1.5 of it\).*"
                                          r"timestep_limit = 'warn'"):

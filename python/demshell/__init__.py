@@ -42,8 +42,8 @@ _EXPORTS = {
     "Material": "generate", "ShellModel": "generate", "cylinder": "generate",
     "plate": "generate", "square_tube": "generate", "write_data": "generate", "write_deck": "generate",
     "MeshError": "mesh", "read_mesh": "mesh:read", "mesh_from_quads": "mesh:from_quads",
-    "Scene": "scenefile", "SceneError": "scenefile", "load_scene": "scenefile", "run_scene": "scenefile",
-    "write_scene_case": "scenefile",
+    "Scene": "scenefile", "SceneError": "scenefile", "load_scene": "scenefile",
+    "run_scene": "scene_case", "write_scene_case": "scene_case",
     "read_dump": "vtk", "write_vtk_series": "vtk",
     "universe": "trajectory",
     "LammpsError": "runner", "parse_thermo": "runner", "run_lammps": "runner",
@@ -59,7 +59,8 @@ if TYPE_CHECKING:
     from .mesh import MeshError
     from .mesh import from_quads as mesh_from_quads
     from .mesh import read as read_mesh
-    from .scenefile import Scene, SceneError, load_scene, run_scene, write_scene_case
+    from .scene_case import run_scene, write_scene_case
+    from .scenefile import Scene, SceneError, load_scene
     from .trajectory import universe
     from .vtk import read_dump, write_vtk_series
     from .runner import LammpsError, parse_thermo, run_lammps

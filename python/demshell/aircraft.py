@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .generate import ALUMINIUM_A2024_T4, Material, ShellModel, _integer, _positive_finite
+from .model import ALUMINIUM_A2024_T4, Material, ShellModel, _integer, _positive_finite
 
 __all__ = [
     "AircraftModel",

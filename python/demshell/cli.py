@@ -289,7 +289,8 @@ def _toml(value) -> str:
 
 def _generate(args: argparse.Namespace) -> int:
     """Scene file and runnable case of one generator (or mesh file), no supports or load."""
-    from demshell.scenefile import load_scene, write_scene_case
+    from demshell.scene_case import write_scene_case
+    from demshell.scenefile import load_scene
 
     material = {"base": args.material, "law": args.law}
     for key in ("E", "nu", "rho"):
@@ -369,7 +370,7 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from demshell.scenefile import run_scene
+    from demshell.scene_case import run_scene
 
     report = run_scene(args.scene, ranks=args.np, out=args.out, progress=not args.no_progress)
     for key in ("nodes", "links", "ranks", "timestep_s", "steps", "wall_time_s", "broken_bonds",

@@ -42,7 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from ._peak_rss import MARKER
-from .generate import ALUMINIUM_A6063_T6, ShellModel, _bond_type_table, plate, write_data, write_deck
+from .generate import plate
+from .lammps_input import _bond_type_table, write_data, write_deck
+from .model import ALUMINIUM_A6063_T6, ShellModel
 from .runner import run_lammps, timing_breakdown
 from .section import bond_stiffness, critical_timestep
 

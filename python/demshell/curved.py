@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from .generate import Material, ShellModel, _edge_weights, _fmt, _integer, _positive_finite
+from .generate import _edge_weights
+from .model import Material, ShellModel, _fmt, _integer, _positive_finite
 
 __all__ = ["hemisphere", "ring", "roof"]
 

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .generate import Material, ShellModel, _fmt, _positive_finite
+from .model import Material, ShellModel, _fmt, _positive_finite
 
 __all__ = ["MeshError", "element_sets", "from_quads", "read"]
 

@@ -1,4 +1,4 @@
-"""Report of a scene run (:func:`demshell.scenefile.run_scene`): energy balance,
+"""Report of a scene run (:func:`demshell.scene_case.run_scene`): energy balance,
 force-displacement, damage map, pictures (PNG through matplotlib) and the VTK series."""
 
 from __future__ import annotations

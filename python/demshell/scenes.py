@@ -13,7 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .aircraft import DEFAULT_SPACING, AircraftModel, aircraft
-from .generate import ALUMINIUM_A6063_T6, Material, cylinder, write_data, write_deck
+from .generate import cylinder
+from .lammps_input import write_data, write_deck
+from .model import ALUMINIUM_A6063_T6, Material
 from .section import critical_timestep
 
 __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CylinderImpact",

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .generate import ShellModel
+from .model import ShellModel
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from . import theory
-from .generate import ALUMINIUM_A6063_T6, Material, ShellModel, plate, write_data, write_deck
+from .generate import plate
+from .lammps_input import write_data, write_deck
+from .model import ALUMINIUM_A6063_T6, Material, ShellModel
 from .runner import parse_thermo, run_lammps
 from .section import critical_timestep
 

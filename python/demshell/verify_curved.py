@@ -29,7 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from .curved import hemisphere, ring, roof
-from .generate import Material, ShellModel, cylinder, write_data, write_deck
+from .generate import cylinder
+from .lammps_input import write_data, write_deck
+from .model import Material, ShellModel
 from .runner import run_lammps
 from .section import critical_timestep
 from .verify import POISSON_FIX, TIMESTEP_SAFETY, Comparison
