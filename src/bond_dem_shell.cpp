@@ -194,17 +194,22 @@ void BondDEMShell::coeff(int narg, char **arg)
   double fixed_normal[3] = {0.0, 0.0, 0.0};    // zero: from the atoms' normals
   Plasticity pl{};
   bool fracture_given = false;
-  std::vector<std::pair<std::string, int>> law_keywords;    // keyword, law it belongs to
+  // the law first, so that its keywords may stand anywhere
+  for (int k = 5; k + 1 < narg; k++)
+    if (strcmp(arg[k], "plastic") == 0) {
+      pl.law = plastic_law(arg[k + 1]);
+      if (pl.law < 0)
+        error->all(FLERR, "bond_coeff dem/shell: unknown plastic law '{}', expected {}",
+                   arg[k + 1], plastic_law_names());
+      break;
+    }
   CoeffReader in(lmp, narg, arg, 5);
   while (in.more()) {
     const std::string key = in.word("bond_coeff dem/shell");
     if (key == "damping") {
       damping_ratio = in.non_negative("bond_coeff dem/shell damping", "damping ratio");
     } else if (key == "plastic") {
-      const std::string name = in.word("bond_coeff dem/shell plastic");
-      pl.law = plastic_law(name);
-      if (pl.law < 0)
-        in.fail(fmt::format("unknown plastic law '{}', expected {}", name, plastic_law_names()));
+      in.word("bond_coeff dem/shell plastic");    // the law, found above
       with_law(pl.law, [&](auto law) { law.parse(in, E, pl); });
     } else if (key == "fracture") {
       const char *value = in.word("bond_coeff dem/shell fracture");
@@ -227,19 +232,18 @@ void BondDEMShell::coeff(int narg, char **arg)
                             words[0], words[1], words[2]));
       for (double &c : fixed_normal) c /= len;
     } else {
-      const int owner = law_keyword(key, in, pl);
-      if (owner < 0)
+      bool taken = false;
+      with_law(pl.law, [&](auto law) { taken = law.keyword(key, in, pl); });
+      if (!taken && !laws_taking(key).empty())
+        in.fail(fmt::format("'{}' applies to {} only", key, laws_taking(key)));
+      if (!taken)
         error->all(FLERR,
                    "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
                    "{}'fracture' or 'normal'",
                    key, law_keyword_names());
-      law_keywords.emplace_back(key, owner);
     }
   }
 
-  for (const auto &[key, owner] : law_keywords)
-    if (owner != pl.law)
-      in.fail(fmt::format("'{}' applies to 'plastic {}' only", key, law_name(owner)));
   bool plastic = false;
   with_law(pl.law, [&](auto law) { plastic = law.plastic; });
   if (plastic && !fracture_given)
@@ -296,6 +300,7 @@ void BondDEMShell::update_section(int i)
   const double G = E / (2.0 * (1.0 + poisson[i]));
   Section &s = section[i];
   s.law.E = E;
+  s.law.nu = poisson[i];
   s.law.h = h;
   s.law.area = db * h;
   s.law.yield_curvature = 2.0 * plasticity[i].sigma_y / (E * h);

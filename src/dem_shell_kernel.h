@@ -230,7 +230,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   // the springs' stretch and bending rotation; with Poisson coupling the plane-stress
   // equivalents, so that E times them is the plate's stress (elastic-based in plasticity)
   double u = stretch, theta = th[1];
-  if (POISSON && tr->present) {
+  if (POISSON && Law::plane_stress_springs && tr->present) {
     u = sec.plane_stress * (stretch + sec.nu * tr->eps * d0);
     theta = sec.plane_stress * (th[1] + sec.nu * tr->kappa * d0);
   }
@@ -243,7 +243,8 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
     energy = ENERGY ? 0.5 * (kn * u * stretch + kb * theta * th[1]) : 0.0;
   } else {
-    const Resultants res = Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, ref);
+    const Resultants res =
+        Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, POISSON ? tr : nullptr, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;

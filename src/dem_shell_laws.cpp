@@ -9,6 +9,7 @@
 #include "lammps.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -81,15 +82,22 @@ std::string PerfectLaw::text(const Plasticity &pl)
    plastic ludwik sigma_y K n, layers N
 ------------------------------------------------------------------------- */
 
-void LudwikLaw::parse(CoeffReader &in, double /*E*/, Plasticity &pl)
+namespace {
+// sigma_y K n of Ludwik's hardening curve sigma~ = sigma_y + K eps_p^n
+void parse_ludwik_hardening(CoeffReader &in, Plasticity &pl, const char *usage)
 {
-  const char *usage = "bond_coeff dem/shell plastic ludwik sigma_y K n";
   pl.sigma_y = in.positive(usage, "Ludwik yield stress sigma_y");
   pl.K = in.non_negative(usage, "Ludwik hardening coefficient K");
   const char *n = in.word(usage);
   pl.n = in.value(n);
   if (!(pl.n > 0.0 && pl.n <= 1.0))
     in.fail(fmt::format("Ludwik hardening exponent n = {} must lie in (0, 1]", n));
+}
+}    // namespace
+
+void LudwikLaw::parse(CoeffReader &in, double /*E*/, Plasticity &pl)
+{
+  parse_ludwik_hardening(in, pl, "bond_coeff dem/shell plastic ludwik sigma_y K n");
 }
 
 bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
@@ -109,7 +117,39 @@ std::string LudwikLaw::text(const Plasticity &pl)
                      pl.nlayer);
 }
 
+/* ----------------------------------------------------------------------
+   plastic j2 sigma_y K n, layers N (as ludwik's)
+------------------------------------------------------------------------- */
+
+void J2Law::parse(CoeffReader &in, double /*E*/, Plasticity &pl)
+{
+  parse_ludwik_hardening(in, pl, "bond_coeff dem/shell plastic j2 sigma_y K n");
+}
+
+std::string J2Law::text(const Plasticity &pl)
+{
+  return fmt::format(" plastic j2 {:.17g} {:.17g} {:.17g} layers {}", pl.sigma_y, pl.K, pl.n,
+                     pl.nlayer);
+}
+
 /* ---------------------------------------------------------------------- */
+
+namespace {
+bool has_keyword(const char *keywords, const std::string &key)
+{
+  for (const auto &word : utils::split_words(keywords))
+    if (word == key) return true;
+  return false;
+}
+
+std::string quoted_list(const std::vector<std::string> &items, const char *last)
+{
+  std::string list;
+  for (size_t k = 0; k < items.size(); k++)
+    list += (k == 0 ? "" : (k + 1 == items.size() ? last : ", ")) + items[k];
+  return list;
+}
+}    // namespace
 
 int plastic_law(const std::string &name)
 {
@@ -126,35 +166,28 @@ std::string plastic_law_names()
   for_each_law([&](auto law, int) {
     if (law.plastic) names.push_back(fmt::format("'{}'", law.name));
   });
-  std::string list;
-  for (size_t k = 0; k < names.size(); k++)
-    list += (k == 0 ? "" : (k + 1 == names.size() ? " or " : ", ")) + names[k];
-  return list;
+  return quoted_list(names, " or ");
 }
 
-int law_keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
+std::string laws_taking(const std::string &key)
 {
-  int owner = -1;
-  for_each_law([&](auto law, int index) {
-    if (owner < 0 && law.keyword(key, in, pl)) owner = index;
+  std::vector<std::string> names;
+  for_each_law([&](auto law, int) {
+    if (has_keyword(law.keywords, key)) names.push_back(fmt::format("'plastic {}'", law.name));
   });
-  return owner;
+  return quoted_list(names, " and ");
 }
 
 std::string law_keyword_names()
 {
-  std::string list;
+  std::vector<std::string> names;
   for_each_law([&](auto law, int) {
-    if (*law.keywords) list += std::string(law.keywords) + ", ";
+    for (const auto &word : utils::split_words(law.keywords))
+      if (std::find(names.begin(), names.end(), word) == names.end()) names.push_back(word);
   });
+  std::string list;
+  for (const auto &word : names) list += fmt::format("'{}', ", word);
   return list;
-}
-
-std::string law_name(int law)
-{
-  std::string name;
-  with_law(law, [&](auto entry) { name = entry.name; });
-  return name;
 }
 
 }    // namespace DEMShell

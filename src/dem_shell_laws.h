@@ -55,7 +55,11 @@ class CoeffReader {
 struct ElasticLaw {
   static constexpr const char *name = "elastic";    // the default: no 'plastic' keyword
   static constexpr bool plastic = false;
-  // its keywords besides 'plastic NAME ...', quoted, for messages
+  // with the Poisson coupling the springs take the plane-stress equivalents of stretch and
+  // bending rotation (dem_shell_kernel.h); false: the law takes the real strains and the
+  // transverse means itself
+  static constexpr bool plane_stress_springs = true;
+  // its keywords besides 'plastic NAME ...', separated by spaces
   static constexpr const char *keywords = "";
   static void parse(CoeffReader &, double, Plasticity &) {}
   // a keyword of this law's (its words read from the reader); false: not one
@@ -85,7 +89,8 @@ struct PerfectLaw : ElasticLaw {
   }
   static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
                                             double d0, double inv_d0, double kb,
-                                            double stretch, double theta, double *hist)
+                                            double stretch, double theta,
+                                            const Transverse *, double *hist)
   {
     return perfect_law(sec, pl, d0, inv_d0, kb, stretch, theta, hist);
   }
@@ -99,7 +104,7 @@ struct PerfectLaw : ElasticLaw {
 struct LudwikLaw : ElasticLaw {
   static constexpr const char *name = "ludwik";
   static constexpr bool plastic = true;
-  static constexpr const char *keywords = "'layers'";
+  static constexpr const char *keywords = "layers";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
   static void derive(Plasticity &pl) { lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight); }
@@ -107,7 +112,8 @@ struct LudwikLaw : ElasticLaw {
   static int history_size(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer; }
   static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
                                             double d0, double inv_d0, double /*kb*/,
-                                            double stretch, double theta, double *hist)
+                                            double stretch, double theta,
+                                            const Transverse *, double *hist)
   {
     return ludwik_law(sec, pl, d0, inv_d0, stretch, theta, hist);
   }
@@ -119,8 +125,34 @@ struct LudwikLaw : ElasticLaw {
   }
 };
 
+// 'plastic j2 sigma_y K n [layers N]': the Ludwik fibres as plane-stress von Mises (J2)
+// points, coupled to the transverse strain and curvature of fix dem/shell/poisson
+struct J2Law : LudwikLaw {
+  static constexpr const char *name = "j2";
+  static constexpr bool plane_stress_springs = false;
+  static void parse(CoeffReader &in, double E, Plasticity &pl);
+  static std::string text(const Plasticity &pl);
+  static int history_size(const Plasticity &pl) { return H_LAYERS + J2_STRIDE * pl.nlayer; }
+  static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
+                                            double /*d0*/, double inv_d0, double /*kb*/,
+                                            double stretch, double theta,
+                                            const Transverse *tr, double *hist)
+  {
+    const bool coupled = tr && tr->present;
+    return j2_law(sec, pl, inv_d0, stretch, theta, coupled, coupled ? tr->eps : 0.0,
+                  coupled ? tr->kappa : 0.0, hist);
+  }
+  static double plastic_strain(const Plasticity &pl, const double *hist)
+  {
+    double mean = 0.0;
+    for (int k = 0; k < pl.nlayer; k++)
+      mean += pl.weight[k] * std::fabs(hist[H_LAYERS + J2_STRIDE * k + J2_EPX]);
+    return mean;
+  }
+};
+
 // the registry: a law's index is its position here; 0, the elastic law, is the default
-using Laws = std::tuple<ElasticLaw, PerfectLaw, LudwikLaw>;
+using Laws = std::tuple<ElasticLaw, PerfectLaw, LudwikLaw, J2Law>;
 constexpr int NLAWS = static_cast<int>(std::tuple_size_v<Laws>);
 
 template <class F, std::size_t... I>
@@ -151,12 +183,10 @@ template <class F> void for_each_law(F &&f)
 int plastic_law(const std::string &name);
 // the plastic laws' names for messages: 'perfect' or 'ludwik'
 std::string plastic_law_names();
-// the law whose keyword `key` is (its words read into pl), -1 if none's
-int law_keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
-// every law's keywords for messages: 'layers', ...
+// the plastic laws that take keyword `key`, for messages: 'plastic ludwik' and 'plastic j2'
+std::string laws_taking(const std::string &key);
+// every law's keywords, each once, for messages: 'layers', ...
 std::string law_keyword_names();
-// the name of law index `law`
-std::string law_name(int law);
 
 }    // namespace DEMShell
 

@@ -12,6 +12,12 @@
             sigma~ = sigma_y + K alpha^n (eqs. 14-19, radial return), fibre strain
             (u_n + z theta_b)/d0; N and M integrate the nominal stress sigma~/(1+eps)
             over the initial section (Fig. 7), so normal force and bending couple.
+   J2       the same N fibres, each a point of a plane-stress von Mises (J2) flow-theory
+            material with Ludwik hardening on the equivalent plastic strain: the fibre's
+            own strain (u_n + z theta_b)/d0 and the transverse strain eps_y + z kappa_y of
+            fix dem/shell/poisson (the transverse links' total strain and curvature) enter
+            one return mapping, which couples the two directions in plastic flow (see
+            j2_return). Without transverse links it is the LUDWIK fibre.
 
    Shear, twist and in-plane bending stay elastic (paper). Fracture, in every law with a
    fracture strain, when the most stretched fibre reaches it:
@@ -58,8 +64,15 @@ enum {
   H_THETAP = 16,       // PERFECT: plastic bending rotation
   H_THETASTAR = 17,    // PERFECT: backbone rotation reached (theta_y when virgin)
   H_BACKBONE_P = 18,   // PERFECT: backbone's plastic rotation at H_THETASTAR (0 when virgin)
-  H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress
+  H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress;
+                       // J2: per point J2_STRIDE values, see j2_return
 };
+
+// J2: values per through-thickness point: the plastic strains along the link and across
+// it, the equivalent plastic strain and the current flow stress. The first two slots are
+// laid out as a LUDWIK point's (plastic strain, flow stress), so that the 1-D fallback of
+// a bond without transverse links reads them alike.
+enum { J2_EPX = 0, J2_FLOW = 1, J2_EPY = 2, J2_ALPHA = 3, J2_STRIDE = 4 };
 
 // Gauss-Lobatto points and weights on [-1/2, 1/2]: both surfaces are points, so fracture
 // and first yield are seen where they start; exact for elastic bending from 3 points.
@@ -105,7 +118,7 @@ struct Resultants {
 
 // Section constants the laws need (set from the bond type, see dem_shell_kernel.h).
 struct LawSection {
-  double E, area, h;
+  double E, nu, area, h;
   double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
   double yield_curvature;    // perfect: 2 sigma_y / (E h), theta_y = yield_curvature d0
 };
@@ -217,6 +230,135 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
   res.normal = normal * sec.area;
   res.moment = moment * sec.area;
   res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
+  return res;
+}
+
+/* J2 (von Mises) plane-stress return mapping of one point, normal components only.
+
+   Strains are true (logarithmic): ex along the link, ey across it. The in-plane shear
+   stress is not part of the point (the link's shear spring carries shear, elastically,
+   as in the paper), so the point is the plane-stress state (sx, sy, 0):
+
+     sigma = C (eps - eps_p),  C = E/(1-nu^2) [[1, nu], [nu, 1]]
+     f = sbar - flow(alpha),   sbar^2 = sx^2 - sx sy + sy^2,
+     flow(alpha) = sigma_y + K alpha^n  (Ludwik, alpha = equivalent plastic strain)
+     d eps_p = dgamma P sigma,  P = 1/3 [[2, -1], [-1, 2]],  d alpha = dgamma (2/3) sbar
+
+   Backward Euler (Simo and Taylor 1986): C and P share the eigenvectors (1, 1)/sqrt2
+   and (1, -1)/sqrt2, so with s+ = (sx + sy)/sqrt2 and s- = (sx - sy)/sqrt2 the returned
+   stress is s+ = s+trial / (1 + dgamma E/(3 (1 - nu))), s- = s-trial / (1 + dgamma 2G),
+   and sbar^2 = s+^2/2 + 3 s-^2/2. One scalar equation remains,
+
+     g(dgamma) = sbar(dgamma) - flow(alpha + (2/3) dgamma sbar(dgamma)) = 0,
+
+   decreasing in dgamma, with its root in (0, (sbar_trial/sigma_y - 1) / (E/(3 (1-nu))))
+   (at that end sbar <= sigma_y): safeguarded Newton, bisection when a step leaves the
+   bracket, to a stress residual of 1e-14. In uniaxial stress (sy = 0) this is the 1-D
+   LUDWIK fibre: alpha = |eps_px| and sx = flow(alpha).
+
+   state = [eps_px, flow, eps_py, alpha] (J2_*); flow 0 means virgin (sigma_y).
+   Returns sx and writes sy. As in ludwik_return the returned state is stored through the
+   elastic law's own expression (plastic strains eps - C^-1 sigma, flow = sbar of the
+   stress recomputed from them), so re-evaluating it is elastic, bit for bit. */
+inline double j2_return(double E, double nu, const Plasticity &pl, double ex, double ey,
+                        double *state, double &sy_out)
+{
+  const double c = E / (1.0 - nu * nu);
+  double sx = c * ((ex - state[J2_EPX]) + nu * (ey - state[J2_EPY]));
+  double sy = c * ((ey - state[J2_EPY]) + nu * (ex - state[J2_EPX]));
+  const double current = state[J2_FLOW] > 0.0 ? state[J2_FLOW] : pl.sigma_y;
+  const double sbar_trial = std::sqrt(sx * sx - sx * sy + sy * sy);
+  if (sbar_trial <= current * (1.0 + YIELD_TOLERANCE)) {
+    sy_out = sy;
+    return sx;
+  }
+  const double rt = 0.7071067811865476;    // 1/sqrt2
+  const double sp = (sx + sy) * rt, sm = (sx - sy) * rt;
+  const double ap = E / (3.0 * (1.0 - nu)), am = E / (1.0 + nu);
+  const double alpha0 = state[J2_ALPHA];
+  // sbar, its derivative, and the flow stress with its slope, at dgamma
+  auto residual = [&](double g, double &dres, double &sbar) {
+    const double fp = 1.0 / (1.0 + g * ap), fm = 1.0 / (1.0 + g * am);
+    const double a = sp * fp, b = sm * fm;
+    sbar = std::sqrt(0.5 * a * a + 1.5 * b * b);
+    // d sbar / d g = -(a^2 ap fp / 2 + 3 b^2 am fm / 2) / sbar
+    const double dsbar = -(0.5 * a * a * ap * fp + 1.5 * b * b * am * fm) / sbar;
+    const double alpha = alpha0 + (2.0 / 3.0) * g * sbar;
+    double hard = 0.0, slope = 0.0;
+    if (pl.K > 0.0 && alpha > 0.0) {
+      hard = pl.K * std::pow(alpha, pl.n);
+      slope = pl.n * hard / alpha;
+    }
+    dres = dsbar - slope * (2.0 / 3.0) * (sbar + g * dsbar);
+    return sbar - pl.sigma_y - hard;
+  };
+  double lo = 0.0, hi = (sbar_trial / pl.sigma_y - 1.0) / std::min(ap, am);
+  // first guess from the linearised uniaxial return: d alpha ~ (sbar_trial - flow) / (E + H)
+  const double H = (alpha0 > 0.0 && state[J2_FLOW] > pl.sigma_y)
+      ? pl.n * (state[J2_FLOW] - pl.sigma_y) / alpha0 : 0.0;
+  double g = 1.5 * (sbar_trial - current) / ((E + H) * current);
+  if (!(g > lo && g < hi)) g = 0.5 * (lo + hi);
+  double sbar = sbar_trial;
+  for (int it = 0; it < 100; it++) {
+    double dres;
+    const double res = residual(g, dres, sbar);
+    if (std::fabs(res) <= 1e-14 * sbar) break;
+    if (res > 0.0) lo = g;
+    else hi = g;
+    double next = g - res / dres;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (hi - lo <= 1e-17 * hi) break;
+    g = next;
+  }
+  {
+    double dres;
+    residual(g, dres, sbar);    // sbar at the final dgamma
+  }
+  const double fp = 1.0 / (1.0 + g * ap), fm = 1.0 / (1.0 + g * am);
+  const double rsx = (sp * fp + sm * fm) * rt, rsy = (sp * fp - sm * fm) * rt;
+  // plastic strains eps - C^-1 sigma; then the stress of the elastic law's expression
+  state[J2_EPX] = ex - (rsx - nu * rsy) / E;
+  state[J2_EPY] = ey - (rsy - nu * rsx) / E;
+  state[J2_ALPHA] = alpha0 + (2.0 / 3.0) * g * sbar;
+  sx = c * ((ex - state[J2_EPX]) + nu * (ey - state[J2_EPY]));
+  sy = c * ((ey - state[J2_EPY]) + nu * (ex - state[J2_EPX]));
+  state[J2_FLOW] = std::sqrt(sx * sx - sx * sy + sy * sy);
+  sy_out = sy;
+  return sx;
+}
+
+/* J2 law of a link: at each point z through the thickness the link's own nominal
+   strain ex = (u_n + z theta_b)/d0 and the transverse one ey = eps_y + z kappa_y (means
+   of the transverse links, fix dem/shell/poisson: their real strain and curvature, no
+   plane-stress equivalents) give, in true strain, the J2 point's sx; N and M integrate
+   the nominal sx / (1 + ex) over the initial section, as the LUDWIK law. Without
+   transverse links (`transverse` false) each point is the 1-D LUDWIK fibre. */
+inline Resultants j2_law(const LawSection &sec, const Plasticity &pl, double inv_d0,
+                         double stretch, double theta, bool transverse, double eps_y,
+                         double kappa_y, double *hist)
+{
+  double normal = 0.0, moment = 0.0;
+  double *layer = hist + H_LAYERS;
+  for (int k = 0; k < pl.nlayer; k++) {
+    const double z = pl.fibre_z[k] * sec.h;
+    const double ex = std::max((stretch + z * theta) * inv_d0, CRUSH_STRAIN);
+    double sigma_true;
+    if (transverse) {
+      const double ey = std::max(eps_y + z * kappa_y, CRUSH_STRAIN);
+      double sy;
+      sigma_true = j2_return(sec.E, sec.nu, pl, std::log1p(ex), std::log1p(ey),
+                             layer + J2_STRIDE * k, sy);
+    } else {
+      sigma_true = ludwik_return(sec.E, pl, std::log1p(ex), layer + J2_STRIDE * k);
+    }
+    const double sigma = sigma_true / (1.0 + ex);
+    normal += pl.weight[k] * sigma;
+    moment += pl.weight[k] * sigma * z;
+  }
+  Resultants res;
+  res.normal = normal * sec.area;
+  res.moment = moment * sec.area;
+  res.energy = 0.5 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb) / inv_d0;
   return res;
 }
 

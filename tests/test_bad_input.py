@@ -62,11 +62,11 @@ CASES = {
     "yield neither stress nor strain": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 plastic perfect force 1 fracture 0.2"),
                                         "yield given as 'force', expected 'stress' or 'strain'"),
     "unknown plastic law": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 plastic johnson 1 fracture 0.2"),
-                            "unknown plastic law 'johnson', expected 'perfect' or 'ludwik'"),
+                            "unknown plastic law 'johnson', expected 'perfect', 'ludwik' or 'j2'"),
     "plastic without fracture choice": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 plastic perfect stress 195e6"),
                                         "needs 'fracture EPS_F' (fracture strain) or 'fracture no'"),
     "layers without ludwik": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 layers 5"),
-                              "'layers' applies to 'plastic ludwik' only"),
+                              "'layers' applies to 'plastic ludwik' and 'plastic j2' only"),
     "negative fracture strain": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture -0.1"),
                                  "fracture strain = -0.1 must be finite and > 0"),
     "fracture with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture 0.1")(

@@ -127,6 +127,20 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--mesh-study", action="store_true", help="cylinder: paper resolution and two finer ones")
     bench.add_argument("--self-contact", action="store_true",
                        help="cylinder: folds repel each other (pair_style bpm/spring); off as in the paper")
+    bench.add_argument("--law", choices=["ludwik", "j2"], default="ludwik",
+                       help="cylinder: plastic law of the links (j2: prototype plane-stress J2 fibres)")
+    bench.add_argument("--imperfection", type=float, default=0.0,
+                       help="cylinder: radial imperfection amplitude in wall thicknesses")
+    bench.add_argument("--imperfection-mode", choices=["random", "axisymmetric"], default="random")
+    bench.add_argument("--imperfection-wavelength", type=float, help="axisymmetric mode wavelength (m)")
+    bench.add_argument("--imperfection-seed", type=int, default=1)
+    bench.add_argument("--grid", type=int, nargs=2, metavar=("N_AROUND", "N_ALONG"),
+                       help="cylinder: nodes around and rings along (instead of --elements)")
+    bench.add_argument("--top-sticks", action="store_true",
+                       help="cylinder: the impacted ring does not slide on the wall (rough wall)")
+    bench.add_argument("--tube", type=float, nargs=2, metavar=("OUTER_DIAMETER", "THICKNESS"),
+                       help="cylinder: another tube section (m); length stays 100 mm")
+    bench.add_argument("--no-poisson", action="store_true", help="cylinder: without fix dem/shell/poisson")
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
@@ -227,9 +241,22 @@ def _bench(args: argparse.Namespace) -> int:
         options["timestep"] = args.timestep
     if args.self_contact:
         options["self_contact"] = True
+    if args.grid:
+        options["n_around"], options["n_along"] = args.grid
+    if args.tube:
+        options["outer_diameter"], options["thickness"] = args.tube
+    if args.top_sticks:
+        options["top_sticks"] = True
+    if args.no_poisson:
+        options["poisson"] = False
+    options.update(law=args.law, imperfection=args.imperfection,
+                   imperfection_mode=args.imperfection_mode,
+                   imperfection_wavelength=args.imperfection_wavelength,
+                   imperfection_seed=args.imperfection_seed)
     report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
                           progress=not args.no_progress)
     keys = ("elements", "ranks", "timestep_s", "wall_time_s", "folds", "fold_wavelength_mm",
+            "fold_centres_mm", "max_radial_mm",
             "mean_force_N", "peak_force_N", "crush_mm", "energy_residual", "alexander_N",
             "abramowicz_jones_N")
     for key in keys:

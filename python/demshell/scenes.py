@@ -55,6 +55,12 @@ class CylinderImpact:
     fracture: float | None = None
     poisson: bool = True
     self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
+    law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
+    imperfection: float = 0.0          # radial amplitude of a seeded imperfection, in wall thicknesses
+    imperfection_mode: str = "random"  # "random" (every node, uniform in [-a, a] h) or "axisymmetric"
+    imperfection_wavelength: float | None = None   # axisymmetric: a h cos(2 pi (L - z) / wavelength); default Alexander's 2 x 1.35 sqrt(R h)
+    imperfection_seed: int = 1
+    top_sticks: bool = False           # the top ring cannot slide on the wall (no radial or tangential motion)
     wall_mass: float = 0.055
     wall_speed: float = 60.0
     timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
@@ -73,6 +79,12 @@ class CylinderImpact:
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
                              f"{self.sigma_y / self.material.E!r}")
+        if self.law not in ("ludwik", "j2"):
+            raise ValueError(f"law = {self.law!r}: expected 'ludwik' or 'j2'")
+        if self.imperfection_mode not in ("random", "axisymmetric"):
+            raise ValueError(f"imperfection_mode = {self.imperfection_mode!r}: expected 'random' or 'axisymmetric'")
+        if not (math.isfinite(self.imperfection) and self.imperfection >= 0):
+            raise ValueError(f"imperfection = {self.imperfection!r} must be finite and >= 0")
         for name in ("snapshot_interval", "thermo_interval"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
@@ -105,8 +117,29 @@ class CaseFiles:
 
 def _law(case: CylinderImpact) -> str:
     fracture = "no" if case.fracture is None else repr(case.fracture)
-    return (f"plastic ludwik {case.sigma_y!r} {case.hardening_K!r} {case.hardening_n!r} "
+    return (f"plastic {case.law} {case.sigma_y!r} {case.hardening_K!r} {case.hardening_n!r} "
             f"layers {case.layers} fracture {fracture}")
+
+
+def _imperfect(model, case: CylinderImpact) -> None:
+    """Move the tube's nodes radially by the case's seeded imperfection (in place);
+    the clamped bottom ring stays on the perfect radius."""
+    import numpy as np
+
+    p = model.positions
+    z = p[:, 2]
+    radius = 0.5 * (case.outer_diameter - case.thickness)
+    amplitude = case.imperfection * case.thickness
+    if case.imperfection_mode == "random":
+        rng = np.random.default_rng(case.imperfection_seed)
+        w = rng.uniform(-amplitude, amplitude, len(p))
+    else:
+        wavelength = case.imperfection_wavelength or 2 * 1.35 * math.sqrt(radius * case.thickness)
+        w = amplitude * np.cos(2 * math.pi * (case.length - z) / wavelength)
+    w[z < 1e-12] = 0.0
+    r = np.hypot(p[:, 0], p[:, 1])
+    p[:, 0] *= (r + w) / r
+    p[:, 1] *= (r + w) / r
 
 
 def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cylinder") -> CaseFiles:
@@ -116,6 +149,8 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
     model = cylinder(n_around=case.n_around, n_along=case.n_along, length=case.length,
                      outer_diameter=case.outer_diameter, thickness=case.thickness,
                      material=case.material)
+    if case.imperfection > 0:
+        _imperfect(model, case)
     info = write_data(model, folder / f"{name}.data")
     dt_crit = critical_timestep(model)
     dt = case.timestep or TIMESTEP_SAFETY * dt_crit
@@ -136,6 +171,8 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         f"timestep        {dt!r}",
         "fix             integrate mobile nve/dem/shell",
         "fix             poisson all dem/shell/poisson" if case.poisson else "",
+        # a rough wall: the impacted ring keeps its x and y (it starts at rest)
+        "fix             stick impacted setforce 0.0 0.0 NULL" if case.top_sticks else "",
         f"fix             wall all dem/shell/wall 0 0 {wall_z!r} 0 0 -1 mass {case.wall_mass!r} "
         f"velocity {case.wall_speed!r} radius {half!r}",
         "compute         ekin all ke",
