@@ -1,9 +1,10 @@
 /* ----------------------------------------------------------------------
    demshell: bonded-DEM thin shells for LAMMPS.
-   bond_style dem/shell, one evaluation of the bonds: the first pass (every bond's
-   kinematics, dem_shell_first_pass.h), with the Poisson coupling run by its schedule,
-   then the second pass (the material law and the forces, bond by bond, dispatched to the
-   law and the options the run uses), and the NaN guard.
+   bond_style dem/shell, evaluating the bonds: after each neighbour-list build their
+   evaluation order, history rows and new references; every step the first pass (every
+   bond's kinematics, dem_shell_first_pass.h), with the Poisson coupling run by its
+   schedule, then the second pass (the material law and the forces, bond by bond,
+   dispatched to the law and the options the run uses), and the NaN guard.
 ------------------------------------------------------------------------- */
 
 #include "bond_dem_shell.h"
@@ -23,6 +24,97 @@
 
 using namespace LAMMPS_NS;
 using namespace DEMShell;
+
+/* ----------------------------------------------------------------------
+   after a neighbour-list build: the acting bonds in evaluation order (law by law, in
+   atom-ID-pair order, so that each atom sums its bonds in the same order on every rank
+   that owns it), their history rows, the references of new bonds, and the first pass's
+   ring (with the Poisson coupling, its schedule)
+------------------------------------------------------------------------- */
+
+void BondDEMShell::map_bonds()
+{
+  const int nbondlist = neighbor->nbondlist;
+  int **bondlist = neighbor->bondlist;
+  const tagint *tag = atom->tag;
+  std::vector<BondEntry> by_law[NLAWS];
+  for (int n = 0; n < nbondlist; n++) {
+    const int type = bondlist[n][2];
+    if (type <= 0) continue;
+    int a = bondlist[n][0], b = bondlist[n][1];
+    // the same arithmetic on every rank, whatever the order in the bond list
+    if (tag[a] > tag[b]) std::swap(a, b);
+    by_law[plasticity[type].law].push_back({n, a, b});
+  }
+  order.bonds.clear();
+  order.begin.assign(NLAWS + 1, 0);
+  for (int law = 0; law < NLAWS; law++) {
+    auto &list = by_law[law];
+    std::sort(list.begin(), list.end(), [&](const BondEntry &p, const BondEntry &q) {
+      return std::make_pair(tag[p.a], tag[p.b]) < std::make_pair(tag[q.a], tag[q.b]);
+    });
+    order.begin[law] = order.size();
+    order.bonds.insert(order.bonds.end(), list.begin(), list.end());
+  }
+  order.begin[NLAWS] = order.size();
+
+  history->map(order.bonds);
+  // a bond without a reference is new: its reference is the geometry it is first seen in
+  for (int p = 0; p < order.size(); p++) {
+    const auto &[n, a, b] = order.bonds[p];
+    double *ref = history->row(p);
+    if (ref[REF_D0] == 0.0) capture_reference(bondlist[n][2], a, b, ref);
+  }
+  if (poisson_fix)
+    poisson_fix->schedule.map(lmp, order, first_pass, poisson_fix->sums);
+  else
+    first_pass.resize(CHUNK);
+}
+
+/* ----------------------------------------------------------------------
+   reference state of bond a-b (a = lower tag)
+------------------------------------------------------------------------- */
+
+void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
+{
+  double **x = atom->x;
+  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  const double d0 = norm3(r);
+  if (!(d0 > 0.0))
+    error->one(FLERR, "bond_style dem/shell: bond between atoms {} and {} has zero length",
+               atom->tag[a], atom->tag[b]);
+  // a type with its own normal (webs, stiffeners) ignores the atoms' shell normals
+  const bool own = norm3(frame_normal[type]) > 0.0;
+  double **normal = atom->darray[normal_index];
+  const double *normal_a = own ? frame_normal[type] : normal[a];
+  const double *normal_b = own ? frame_normal[type] : normal[b];
+  const double la = norm3(normal_a), lb = norm3(normal_b);
+  if (!(la > 0.0) || !(lb > 0.0))
+    error->one(FLERR,
+               "bond_style dem/shell: atom {} has no shell normal (d2_{} is zero); every "
+               "bonded atom needs a unit normal",
+               atom->tag[la > 0.0 ? b : a], normal_name);
+  const double na[3] = {normal_a[0] / la, normal_a[1] / la, normal_a[2] / la};
+  const double nb[3] = {normal_b[0] / lb, normal_b[1] / lb, normal_b[2] / lb};
+  double frame[4];
+  if (!reference_frame(r, na, nb, frame))
+    error->one(FLERR,
+               "bond_style dem/shell: bond between atoms {} and {}: normals ({} {} {}) and "
+               "({} {} {}) leave no shell normal orthogonal to the bond",
+               atom->tag[a], atom->tag[b], na[0], na[1], na[2], nb[0], nb[1], nb[2]);
+  make_reference(d0, frame, atom->quat[a], atom->quat[b], ref);
+  for (int k = NREF; k < history->history_size(); k++) ref[k] = 0.0;
+  const Plasticity &pl = plasticity[type];
+  with_law(pl.law, [&](auto law) { law.init_history(pl, section[type].law, d0, ref); });
+}
+
+/* ---------------------------------------------------------------------- */
+
+FirstPassInputs BondDEMShell::first_pass_inputs() const
+{
+  return {atom->x, atom->quat, neighbor->bondlist, order.bonds.data(), history->data(),
+          history->history_size()};
+}
 
 /* ---------------------------------------------------------------------- */
 
