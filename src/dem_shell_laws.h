@@ -107,7 +107,11 @@ struct LudwikLaw : ElasticLaw {
   static constexpr const char *keywords = "layers";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
-  static void derive(Plasticity &pl) { lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight); }
+  static void derive(Plasticity &pl)
+  {
+    lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight);
+    pl.ludwik_power = ludwik_integer_power(pl.n);
+  }
   static std::string text(const Plasticity &pl);
   static int history_size(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer; }
   static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,

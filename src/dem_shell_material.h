@@ -28,6 +28,8 @@
 #ifndef DEMSHELL_MATERIAL_H
 #define DEMSHELL_MATERIAL_H
 
+#include "dem_shell_math.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -48,6 +50,7 @@ struct Plasticity {
   double K, n;                   // Ludwik hardening coefficient and exponent
   double eps_f;                  // fracture strain, <= 0 for none
   int nlayer = 9;                // Ludwik: fibres (points) through the thickness
+  int ludwik_power;              // Ludwik: 1/n when an integer (ludwik_integer_power), else 0
   double fibre_z[MAX_LAYERS];    // fibre positions z/h in [-1/2, 1/2]
   double weight[MAX_LAYERS];     // weights, summing to 1
 };
@@ -166,10 +169,38 @@ inline Resultants perfect_law(const LawSection &sec, const Plasticity &pl, doubl
   return res;
 }
 
-// Radial return of one Ludwik fibre in true strain; returns the true stress. The state
-// is the plastic strain and the flow stress sigma_y + K alpha^n (0 = virgin, i.e.
-// sigma_y), so that the elastic check costs no pow().
-inline double ludwik_return(double E, const Plasticity &pl, double eps_true, double *state)
+/* Radial return of one Ludwik fibre in true strain; returns the true stress. The state
+   is the plastic strain and the flow stress sigma_y + K alpha^n (0 = virgin, i.e.
+   sigma_y), so that the elastic check costs no pow().
+
+   Plastic flow solves for the hardening variable q = alpha^n of the new state, with
+   p = (flow - sigma_y) / K that of the old one (alpha = p^m, m = 1/n): the stress of
+   the returned state, |trial| - E (q^m - p^m), equals its flow stress sigma_y + K q,
+       F(q) = (q - p) (E S(q) + K) - f = 0,  S(q) = (q^m - p^m)/(q - p) = sum q^j p^(m-1-j),
+   f = |trial| - flow the excess over the yield surface. When m is an integer M (n = 1,
+   1/2, ..., 1/8; the paper's 0.2 is M = 5), F is a polynomial, increasing and convex for
+   q >= p >= 0, and no pow() is needed: Halley's method from q = p (ludwik_return_groups,
+   fibres four at a time), accepted when the stated bound of its remaining error is below
+   1e-15 of the flow stress (one step in steady plastic flow), the plastic increment
+   q^m - p^m by its Taylor series at the last iterate (q + delta is never rounded, so the
+   increment keeps the digits q would lose). Other exponents (M = 0) keep a safeguarded
+   Newton iteration on the plastic increment, one pow() per iteration and one for alpha
+   (ludwik_return_general). */
+constexpr int LUDWIK_MAX_POWER = 8;
+
+// m = 1/n if that is an integer 1..LUDWIK_MAX_POWER and m n rounds to 1 (n is 1/m to
+// within an ulp, which changes the hardening by less than an ulp), else 0
+inline int ludwik_integer_power(double n)
+{
+  if (!(n > 0.0)) return 0;
+  const double m = std::nearbyint(1.0 / n);
+  return (m >= 1.0 && m <= LUDWIK_MAX_POWER && m * n == 1.0) ? static_cast<int>(m) : 0;
+}
+
+// the general exponent (1/n not an integer): a safeguarded Newton iteration on the
+// plastic increment, one pow() per iteration and one for alpha
+inline double ludwik_return_general(double E, const Plasticity &pl, double eps_true,
+                                    double *state)
 {
   double &eps_p = state[0], &flow = state[1];
   const double trial = E * (eps_true - eps_p);
@@ -199,11 +230,137 @@ inline double ludwik_return(double E, const Plasticity &pl, double eps_true, dou
   }
   const double s = trial > 0.0 ? 1.0 : -1.0;
   eps_p += s * d;
-  // the elastic law's own expression, so that re-evaluating this state is elastic and
-  // gives the same stress bit for bit; it equals the flow stress to the residual
   const double sigma = E * (eps_true - eps_p);
   flow = std::fabs(sigma);
   return sigma;
+}
+
+/* The radial return of W groups of four fibres side by side (see above; the groups'
+   iterations interleave, which hides the latency of each), 1/n = M an integer. The
+   fibres that do not yield (and the lanes that are no fibre, valid = 0) keep their
+   state and get the trial stress; the others iterate until each has converged, and
+   then keep their iterate (so that each lane's result depends on its own inputs only).
+   Updates eps_p and flow, writes the true stresses. */
+template <int M, int W>
+DEMSHELL_INLINE void ludwik_return_groups(double E, const Plasticity &pl, const Vec4 *eps_true,
+                                          Vec4 *eps_p, Vec4 *flow, const Mask4 *valid,
+                                          Vec4 *sigma)
+{
+  static_assert(M >= 1 && M <= LUDWIK_MAX_POWER, "1/n must be an integer 1..LUDWIK_MAX_POWER");
+  const Vec4 zero = splat4(0.0), sigma_y = splat4(pl.sigma_y);
+  Vec4 trial[W], current[W], f[W];
+  Mask4 yield[W], any_yield = {0, 0, 0, 0};
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    trial[w] = E * (eps_true[w] - eps_p[w]);
+    current[w] = blend4(flow[w] > 0.0, flow[w], sigma_y);
+    const Vec4 excess = abs4(trial[w]) - current[w];
+    yield[w] = valid[w] & (excess > YIELD_TOLERANCE * current[w]);
+    any_yield |= yield[w];
+    // the excess, 0 where nothing yields: those lanes stay at q = p = 0, d = 0
+    f[w] = blend4(yield[w], excess, zero);
+  }
+  if (!any4(any_yield)) {
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++) sigma[w] = trial[w];
+    return;
+  }
+  Vec4 d[W];
+  if (!(pl.K > 0.0)) {
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++) d[w] = f[w] / E;    // no hardening: back to sigma_y
+  } else {
+    const double K = pl.K, inv_K = 1.0 / K, Em = E * M;
+    /* Halley's method on F, whose derivatives are F' = E M q^(M-1) + K, F" = E M (M-1)
+       q^(M-2), F"' = E M (M-1) (M-2) q^(M-3): from q, the step delta to the root errs
+       by (F"^2 / (4 F'^2) - F"' / (6 F')) delta^3, and q^m - p^m at q + delta, by its
+       Taylor series to delta^2, by C(M,3) q^(M-3) delta^3: in all, in stress, at most
+       E M ((M-1)^2 / 4 + (M-1)(M-2) / 6) q^(M-3) |delta|^3. Accepted when that is below
+       1e-15 of the flow stress; q + delta is never rounded to a double, so the increment
+       keeps the digits that q would lose (dq^m/dq = M q^(M-1) reaches M). */
+    const double bound = E * M * (0.25 * (M - 1) * (M - 1) + (M - 1) * (M - 2) / 6.0);
+    const double tolerance = 1e-15;
+    Vec4 p[W], pk[W][M], q[W], s[W], q2[W], q1[W], delta[W];
+    Mask4 active[W];
+    /* at q[w], in the lanes of `lanes` (the others keep theirs, so that each lane's
+       values come from one evaluation, whatever its companions do): S(q) = sum_j q^j
+       p^(M-1-j) by Horner, q^(M-2), q^(M-1), Halley's step; returns where its error
+       bound exceeds the tolerance */
+    auto evaluate = [&](int w, const Mask4 &lanes) {
+      Vec4 r = splat4(1.0);
+      for (int j = 1; j < M; j++) r = r * q[w] + pk[w][j];
+      const Vec4 g = (q[w] - p[w]) * (E * r + K) - f[w];
+      Vec4 t = splat4(1.0);
+      for (int j = 2; j < M; j++) t *= q[w];
+      const Vec4 t2 = (M > 1) ? t : zero, t1 = (M > 1) ? t * q[w] : splat4(1.0);
+      const Vec4 d1 = Em * t1 + K, d2 = (Em * (M - 1)) * t2;
+      const Vec4 step = (-2.0 * g * d1) / (2.0 * d1 * d1 - g * d2);
+      s[w] = blend4(lanes, r, s[w]);
+      q2[w] = blend4(lanes, t2, q2[w]);
+      q1[w] = blend4(lanes, t1, q1[w]);
+      delta[w] = blend4(lanes, step, delta[w]);
+      const Vec4 size = abs4(step);
+      return lanes & (Mask4)(bound * t2 * size * size * size >
+                             tolerance * (pl.sigma_y + K * q[w]) * q[w]);
+    };
+    Mask4 any_far = {0, 0, 0, 0}, any_active = {0, 0, 0, 0};
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++) {
+      p[w] = blend4(yield[w] & (current[w] > sigma_y), (current[w] - sigma_y) * inv_K, zero);
+      pk[w][0] = splat4(1.0);
+      for (int j = 1; j < M; j++) pk[w][j] = pk[w][j - 1] * p[w];
+      // Halley's step from p, where F = -f
+      const Vec4 d1 = Em * pk[w][M - 1] + K;
+      const Vec4 d2 = (M > 1) ? (Em * (M - 1)) * pk[w][M > 1 ? M - 2 : 0] : zero;
+      q[w] = p[w] + (2.0 * f[w] * d1) / (2.0 * d1 * d1 + f[w] * d2);
+      s[w] = q2[w] = q1[w] = delta[w] = zero;
+      active[w] = evaluate(w, yield[w]);
+      // far past the root (F(q) > f): a large step, mostly elastic strain, which the
+      // expansion at p, mostly hardening, misjudged
+      any_far |= (q[w] - p[w]) * (E * s[w] + K) > 2.0 * f[w];
+      any_active |= active[w];
+    }
+    if (any4(any_far)) {
+      // q^m - p^m <= f/E bounds the root from the right, closer there, at one pow()
+      any_active = Mask4{0, 0, 0, 0};
+      DEMSHELL_UNROLL
+      for (int w = 0; w < W; w++) {
+        const Mask4 far = (q[w] - p[w]) * (E * s[w] + K) > 2.0 * f[w];
+        if (any4(far)) {
+          for (int l = 0; l < LANES; l++)
+            if (far[l])
+              q[w][l] = std::min(q[w][l], std::pow(pk[w][M - 1][l] * p[w][l] + f[w][l] / E, 1.0 / M));
+          active[w] = evaluate(w, far & yield[w]) | (active[w] & ~far);
+        }
+        any_active |= active[w];
+      }
+    }
+    // rarely (large steps): Halley's iteration until the bound holds
+    for (int it = 0; it < 50 && any4(any_active); it++) {
+      any_active = Mask4{0, 0, 0, 0};
+      DEMSHELL_UNROLL
+      for (int w = 0; w < W; w++) {
+        if (!any4(active[w])) continue;
+        const Vec4 next = q[w] + delta[w];
+        q[w] = blend4(active[w], blend4(next < p[w], p[w], next), q[w]);
+        any_active |= active[w] = evaluate(w, active[w]);
+      }
+    }
+    // q^m - p^m at the root q + delta: (q - p) S(q) + M q^(M-1) delta + C(M,2) q^(M-2) delta^2
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++)
+      d[w] = (q[w] - p[w]) * s[w] +
+          delta[w] * (double(M) * q1[w] + (0.5 * M * (M - 1)) * q2[w] * delta[w]);
+  }
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    const Vec4 sign = blend4(trial[w] > 0.0, splat4(1.0), splat4(-1.0));
+    eps_p[w] = blend4(yield[w], eps_p[w] + sign * d[w], eps_p[w]);
+    // the elastic law's own expression, so that re-evaluating this state is elastic and
+    // gives the same stress bit for bit; it equals the flow stress to the residual
+    sigma[w] = E * (eps_true[w] - eps_p[w]);
+    flow[w] = blend4(yield[w], abs4(sigma[w]), flow[w]);
+  }
 }
 
 /* Nominal fibre strain below which a fibre counts as crushed: it keeps the state and
@@ -213,18 +370,100 @@ inline double ludwik_return(double E, const Plasticity &pl, double eps_true, dou
    time step on the way. */
 constexpr double CRUSH_STRAIN = -0.5;
 
-inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
-                             double inv_d0, double stretch, double theta, double *hist)
+#if defined(__clang__)
+#define DEMSHELL_SHUFFLE2(a, b, i, j, k, l) __builtin_shufflevector(a, b, i, j, k, l)
+#else
+#define DEMSHELL_SHUFFLE2(a, b, i, j, k, l) __builtin_shuffle(a, b, Mask4{i, j, k, l})
+#endif
+
+/* Fibres k .. k + 4 W - 1 of the layered section (those below nlayer), W groups of four
+   side by side: their stresses, updated states, and their weighted sums added to
+   normal4 and moment4 (lane by lane, the groups in order). */
+template <int M, int W>
+DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, double inv_d0,
+                                   double stretch, double theta, int k, double *layer,
+                                   Vec4 &normal4, Vec4 &moment4)
+{
+  const Vec4 crush = splat4(CRUSH_STRAIN), one = splat4(1.0);
+  Vec4 z[W], weight[W], eps[W], eps_true[W], eps_p[W], flow[W], sigma[W], stretched[W];
+  Mask4 valid[W];
+  int count[W];
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    const int first = k + LANES * w;
+    count[w] = std::max(0, std::min(LANES, pl.nlayer - first));
+    valid[w] = Mask4{0, 1, 2, 3} < count[w];
+    z[w] = load_part4(pl.fibre_z + first, count[w]) * sec.h;
+    weight[w] = load_part4(pl.weight + first, count[w]);
+    double *state = layer + 2 * first;    // eps_p and flow in turn
+    if (count[w] == LANES) {
+      const Vec4 lo = load4(state), hi = load4(state + 4);
+      eps_p[w] = DEMSHELL_SHUFFLE2(lo, hi, 0, 2, 4, 6);
+      flow[w] = DEMSHELL_SHUFFLE2(lo, hi, 1, 3, 5, 7);
+    } else {
+      eps_p[w] = flow[w] = splat4(0.0);
+      for (int l = 0; l < count[w]; l++) {
+        eps_p[w][l] = state[2 * l];
+        flow[w][l] = state[2 * l + 1];
+      }
+    }
+    eps[w] = (stretch + z[w] * theta) * inv_d0;
+    eps[w] = blend4(eps[w] < crush, crush, eps[w]);
+    eps_true[w] = log1p4(eps[w]);
+    stretched[w] = one / (one + eps[w]);    // off the return's path
+  }
+  ludwik_return_groups<M, W>(sec.E, pl, eps_true, eps_p, flow, valid, sigma);
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    const Vec4 nominal = sigma[w] * stretched[w];
+    normal4 += weight[w] * nominal;
+    moment4 += weight[w] * nominal * z[w];
+    double *state = layer + 2 * (k + LANES * w);
+    if (count[w] == LANES) {
+      store4(state, DEMSHELL_SHUFFLE2(eps_p[w], flow[w], 0, 4, 1, 5));
+      store4(state + 4, DEMSHELL_SHUFFLE2(eps_p[w], flow[w], 2, 6, 3, 7));
+    } else {
+      for (int l = 0; l < count[w]; l++) {
+        state[2 * l] = eps_p[w][l];
+        state[2 * l + 1] = flow[w][l];
+      }
+    }
+  }
+}
+
+/* Resultants of the layered section: with 1/n = M an integer the fibres four at a time,
+   up to three groups side by side; with the general exponent (M = 0) one at a time.
+   Each fibre's stress depends on its own strain and state only; the weighted sums run
+   over lanes, then across them in a fixed order. */
+template <int M>
+DEMSHELL_INLINE Resultants ludwik_law_power(const LawSection &sec, const Plasticity &pl,
+                                            double d0, double inv_d0, double stretch,
+                                            double theta, double *hist)
 {
   double normal = 0.0, moment = 0.0;
   double *layer = hist + H_LAYERS;
-  for (int k = 0; k < pl.nlayer; k++) {
-    const double z = pl.fibre_z[k] * sec.h;
-    const double eps = std::max((stretch + z * theta) * inv_d0, CRUSH_STRAIN);
-    const double sigma_true = ludwik_return(sec.E, pl, std::log1p(eps), layer + 2 * k);
-    const double sigma = sigma_true / (1.0 + eps);
-    normal += pl.weight[k] * sigma;
-    moment += pl.weight[k] * sigma * z;
+  if constexpr (M == 0) {
+    for (int k = 0; k < pl.nlayer; k++) {
+      const double z = pl.fibre_z[k] * sec.h;
+      const double eps = std::max((stretch + z * theta) * inv_d0, CRUSH_STRAIN);
+      const double sigma =
+          ludwik_return_general(sec.E, pl, std::log1p(eps), layer + 2 * k) / (1.0 + eps);
+      normal += pl.weight[k] * sigma;
+      moment += pl.weight[k] * sigma * z;
+    }
+  } else {
+    Vec4 normal4 = splat4(0.0), moment4 = splat4(0.0);
+    for (int k = 0; k < pl.nlayer; k += 3 * LANES) {
+      const int left = pl.nlayer - k;
+      if (left > 2 * LANES)
+        ludwik_fibres<M, 3>(sec, pl, inv_d0, stretch, theta, k, layer, normal4, moment4);
+      else if (left > LANES)
+        ludwik_fibres<M, 2>(sec, pl, inv_d0, stretch, theta, k, layer, normal4, moment4);
+      else
+        ludwik_fibres<M, 1>(sec, pl, inv_d0, stretch, theta, k, layer, normal4, moment4);
+    }
+    normal = (normal4[0] + normal4[1]) + (normal4[2] + normal4[3]);
+    moment = (moment4[0] + moment4[1]) + (moment4[2] + moment4[3]);
   }
   Resultants res;
   res.normal = normal * sec.area;
@@ -232,6 +471,24 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
   res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
   return res;
 }
+
+inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
+                             double inv_d0, double stretch, double theta, double *hist)
+{
+  switch (pl.ludwik_power) {
+    case 1: return ludwik_law_power<1>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 2: return ludwik_law_power<2>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 3: return ludwik_law_power<3>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 4: return ludwik_law_power<4>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 5: return ludwik_law_power<5>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 6: return ludwik_law_power<6>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 7: return ludwik_law_power<7>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    case 8: return ludwik_law_power<8>(sec, pl, d0, inv_d0, stretch, theta, hist);
+    default: return ludwik_law_power<0>(sec, pl, d0, inv_d0, stretch, theta, hist);
+  }
+}
+
+#undef DEMSHELL_SHUFFLE2
 
 /* J2 (von Mises) plane-stress return mapping of one point, normal components only.
 
@@ -257,7 +514,7 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
    LUDWIK fibre: alpha = |eps_px| and sx = flow(alpha).
 
    state = [eps_px, flow, eps_py, alpha] (J2_*); flow 0 means virgin (sigma_y).
-   Returns sx and writes sy. As in ludwik_return the returned state is stored through the
+   Returns sx and writes sy. As in the Ludwik returns the returned state is stored through the
    elastic law's own expression (plastic strains eps - C^-1 sigma, flow = sbar of the
    stress recomputed from them), so re-evaluating it is elastic, bit for bit. */
 inline double j2_return(double E, double nu, const Plasticity &pl, double ex, double ey,
@@ -349,7 +606,7 @@ inline Resultants j2_law(const LawSection &sec, const Plasticity &pl, double inv
       sigma_true = j2_return(sec.E, sec.nu, pl, std::log1p(ex), std::log1p(ey),
                              layer + J2_STRIDE * k, sy);
     } else {
-      sigma_true = ludwik_return(sec.E, pl, std::log1p(ex), layer + J2_STRIDE * k);
+      sigma_true = ludwik_return_general(sec.E, pl, std::log1p(ex), layer + J2_STRIDE * k);
     }
     const double sigma = sigma_true / (1.0 + ex);
     normal += pl.weight[k] * sigma;

@@ -48,6 +48,26 @@ def test_perf_records_and_report(tmp_path):
     assert row["plugin"].startswith("demshellplugin.so sha256 ") and row["plugin"] in table
 
 
+@pytest.mark.mpi
+def test_flow_variants_yield_every_step(tmp_path):
+    """The flow motion keeps every bond of the plate yielding, in every law, on 1 and 2
+    ranks; the timed run is the flow deck's last but one."""
+    variants = (cost.Variant("dem/shell", "perfect", keywords=cost.PERFECT, motion="flow"),
+                cost.Variant("dem/shell", "ludwik5", poisson=True, keywords=cost.LUDWIK5,
+                             motion="flow"),
+                cost.Variant("bpm/rotational"))
+    records = cost.measure(workdir=tmp_path / "runs", sizes=(16,), ranks=(1, 2), repeats=1,
+                           variants=variants, particle_steps=5_000, progress=False)
+    for r in records:
+        if r.motion == "flow":
+            assert r.yielding_fraction == 1.0, r
+            assert r.label.endswith(" flow") and r.steps == cost.steps_for(256, particle_steps=5_000)
+        else:
+            assert r.yielding_fraction is None
+    cost.write_perf_report(records, tmp_path / "out")
+    assert "| dem/shell:perfect flow | 256 | 1 |" in (tmp_path / "out" / "perf.md").read_text()
+
+
 #: a timing table as LAMMPS prints it (2 ranks)
 LOG = """\
 Loop time of 0.5 on 2 procs for 200 steps with 1000 atoms
@@ -73,6 +93,8 @@ def test_ns_normalisation_against_the_timing_breakdown():
     assert f["ns_per_bond_step"] == pytest.approx(0.2 * 2 / (1980 * 200) * 1e9, rel=1e-15)
     assert f["particle_steps_per_s"] == pytest.approx(1000 * 200 / 0.5, rel=1e-15)
     assert f["integrator_share"] == pytest.approx(0.125 / 0.5, rel=1e-15)
+    assert cost.timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2,
+                               run=-1) == f
     with pytest.raises(ValueError, match="200 steps on 2 procs, expected 100 steps on 2"):
         cost.timing_figures(LOG, bonds=1980, particles=1000, steps=100, ranks=2)
     with pytest.raises(ValueError, match="no 'Loop time'"):

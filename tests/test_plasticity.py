@@ -75,7 +75,9 @@ def test_ludwik_tension_to_fracture(tmp_path, lammps_instance):
     else:
         pytest.fail("the bond never broke")
     print(f"largest relative force error from yield to fracture: {worst:.2e}")
-    assert worst < 0.01
+    # the return's own error is below 1e-15 of the flow stress (its stated bound); the
+    # rest is the rounding of the stored plastic strain, accumulated over the increments
+    assert worst < 1e-12
 
 
 def test_ludwik_unloading_is_elastic_with_slope_E(tmp_path, lammps_instance):
@@ -174,3 +176,75 @@ def test_tension_and_bending_yield_earlier_together(tmp_path, lammps_instance):
     for name, value in expected.items():
         assert value <= first[name] <= value + step, name
     assert first["both"] < min(first["tension"], first["bending"])
+
+
+def _lobatto(n):
+    """Gauss-Lobatto points on [-1/2, 1/2] and weights summing to 1."""
+    from numpy.polynomial import legendre
+
+    m = n - 1
+    x = np.concatenate([[-1.0], np.sort(legendre.Legendre.basis(m).deriv().roots()), [1.0]])
+    p = legendre.Legendre.basis(m)(x)
+    return 0.5 * x, 1.0 / (m * (m + 1) * p * p)
+
+
+class LudwikFibres:
+    """Reference Ludwik fibres in extended precision (numpy.longdouble): each increment's
+    radial return solved by bisection to the last bit, independently of the C++ return."""
+
+    def __init__(self, n_fibres: int, n: float):
+        self.z, self.w = _lobatto(n_fibres)
+        self.n = np.longdouble(n)
+        self.eps_p = np.zeros(n_fibres, dtype=np.longdouble)
+        self.alpha = np.zeros(n_fibres, dtype=np.longdouble)
+
+    def resultants(self, strain: float, rotation: float) -> tuple[float, float]:
+        e, sy, k = np.longdouble(E), np.longdouble(SY), np.longdouble(K)
+        eps = np.maximum((np.longdouble(strain) * D0 + self.z * H * np.longdouble(rotation)) / D0,
+                         np.longdouble(-0.5))
+        true = np.log1p(eps)
+        sigma = np.empty_like(true)
+        for i in range(len(true)):
+            trial = e * (true[i] - self.eps_p[i])
+            excess = abs(trial) - (sy + k * self.alpha[i] ** self.n)
+            if excess > 1e-12 * sy:
+                lo, hi = np.longdouble(0), excess / e
+                for _ in range(200):
+                    mid = 0.5 * (lo + hi)
+                    g = abs(trial) - e * mid - sy - k * (self.alpha[i] + mid) ** self.n
+                    lo, hi = (mid, hi) if g > 0 else (lo, mid)
+                self.eps_p[i] += np.sign(trial) * lo
+                self.alpha[i] += lo
+            sigma[i] = e * (true[i] - self.eps_p[i]) / (1 + eps[i])
+        normal = AREA * np.sum(self.w * sigma)
+        moment = AREA * np.sum(self.w * sigma * self.z * H)
+        return float(normal), float(moment)
+
+
+@pytest.mark.parametrize("layers", [5, 9])
+def test_ludwik_return_on_a_random_path_matches_an_extended_precision_reference(
+        tmp_path, lammps_instance, layers):
+    """The pow()-free return (1/n an integer: a polynomial in alpha^n) on a random path of
+    stretch and bending, loading, unloading, reversal and large jumps (the first yield of a
+    virgin fibre among them): normal force and bending moment within 1e-13 of their
+    largest magnitude of an independent long-double return solved by bisection (measured
+    about 1e-15; each return's stated bound is 1e-15 of the flow stress)."""
+    bond = DrivenBond(lammps_instance, tmp_path, f"plastic ludwik {SY} {K} {N} layers {layers} "
+                                                 "fracture no")
+    reference = LudwikFibres(layers, N)
+    rng = np.random.default_rng(7)
+    strain, rotation, worst = 0.0, 0.0, [0.0, 0.0]
+    scale = [0.0, 0.0]
+    for step in range(300):
+        jump = 10.0 if step % 50 == 0 else 1.0
+        strain = float(np.clip(strain + jump * rng.normal(0.0, 4e-4), -0.05, 0.08))
+        rotation = float(np.clip(rotation + jump * rng.normal(0.0, 1e-3), -0.1, 0.1))
+        out = bond.set(strain, rotation)
+        normal, moment = reference.resultants(out[0], out[1])
+        for k, (measured, expected) in enumerate(((out[2], normal), (out[3], moment))):
+            scale[k] = max(scale[k], abs(expected))
+            worst[k] = max(worst[k], abs(measured - expected))
+    assert reference.alpha.max() > 0.02          # well into plastic flow (yield strain 0.0028)
+    print(f"largest deviation: force {worst[0] / scale[0]:.2e}, moment {worst[1] / scale[1]:.2e}")
+    assert worst[0] <= 1e-13 * scale[0]
+    assert worst[1] <= 1e-13 * scale[1]

@@ -48,7 +48,7 @@ from .model import ALUMINIUM_A6063_T6, ShellModel
 from .runner import run_lammps, timing_breakdown
 from .section import bond_stiffness, critical_timestep
 
-__all__ = ["PERFECT", "LUDWIK5", "PerfRecord", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
+__all__ = ["PERFECT", "LUDWIK5", "LUDWIK9", "PerfRecord", "yielding_fraction", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
            "describe_builds", "measure", "peak_rss_bytes", "peer_bond_block",
            "plugin_provenance", "steps_for", "timing_figures", "write_perf_report"]
 
@@ -67,6 +67,17 @@ BASELINE_N = 10
 
 PERFECT = "plastic perfect stress 195e6 fracture no"
 LUDWIK5 = "plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"
+LUDWIK9 = "plastic ludwik 195e6 142e6 0.2 layers 9 fracture no"
+
+#: the plastic-flow motion (``Variant.motion == "flow"``): nominal membrane strain per
+#: step of every bond (biaxial stretching about the plate's centre), in the warm-up and
+#: the timed run; the bending rotation adds FLOW_BENDING of it at the outer fibres
+FLOW_WARMUP_STRAIN = 1.5e-3
+FLOW_STRAIN = 2e-4
+FLOW_BENDING = 0.5
+#: density factor of the flow decks: the bonds' forces change the prescribed motion by
+#: about 1e-6 of itself per step, so that the motion is kinematic
+FLOW_DENSITY_FACTOR = 1e6
 
 
 def _default_integrator(style: str) -> str:
@@ -85,10 +96,13 @@ class Variant:
     poisson: bool = False
     keywords: str = ""
     integrator: str = ""
+    motion: str = "elastic"
 
     def __post_init__(self) -> None:
         if not self.integrator:
             object.__setattr__(self, "integrator", _default_integrator(self.style))
+        if self.motion not in ("elastic", "flow"):
+            raise ValueError(f"motion = {self.motion!r}: expected 'elastic' or 'flow'")
 
     @property
     def label(self) -> str:
@@ -96,11 +110,13 @@ class Variant:
         is not the style's default."""
         return (f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
                 + ("" if self.integrator == _default_integrator(self.style)
-                   else f"@{self.integrator}"))
+                   else f"@{self.integrator}")
+                + (" flow" if self.motion == "flow" else ""))
 
 
-#: what ``demshell perf`` times; the plastic modes stay in their elastic range (small
-#: motion), so this is the cost of carrying the law, not of plastic flow
+#: what ``demshell perf`` times: the plastic modes in their elastic range (small motion:
+#: the cost of carrying the law) and in sustained plastic flow (``motion="flow"``, see
+#: `_flow_run`: the same flow for every variant, every bond yielding every step)
 VARIANTS = (
     Variant("dem/shell"),
     Variant("dem/shell", integrator="nve/bpm/sphere"),   # the whole step with the stock one
@@ -109,6 +125,14 @@ VARIANTS = (
     Variant("dem/shell", "perfect", poisson=True, keywords=PERFECT),
     Variant("dem/shell", "ludwik5", keywords=LUDWIK5),
     Variant("dem/shell", "ludwik5", poisson=True, keywords=LUDWIK5),
+    Variant("dem/shell", "ludwik9", poisson=True, keywords=LUDWIK9),
+    Variant("dem/shell", motion="flow"),
+    Variant("dem/shell", "perfect", keywords=PERFECT, motion="flow"),
+    Variant("dem/shell", "perfect", poisson=True, keywords=PERFECT, motion="flow"),
+    Variant("dem/shell", "ludwik5", keywords=LUDWIK5, motion="flow"),
+    Variant("dem/shell", "ludwik5", poisson=True, keywords=LUDWIK5, motion="flow"),
+    Variant("dem/shell", "ludwik9", keywords=LUDWIK9, motion="flow"),
+    Variant("dem/shell", "ludwik9", poisson=True, keywords=LUDWIK9, motion="flow"),
     Variant("bpm/rotational"),
     Variant("harmonic"),
 )
@@ -138,6 +162,10 @@ class PerfRecord:
     ratio_to_bpm: float | None
     whole_step_ratio_to_bpm: float | None
     plugin: str          # the plugin build(s) the runs loaded (see plugin_provenance)
+    motion: str = "elastic"
+    #: flow variants: the smallest fraction of bonds that yielded in the step before and
+    #: the step after the timed run (over the repetitions); None for the elastic motion
+    yielding_fraction: float | None = None
 
 
 def steps_for(particles: int, *, particle_steps: int = PARTICLE_STEPS_PER_RUN) -> int:
@@ -240,21 +268,103 @@ def _timed_run(steps: int, dt: float, integrator: str) -> str:
     ]) + "\n"
 
 
+#: yielding-fraction dumps of a flow deck: before and after the timed run
+YIELD_DUMPS = ("yield_start", "yield_end")
+
+
+def _flow_rates(strain: float, dt: float, n: int, dx: float, thickness: float) -> list[str]:
+    """Velocity and spin of the flow motion at `strain` per step (see `_flow_run`)."""
+    centre = 0.5 * (n - 1) * dx
+    rate = strain / dt                                   # homogeneous stretching
+    spin = FLOW_BENDING * strain * dx / (thickness * dt)   # +-spin: bending 2 spin dt per step
+    return [
+        f"variable        vx atom {rate!r}*(x-{centre!r})",
+        f"variable        vy atom {rate!r}*(y-{centre!r})",
+        f"variable        wx atom {spin!r}*v_row",
+        f"variable        wy atom {spin!r}*v_column",
+        "velocity        all set v_vx v_vy 0.0",
+        "set             group all omega v_wx v_wy 0.0",
+    ]
+
+
+def _yield_check(name: str, label: str) -> list[str]:
+    """One step with the per-bond plastic strain (b13) dumped before and after it (two
+    frames of one file)."""
+    path = f"{name}_{label}.dump"
+    return [
+        f"dump            {name} all local 1 {path} c_yieldstate",
+        f"dump_modify     {name} format float %.17g",
+        "run             1",
+        f"undump          {name}",
+    ]
+
+
+def _flow_run(steps: int, dt: float, integrator: str, *, n: int, dx: float, thickness: float,
+              label: str) -> str:
+    """Sustained plastic flow of every bond: the n x n plate (node IDs row by row) is
+    stretched biaxially about its centre at FLOW_STRAIN per step (v = rate (x - centre),
+    the same nominal strain increment for every bond) and bent by spins of alternating
+    sign along each row and column (x bonds bend about y, y bonds about x, every bond
+    by 2 spin dt per step, FLOW_BENDING of the stretch at the outer fibres; no mean
+    rotation, so no shear). The fibres' strains all grow monotonically: after the warm-up
+    at FLOW_WARMUP_STRAIN per step every fibre of every bond is past yield and stays on
+    its yield surface. The heavy particles (FLOW_DENSITY_FACTOR) keep the motion as set.
+    A step before and after the timed run dumps b13 (mean plastic strain) before and
+    after it, to count the bonds that yield (see `yielding_fraction`); the timed run is
+    the last but one."""
+    return "\n".join([
+        f"variable        column atom 1-2*(((id-1)%{n})%2)",
+        f"variable        row atom 1-2*(floor((id-1)/{n})%2)",
+        # the bonds are the same all run: no rebuild of the lists during a run
+        "neigh_modify    once yes",
+        "compute         yieldstate all bond/local b13",
+        f"timestep        {dt!r}",
+        f"fix             integrate all {integrator}",
+        "thermo          0",
+        *_flow_rates(FLOW_WARMUP_STRAIN, dt, n, dx, thickness),
+        f"run             {WARMUP_STEPS}",
+        *_flow_rates(FLOW_STRAIN, dt, n, dx, thickness),
+        *_yield_check(YIELD_DUMPS[0], label),
+        f"run             {steps}",
+        *_yield_check(YIELD_DUMPS[1], label),
+    ]) + "\n"
+
+
+def _deck_tag(variant: Variant) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", variant.label)
+
+
 def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
                  steps: int) -> tuple[dict[Variant, Path], dict]:
-    """Data file of the n x n plate and one deck per variant in `folder`."""
+    """Data files of the n x n plate (the flow decks' with heavy particles) and one deck
+    per variant in `folder`."""
+    import dataclasses
+
     folder.mkdir(parents=True, exist_ok=True)
-    model = plate(nx=n, ny=n, dx=1e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)
+    dx, thickness = 1e-3, 1e-3
+    model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=ALUMINIUM_A6063_T6)
     info = write_data(model, folder / "plate.data")
     dt = 0.5 * critical_timestep(model)
+    if any(v.motion == "flow" for v in variants):
+        heavy = dataclasses.replace(ALUMINIUM_A6063_T6,
+                                    rho=ALUMINIUM_A6063_T6.rho * FLOW_DENSITY_FACTOR)
+        write_data(plate(nx=n, ny=n, dx=dx, thickness=thickness, material=heavy),
+                   folder / "plate_flow.data")
     decks = {}
     for variant in variants:
         header = "" if variant.style == "dem/shell" else peer_bond_block(variant.style, model)
         if variant.poisson:
             header += "fix             poisson all dem/shell/poisson\n"
-        deck = folder / ("perf_" + re.sub(r"[^A-Za-z0-9]+", "_", variant.label) + ".in")
-        write_deck(model, deck, data_file="plate.data", bond_types=info["bond_types"],
-                   header=header, run_block=_timed_run(steps, dt, variant.integrator))
+        tag = _deck_tag(variant)
+        deck = folder / f"perf_{tag}.in"
+        if variant.motion == "flow":
+            run = _flow_run(steps, dt, variant.integrator, n=n, dx=dx, thickness=thickness,
+                            label=tag)
+            data = "plate_flow.data"
+        else:
+            run, data = _timed_run(steps, dt, variant.integrator), "plate.data"
+        write_deck(model, deck, data_file=data, bond_types=info["bond_types"],
+                   header=header, run_block=run)
         if variant.keywords:
             lines = [line + " " + variant.keywords if line.startswith("bond_coeff") else line
                      for line in deck.read_text().splitlines()]
@@ -263,12 +373,39 @@ def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
     return decks, info
 
 
+def _local_frames(path: Path) -> list[np.ndarray]:
+    """The last column of every frame of a LAMMPS local dump."""
+    frames = []
+    lines = Path(path).read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if not lines[k].startswith("ITEM: TIMESTEP"):
+            raise ValueError(f"{path}: line {k + 1} is not a frame header: {lines[k]!r}")
+        count = int(lines[k + 3])
+        rows = lines[k + 9:k + 9 + count]
+        frames.append(np.array([float(row.split()[-1]) for row in rows]))
+        k += 9 + count
+    return frames
+
+
+def yielding_fraction(path: Path) -> float:
+    """Fraction of the bonds whose mean plastic strain (b13) changed between the two
+    frames of a local dump one step apart (see `_yield_check`): the bonds in which some
+    fibre yielded in that step."""
+    frames = _local_frames(path)
+    if len(frames) != 2 or frames[0].shape != frames[1].shape or frames[0].size == 0:
+        raise ValueError(f"{path}: expected two frames of the same bonds, got "
+                         f"{[f.size for f in frames]}")
+    return float(np.count_nonzero(frames[1] != frames[0])) / frames[0].size
+
+
 _LOOP_TIME = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps", re.MULTILINE)
 
 
 def timing_figures(log_text: str, *, bonds: int, particles: int, steps: int,
-                   ranks: int) -> dict[str, float]:
-    """Cost figures of the last run in a LAMMPS log (see the module docstring).
+                   ranks: int, run: int = -1) -> dict[str, float]:
+    """Cost figures of a run in a LAMMPS log, the last by default (see the module
+    docstring; the flow decks' timed run is the last but one, ``run=-2``).
 
     Parameters
     ----------
@@ -280,6 +417,8 @@ def timing_figures(log_text: str, *, bonds: int, particles: int, steps: int,
         Steps of the last run.
     ranks : int
         MPI ranks of the run.
+    run : int, optional
+        Which run of the log (Python index over its timing tables).
 
     Returns
     -------
@@ -298,11 +437,12 @@ def timing_figures(log_text: str, *, bonds: int, particles: int, steps: int,
     loops = _LOOP_TIME.findall(log_text)
     if not tables or not loops:
         raise ValueError("the log has no 'Loop time' line and timing breakdown")
-    loop, procs, loop_steps = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
+    loop, procs, loop_steps = (float(loops[run][0]), int(loops[run][1]), int(loops[run][2]))
     if (procs, loop_steps) != (ranks, steps):
-        raise ValueError(f"the last run was {loop_steps} steps on {procs} procs, expected "
+        which = "last" if run == -1 else f"[{run}]"
+        raise ValueError(f"the {which} run was {loop_steps} steps on {procs} procs, expected "
                          f"{steps} steps on {ranks}")
-    table = tables[-1]
+    table = tables[run]
     return {
         "ns_per_bond_step": table["Bond"] * ranks / (bonds * steps) * 1e9,
         "particle_steps_per_s": particles * steps / loop,
@@ -405,9 +545,14 @@ def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, 
                     for v in variants:
                         bar.set_postfix_str(f"{info['natoms']} particles {v.label} np {r}")
                         out, rss, plugin = _run(decks[v], r)
-                        samples[v, r].append((timing_figures(
+                        figures = timing_figures(
                             out, bonds=info["nbonds"], particles=info["natoms"], steps=steps,
-                            ranks=r), rss, plugin))
+                            ranks=r, run=-2 if v.motion == "flow" else -1)
+                        if v.motion == "flow":
+                            figures["yielding_fraction"] = min(
+                                yielding_fraction(decks[v].parent / f"{name}_{_deck_tag(v)}.dump")
+                                for name in YIELD_DUMPS)
+                        samples[v, r].append((figures, rss, plugin))
                         bar.update()
             for r in ranks:
                 records += _records(samples, r, variants, info, steps, repeats,
@@ -444,7 +589,10 @@ def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, s
             ratio_to_bpm=median[v]["ns_per_bond_step"] / bpm["ns_per_bond_step"] if bpm else None,
             whole_step_ratio_to_bpm=(median[v]["particle_steps_per_s"]
                                      / bpm["particle_steps_per_s"]) if bpm else None,
-            plugin="; ".join(sorted({p for _, _, p in samples[v, r]}))))
+            plugin="; ".join(sorted({p for _, _, p in samples[v, r]})),
+            motion=v.motion,
+            yielding_fraction=(min(f["yielding_fraction"] for f in figures)
+                               if v.motion == "flow" else None)))
     return out
 
 
@@ -492,8 +640,8 @@ def _markdown(records: list[PerfRecord]) -> str:
         f"{records[0].repeats if records else 0} alternating repetitions (min–max in brackets).",
         "",
         "| variant | particles | ranks | steps | ns per bond-step | × bpm | particle-steps/s "
-        "| whole step × bpm | integrator share | memory per particle |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| whole step × bpm | integrator share | memory per particle | yielding |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in records:
         lines.append(
@@ -501,7 +649,8 @@ def _markdown(records: list[PerfRecord]) -> str:
             f"({r.ns_spread[0]:.1f}–{r.ns_spread[1]:.1f}) | {_fmt_ratio(r.ratio_to_bpm)} "
             f"| {r.particle_steps_per_s:.3g} ({r.particle_steps_spread[0]:.3g}–"
             f"{r.particle_steps_spread[1]:.3g}) | {_fmt_ratio(r.whole_step_ratio_to_bpm)} "
-            f"| {100 * r.integrator_share:.0f} % | {r.memory_per_particle_bytes:.0f} B |")
+            f"| {100 * r.integrator_share:.0f} % | {r.memory_per_particle_bytes:.0f} B "
+            f"| {'–' if r.yielding_fraction is None else f'{100 * r.yielding_fraction:.1f} %'} |")
     serial = {(r.label, r.particles): r for r in records if r.ranks == 1}
     speedups = [(r, serial[r.label, r.particles]) for r in records
                 if r.ranks > 1 and (r.label, r.particles) in serial]
@@ -517,6 +666,10 @@ def _markdown(records: list[PerfRecord]) -> str:
         "to serial under perfect scaling; bonds straddling two ranks are computed on both). "
         "particle-steps/s: particles × steps / loop time (whole step, wall clock). "
         "Integrator share: Modify row / loop time (includes fix dem/shell/poisson when on). "
+        "Variants marked flow: sustained plastic flow (biaxial stretching at "
+        f"{FLOW_STRAIN:g} per step and bending of alternating sign, every fibre loading, "
+        "after a warm-up past yield); yielding: the smallest fraction of bonds whose mean "
+        "plastic strain (b13) changed in the step before and the step after the timed run. "
         "Memory per particle: peak RSS of the LAMMPS processes summed over ranks, less the "
         f"same variant's on a {BASELINE_N} × {BASELINE_N} plate, per particle added.",
         "",
