@@ -221,17 +221,18 @@ class LudwikFibres:
         return float(normal), float(moment)
 
 
-@pytest.mark.parametrize("layers", [5, 9])
+@pytest.mark.parametrize("layers, exponent", [(5, N), (9, N), (5, 0.3)])
 def test_ludwik_return_on_a_random_path_matches_an_extended_precision_reference(
-        tmp_path, lammps_instance, layers):
-    """The pow()-free return (1/n an integer: a polynomial in alpha^n) on a random path of
+        tmp_path, lammps_instance, layers, exponent):
+    """The pow()-free return (1/n an integer: a polynomial in alpha^n; n = 0.3: the general
+    iteration) on a random path of
     stretch and bending, loading, unloading, reversal and large jumps (the first yield of a
     virgin fibre among them): normal force and bending moment within 1e-13 of their
     largest magnitude of an independent long-double return solved by bisection (measured
     about 1e-15; each return's stated bound is 1e-15 of the flow stress)."""
-    bond = DrivenBond(lammps_instance, tmp_path, f"plastic ludwik {SY} {K} {N} layers {layers} "
-                                                 "fracture no")
-    reference = LudwikFibres(layers, N)
+    bond = DrivenBond(lammps_instance, tmp_path, f"plastic ludwik {SY} {K} {exponent} "
+                                                 f"layers {layers} fracture no")
+    reference = LudwikFibres(layers, exponent)
     rng = np.random.default_rng(7)
     strain, rotation, worst = 0.0, 0.0, [0.0, 0.0]
     scale = [0.0, 0.0]
