@@ -45,11 +45,14 @@ add_library(demshellplugin MODULE
   src/demshell_plugin.cpp
   src/bond_dem_shell.cpp
   src/bond_dem_shell_evaluate.cpp
+  src/bond_dem_shell_timestep.cpp
   src/dem_shell_laws.cpp
   src/dem_shell_first_pass.cpp
   src/dem_shell_poisson_schedule.cpp
   src/dem_shell_fracture.cpp
   src/dem_shell_timestep.cpp
+  src/dem_shell_stiffness.cpp
+  src/fix_dem_shell_timestep.cpp
   src/fix_dem_shell_history.cpp
   src/fix_dem_shell_poisson.cpp
   src/fix_dem_shell_wall.cpp

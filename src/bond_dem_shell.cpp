@@ -9,7 +9,6 @@
 #include "citeme.h"
 #include "comm.h"
 #include "dem_shell_laws.h"
-#include "dem_shell_timestep.h"
 #include "domain.h"
 #include "error.h"
 #include "fix_dem_shell_history.h"
@@ -48,7 +47,8 @@ BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     damping(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
     r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
-    nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0), estimate_pending(false),
+    nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0),
+    gershgorin_dt(0.0), estimate_pending(false), report_pending(false), contact_scratch(nullptr),
     history(nullptr), fracture(_lmp), poisson_fix(nullptr)
 {
   partial_flag = 1;
@@ -381,7 +381,7 @@ void BondDEMShell::init_style()
 
   if (lmp->citeme) lmp->citeme->add(cite_dem_shell);
   estimate_r0_max();
-  estimate_pending = true;
+  estimate_pending = report_pending = true;
 }
 
 /* ----------------------------------------------------------------------
@@ -426,43 +426,13 @@ double BondDEMShell::equilibrium_distance(int i)
   return r0_max ? r0_max[i] : 0.0;
 }
 
-/* ----------------------------------------------------------------------
-   printed at setup; a time step above it stops the run (timestep_limit error) or warns
-------------------------------------------------------------------------- */
-
-void BondDEMShell::estimate_critical_timestep()
-{
-  estimate_pending = false;
-  if (force->newton_bond) {
-    if (comm->me == 0)
-      utils::logmesg(lmp, "  dem/shell: no critical time step estimate with newton_bond on "
-                          "(it needs every bond of each atom on the atom's rank)\n");
-    return;
-  }
-  const double dt = gershgorin_timestep(lmp, order, history->data(), history->history_size(),
-                                        section, poisson_fix != nullptr);
-  if (!(dt > 0.0)) return;
-  critical_dt = dt;
-  if (comm->me == 0)
-    utils::logmesg(lmp, "  dem/shell: estimated critical time step {:.6g}, time step {:.6g} ({:.3g} of it)\n",
-                   critical_dt, update->dt, update->dt / critical_dt);
-  if (!(update->dt > critical_dt)) return;
-  const std::string message = fmt::format(
-      "Time step {} exceeds the estimated critical time step {} of bond_style dem/shell "
-      "({:.3g} times it): the run is likely to be unstable",
-      update->dt, critical_dt, update->dt / critical_dt);
-  if (!timestep_warn)
-    error->all(FLERR, message + "; reduce the time step, or add 'timestep_limit warn' to "
-                                "bond_style dem/shell to run anyway");
-  if (comm->me == 0) error->warning(FLERR, message);
-}
-
 /* ---------------------------------------------------------------------- */
 
 void *BondDEMShell::extract(const char *name, int &dim)
 {
   dim = 0;
   if (strcmp(name, "critical_timestep") == 0) return &critical_dt;
+  if (strcmp(name, "gershgorin_timestep") == 0) return &gershgorin_dt;
   return nullptr;
 }
 

@@ -19,8 +19,10 @@ BondStyle(dem/shell,BondDEMShell);
 #include "dem_shell_first_pass.h"
 #include "dem_shell_fracture.h"
 #include "dem_shell_order.h"
+#include "dem_shell_stiffness.h"
 
 #include <string>
+#include <vector>
 
 namespace LAMMPS_NS {
 
@@ -40,11 +42,33 @@ class BondDEMShell : public Bond {
   void write_data(FILE *) override;
   double single(int, double, int, int, double &) override;
   double memory_usage() override;
-  // "critical_timestep": the estimate of the last setup (0 before the first)
+  // "critical_timestep": the estimate of the last setup or re-estimate (0 before the
+  // first); "gershgorin_timestep": the Gershgorin bound beside it
   void *extract(const char *, int &) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
 
   // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
   double typical_normal_stiffness() const;
+
+  // the stable time step of the lattice as it is now (see doc/bond_dem_shell.md, Stable
+  // time step), the atoms of the group `groupbit` moving; collective
+  struct TimestepEstimate {
+    double critical = 0.0;      // 2 / sqrt(lambda): the estimate
+    double gershgorin = 0.0;    // the bonds' Gershgorin bound (no contacts)
+    double lambda = 0.0;        // estimate of the largest eigenvalue of M^-1/2 K M^-1/2
+    double residual = 0.0;      // its Lanczos residual bound, relative
+    double damping = 0.0;       // bound of the highest mode's damping ratio (dashpots)
+    int iterations = 0;         // Lanczos iterations
+    bool converged = false;
+    bigint contacts = 0;        // atoms with contact stiffness (walls, pair contacts)
+    double seconds = 0.0;       // wall time of the estimate
+    // each fix dem/shell/wall and the atoms of its group touching it that were counted
+    std::vector<std::pair<class FixDEMShellWall *, bigint>> walls;
+    double contact_dashpot = 0.0;    // largest dashpot over mass of an atom's contacts
+  };
+  const TimestepEstimate &estimate_timestep(int groupbit);
+  const TimestepEstimate &last_estimate() const { return estimate; }
 
  protected:
   // per type input
@@ -61,7 +85,12 @@ class BondDEMShell : public Bond {
   bool timestep_warn;         // a time step above the estimate warns (else: an error)
   bool nonfinite_seen;        // a bond's force or torque was not finite this step
   double critical_dt;         // estimate of the stable time step
-  bool estimate_pending;      // estimate at the next setup force evaluation
+  double gershgorin_dt;       // the Gershgorin bound beside it
+  bool estimate_pending;      // estimate at the next setup force evaluation (unless a fix
+                              // dem/shell/timestep has made one this setup)
+  bool report_pending;        // print the estimate and check the time step at setup
+  TimestepEstimate estimate;
+  double **contact_scratch;   // per atom, contact stiffness summed (reverse communication)
 
   DEMShell::EvaluationOrder order;
   class FixDEMShellHistory *history;    // per-bond rows in evaluation order
@@ -76,7 +105,8 @@ class BondDEMShell : public Bond {
   void map_bonds();
   void capture_reference(int, int, int, double *);
   void estimate_r0_max();
-  void estimate_critical_timestep();
+  void report_timestep();
+  std::vector<DEMShell::ContactBlock> contact_blocks(int groupbit, TimestepEstimate &);
   void check_finite();
   DEMShell::FirstPassInputs first_pass_inputs() const;
   void eval_range(int, int, bool, int, const DEMShell::Transverse *);

@@ -141,7 +141,11 @@ void BondDEMShell::compute(int eflag, int vflag)
     }
   }
   if (nan_guard) check_finite();
-  if (estimate_pending && update->setupflag) estimate_critical_timestep();
+  if (report_pending && update->setupflag) {
+    // all atoms move, unless a fix dem/shell/timestep has estimated for its group
+    if (estimate_pending) estimate_timestep(1);
+    report_timestep();
+  }
 }
 
 /* ----------------------------------------------------------------------

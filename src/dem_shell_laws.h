@@ -59,6 +59,8 @@ struct ElasticLaw {
   // bending rotation (dem_shell_kernel.h); false: the law takes the real strains and the
   // transverse means itself
   static constexpr bool plane_stress_springs = true;
+  // elastic_tangent depends on the bond's state (else on its type and d0 only)
+  static constexpr bool state_tangent = false;
   // its keywords besides 'plastic NAME ...', separated by spaces
   static constexpr const char *keywords = "";
   static void parse(CoeffReader &, double, Plasticity &) {}
@@ -73,6 +75,17 @@ struct ElasticLaw {
   static void init_history(const Plasticity &, const LawSection &, double, double *) {}
   // mean absolute plastic strain of the bond (compute bond/local b13)
   static double plastic_strain(const Plasticity &, const double *) { return 0.0; }
+  /* the stiffness of the normal and bending springs for small changes about the bond's
+     state (stretch, bending rotation, history), elastic: dN/du, dN/dtheta = dM/du, and
+     dM/dtheta, for the time-step estimate; a plastic law gives its elastic (unloading)
+     tangent, which bounds its plastic one from above */
+  static void elastic_tangent(const LawSection &sec, const Plasticity &, double d0, double,
+                              double, const double *, double k[3])
+  {
+    k[0] = sec.E * sec.area / d0;
+    k[1] = 0.0;
+    k[2] = 1.0 / (sec.inv_EIb * d0);
+  }
 };
 
 // 'plastic perfect stress S | strain e': elastic-perfectly-plastic normal spring and
@@ -104,6 +117,7 @@ struct PerfectLaw : ElasticLaw {
 struct LudwikLaw : ElasticLaw {
   static constexpr const char *name = "ludwik";
   static constexpr bool plastic = true;
+  static constexpr bool state_tangent = true;
   static constexpr const char *keywords = "layers";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
@@ -126,6 +140,13 @@ struct LudwikLaw : ElasticLaw {
     double mean = 0.0;
     for (int k = 0; k < pl.nlayer; k++) mean += pl.weight[k] * std::fabs(hist[H_LAYERS + 2 * k]);
     return mean;
+  }
+  // the nominal stress's elastic tangent, fibre by fibre (ludwik_tangent): it grows as
+  // links shorten, up to about 4 E at the crush strain
+  static void elastic_tangent(const LawSection &sec, const Plasticity &pl, double d0,
+                              double stretch, double theta, const double *hist, double k[3])
+  {
+    ludwik_tangent(sec, pl, d0, stretch, theta, hist, k);
   }
 };
 
@@ -152,6 +173,13 @@ struct J2Law : LudwikLaw {
     for (int k = 0; k < pl.nlayer; k++)
       mean += pl.weight[k] * std::fabs(hist[H_LAYERS + J2_STRIDE * k + J2_EPX]);
     return mean;
+  }
+  // the Ludwik fibres' tangent with the points' strain along the link (the Poisson
+  // coupling of the estimate adds the plane-stress factor and the transverse means)
+  static void elastic_tangent(const LawSection &sec, const Plasticity &pl, double d0,
+                              double stretch, double theta, const double *hist, double k[3])
+  {
+    ludwik_tangent(sec, pl, d0, stretch, theta, hist, k, J2_STRIDE, J2_EPX);
   }
 };
 

@@ -619,6 +619,34 @@ inline Resultants j2_law(const LawSection &sec, const Plasticity &pl, double inv
   return res;
 }
 
+/* Elastic tangent of the Ludwik section about its state: each fibre's nominal stress
+   sigma~ / (1 + eps) with sigma~ = E (ln(1 + eps) - eps_p) has the slope
+   (E - sigma~) / (1 + eps)^2, which grows as the fibre shortens (about 4 E at
+   CRUSH_STRAIN, where the slope is taken for fibres crushed beyond it: they stiffen
+   again as soon as they lengthen). k = dN/du, dN/dtheta = dM/du, dM/dtheta. Each fibre's
+   plastic strain is at hist[H_LAYERS + stride l + plastic_strain] (J2 points: their
+   strain along the link; their transverse strain's share of the stress is left out). */
+inline void ludwik_tangent(const LawSection &sec, const Plasticity &pl, double d0,
+                           double stretch, double theta, const double *hist, double k[3],
+                           int stride = 2, int plastic_strain = 0)
+{
+  const double *layer = hist + H_LAYERS + plastic_strain;
+  double k0 = 0.0, k1 = 0.0, k2 = 0.0;
+  for (int l = 0; l < pl.nlayer; l++) {
+    const double z = pl.fibre_z[l] * sec.h;
+    const double eps = std::max((stretch + z * theta) / d0, CRUSH_STRAIN);
+    const double sigma_true = sec.E * (std::log1p(eps) - layer[stride * l]);
+    const double slope = pl.weight[l] * std::max(sec.E - sigma_true, 0.0) / ((1.0 + eps) * (1.0 + eps));
+    k0 += slope;
+    k1 += slope * z;
+    k2 += slope * z * z;
+  }
+  const double scale = sec.area / d0;
+  k[0] = k0 * scale;
+  k[1] = k1 * scale;
+  k[2] = k2 * scale;
+}
+
 }    // namespace DEMShell
 
 #endif

@@ -6,11 +6,16 @@
 #include "dem_shell_timestep.h"
 
 #include "atom.h"
+#include "comm.h"
+#include "dem_shell_stiffness.h"
 #include "lammps.h"
+#include "memory.h"
 #include "neighbor.h"
+#include "utils.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <mpi.h>
 #include <vector>
 
@@ -58,6 +63,156 @@ double gershgorin_timestep(LAMMPS *lmp, const EvaluationOrder &order, const doub
   for (int i = 0; i < nlocal; i++) local = std::max({local, row_t[i], row_r[i]});
   MPI_Allreduce(&local, &omega2, 1, MPI_DOUBLE, MPI_MAX, lmp->world);
   return omega2 > 0.0 ? 2.0 / std::sqrt(omega2) : 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double reproducible_dot(MPI_Comm world, const double *a, const double *b, long n)
+{
+  double local_max = 0.0, largest = 0.0;
+  for (long k = 0; k < n; k++) local_max = std::max(local_max, std::fabs(a[k] * b[k]));
+  MPI_Allreduce(&local_max, &largest, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (!(largest > 0.0) || !std::isfinite(largest)) return largest == 0.0 ? 0.0 : largest;
+  int exponent;
+  std::frexp(largest, &exponent);    // every |term| < 2^exponent
+  const double unit = std::ldexp(1.0, exponent - 32), fine = std::ldexp(1.0, exponent - 64);
+  long long local[2] = {0, 0}, total[2] = {0, 0};
+  for (long k = 0; k < n; k++) {
+    const double term = a[k] * b[k];
+    const double high = std::nearbyint(term / unit);
+    // exact: the term less its nearest multiple of unit (at most unit/2)
+    const double rest = term - high * unit;
+    local[0] += static_cast<long long>(high);
+    local[1] += static_cast<long long>(std::nearbyint(rest / fine));
+  }
+  MPI_Allreduce(local, total, 2, MPI_LONG_LONG, MPI_SUM, world);
+  return static_cast<double>(total[0]) * unit + static_cast<double>(total[1]) * fine;
+}
+
+namespace {
+
+// a number in [-1, 1) from an atom ID and a component (splitmix64)
+double start_value(long long tag, int component)
+{
+  uint64_t z = static_cast<uint64_t>(tag) * 6u + static_cast<uint64_t>(component) +
+      0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
+}
+
+// eigenvalues of the tridiagonal (alpha, beta) below x (Sturm sequence)
+int count_below(const std::vector<double> &alpha, const std::vector<double> &beta, double x)
+{
+  int count = 0;
+  double d = 1.0;
+  for (size_t j = 0; j < alpha.size(); j++) {
+    d = alpha[j] - x - (j > 0 ? beta[j - 1] * beta[j - 1] / d : 0.0);
+    if (d == 0.0) d = -1e-300;
+    if (d < 0.0) count++;
+  }
+  return count;
+}
+
+/* the largest eigenvalue of the tridiagonal T (alpha, beta) by bisection, and the last
+   component of its unit eigenvector by inverse iteration (T - sigma I is negative
+   definite for sigma above it, so the elimination needs no pivoting) */
+void top_ritz(const std::vector<double> &alpha, const std::vector<double> &beta, double &value,
+              double &last)
+{
+  const size_t k = alpha.size();
+  double lo = alpha[0], hi = alpha[0];
+  for (size_t j = 0; j < k; j++) {
+    const double radius = (j > 0 ? std::fabs(beta[j - 1]) : 0.0) + (j + 1 < k ? std::fabs(beta[j]) : 0.0);
+    lo = std::min(lo, alpha[j] - radius);
+    hi = std::max(hi, alpha[j] + radius);
+  }
+  const int all = static_cast<int>(k);
+  for (int it = 0; it < 200; it++) {
+    const double mid = 0.5 * (lo + hi);
+    if (!(mid > lo && mid < hi)) break;
+    if (count_below(alpha, beta, mid) == all) hi = mid;
+    else lo = mid;
+  }
+  value = hi;
+  const double sigma = hi + 1e-12 * std::max(std::fabs(hi), std::fabs(lo)) + 1e-300;
+  std::vector<double> x(k, 1.0), c(k), rhs(k);
+  for (int it = 0; it < 3; it++) {
+    rhs = x;
+    double pivot = alpha[0] - sigma;
+    c[0] = k > 1 ? beta[0] / pivot : 0.0;
+    rhs[0] /= pivot;
+    for (size_t j = 1; j < k; j++) {
+      pivot = alpha[j] - sigma - beta[j - 1] * c[j - 1];
+      c[j] = j + 1 < k ? beta[j] / pivot : 0.0;
+      rhs[j] = (rhs[j] - beta[j - 1] * rhs[j - 1]) / pivot;
+    }
+    x[k - 1] = rhs[k - 1];
+    for (size_t j = k - 1; j-- > 0;) x[j] = rhs[j] - c[j] * x[j + 1];
+    double norm = 0.0;
+    for (const double e : x) norm = std::max(norm, std::fabs(e));
+    for (double &e : x) e /= norm;
+  }
+  double norm = 0.0;
+  for (const double e : x) norm += e * e;
+  last = x[k - 1] / std::sqrt(norm);
+}
+
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+LanczosResult lanczos_largest(LAMMPS *lmp, StiffnessOperator &op, int max_iterations,
+                              double tolerance)
+{
+  Atom *atom = lmp->atom;
+  const int nlocal = atom->nlocal;
+  const long n = 6L * nlocal;
+  MPI_Comm world = lmp->world;
+  // two vectors (Paige's form): v the current Lanczos vector, u the previous one, which
+  // becomes the next; both with ghost rows, so that they swap
+  double **v = nullptr, **u = nullptr;
+  lmp->memory->create(v, std::max(atom->nmax, 1), 6, "dem/shell:lanczos_v");
+  lmp->memory->create(u, std::max(atom->nmax, 1), 6, "dem/shell:lanczos_u");
+  for (int i = 0; i < nlocal; i++)
+    for (int c = 0; c < 6; c++) {
+      v[i][c] = op.moves(i) ? start_value(atom->tag[i], c) : 0.0;
+      u[i][c] = 0.0;
+    }
+  LanczosResult result;
+  const double start = std::sqrt(reproducible_dot(world, v[0], v[0], n));
+  if (start > 0.0) {
+    for (long k = 0; k < n; k++) v[0][k] /= start;
+    std::vector<double> alpha, beta;
+    for (int it = 1; it <= max_iterations; it++) {
+      double *w = u[0], *current = v[0];
+      const double previous = beta.empty() ? 0.0 : beta.back();
+      for (long k = 0; k < n; k++) w[k] *= -previous;
+      op.apply(v, w);
+      const double a = reproducible_dot(world, w, current, n);
+      for (long k = 0; k < n; k++) w[k] -= a * current[k];
+      const double b = std::sqrt(reproducible_dot(world, w, w, n));
+      alpha.push_back(a);
+      double ritz, last;
+      top_ritz(alpha, beta, ritz, last);
+      result.ritz = ritz;
+      result.residual = b * std::fabs(last);
+      result.lambda = ritz + result.residual;
+      result.iterations = it;
+      if (result.residual <= tolerance * ritz || !(b > 1e-13 * ritz)) {
+        result.converged = true;
+        break;
+      }
+      beta.push_back(b);
+      // the next vector w / b in u's rows, the current one kept as the previous
+      for (long k = 0; k < n; k++) w[k] /= b;
+      std::swap(u, v);
+    }
+  }
+  lmp->memory->destroy(v);
+  lmp->memory->destroy(u);
+  return result;
 }
 
 }    // namespace DEMShell

@@ -1,7 +1,9 @@
 /* -*- c++ -*- ----------------------------------------------------------
    demshell: bonded-DEM thin shells for LAMMPS.
-   The stable time step of a dem/shell lattice: an upper bound of its highest angular
-   frequency from the bonds' springs and the particles' masses and rotary inertias.
+   The stable time step of a dem/shell lattice: its highest angular frequency by Lanczos
+   iteration on the linearised stiffness (dem_shell_stiffness.h), with dot products that
+   are the same on any number of ranks, and Gershgorin's bound of it from the bonds'
+   springs and the particles' masses and rotary inertias.
 ------------------------------------------------------------------------- */
 
 #ifndef DEMSHELL_TIMESTEP_H
@@ -10,11 +12,15 @@
 #include "dem_shell_kernel.h"
 #include "dem_shell_order.h"
 
+#include <mpi.h>
+
 namespace LAMMPS_NS {
 class LAMMPS;
 }
 
 namespace DEMShell {
+
+class StiffnessOperator;
 
 /* 2 / omega_max over all ranks, omega_max^2 bounded (Gershgorin) by each particle's row
    sums of the mass-scaled stiffness; the bonds in `order` with their history rows (d0)
@@ -23,6 +29,27 @@ namespace DEMShell {
    each local atom (newton_bond off). */
 double gershgorin_timestep(LAMMPS_NS::LAMMPS *, const EvaluationOrder &order, const double *rows,
                            int nhistory, const Section *sections, bool poisson);
+
+/* sum over all ranks of a[k] b[k] (n local terms), the same bit for bit whatever the
+   terms' distribution over the ranks and their order: each term is rounded to a multiple
+   of 2^-64 of the largest term (two 64-bit integer parts) and the integers are summed */
+double reproducible_dot(MPI_Comm, const double *a, const double *b, long n);
+
+// what the Lanczos iteration found: the largest Ritz value, its residual bound
+// beta_k |s_k| (an eigenvalue lies within it), their sum (the estimate), iterations
+struct LanczosResult {
+  double ritz = 0.0, residual = 0.0, lambda = 0.0;
+  int iterations = 0;
+  bool converged = false;
+};
+
+/* the largest eigenvalue of the operator's mass-scaled stiffness by plain Lanczos (the
+   three-term recurrence, in two vectors; no reorthogonalisation: the Ritz values never
+   exceed the largest eigenvalue) from a start vector made from the atom IDs, until the largest Ritz value's
+   residual bound is below `tolerance` of it or after `max_iterations`; the same on any
+   number of ranks (reproducible_dot) */
+LanczosResult lanczos_largest(LAMMPS_NS::LAMMPS *, StiffnessOperator &, int max_iterations,
+                              double tolerance);
 
 }    // namespace DEMShell
 

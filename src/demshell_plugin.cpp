@@ -7,6 +7,7 @@
 #include "bond_dem_shell.h"
 #include "fix_dem_shell_history.h"
 #include "fix_dem_shell_poisson.h"
+#include "fix_dem_shell_timestep.h"
 #include "fix_dem_shell_wall.h"
 #include "fix_nve_dem_shell.h"
 #include "lammps.h"
@@ -26,6 +27,11 @@ void *bond_dem_shell_creator(void *lmp)
 void *fix_dem_shell_poisson_creator(void *lmp, int argc, char **argv)
 {
   return new FixDEMShellPoisson(static_cast<LAMMPS *>(lmp), argc, argv);
+}
+
+void *fix_dem_shell_timestep_creator(void *lmp, int argc, char **argv)
+{
+  return new FixDEMShellTimestep(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 void *fix_dem_shell_wall_creator(void *lmp, int argc, char **argv)
@@ -69,6 +75,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell/wall";
   plugin.info = "planar rigid wall with mass (or fixed) in penalty contact with particles";
   plugin.creator.v2 = &fix_dem_shell_wall_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.name = "dem/shell/timestep";
+  plugin.info = "time step as a fraction of dem/shell's estimate of the critical step";
+  plugin.creator.v2 = &fix_dem_shell_timestep_creator;
   register_plugin(&plugin, lmp);
 
   plugin.name = "DEMSHELL_HISTORY_SYNC";

@@ -223,6 +223,22 @@ void FixDEMShellWall::post_force(int /*vflag*/)
   contact_energy = global[2];
 }
 
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellWall::atoms_touching(std::vector<int> &atoms) const
+{
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double gap = normal[0] * x[i][0] + normal[1] * x[i][1] + normal[2] * x[i][2] - position;
+    const double reach = contact_radius >= 0.0 ? contact_radius : radius[i];
+    // touching to rounding: a wall placed at an atom's reach touches it
+    if (gap <= reach * (1.0 + 1e-9)) atoms.push_back(i);
+  }
+}
+
 /* ----------------------------------------------------------------------
    force, contact count, spring energy and contact work summed over the contributing
    atoms in atom-ID order, the same on every rank and for any decomposition (a sum of

@@ -45,6 +45,15 @@ class FixDEMShellWall : public Fix {
   int maxsize_restart() override;
   double memory_usage() override;
 
+  // for the time-step estimate: the penalty stiffness per contact, the unit normal, the
+  // local atoms of the group that touch the wall (overlap >= 0), and the number of atoms
+  // in contact (overlap > 0) at the last step, over all ranks
+  double contact_stiffness() const { return stiffness; }
+  double contact_damping() const { return zeta; }
+  const double *plane_normal() const { return normal; }
+  void atoms_touching(std::vector<int> &atoms) const;
+  int contact_count() const { return contacts; }
+
  private:
   // per contributing atom: ID, force, spring energy, contact work (see post_force)
   struct Contribution {

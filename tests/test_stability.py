@@ -1,70 +1,479 @@
-"""Stable time step: the estimate printed at setup, its warning, and a dt sweep that
-finds the measured limit within a factor 2 of it; the NaN guard."""
+"""Stable time step: the estimate printed at setup with the Gershgorin bound beside it,
+the check that stops a run above it, its agreement with the largest eigenvalue of the
+finite-difference stiffness, time-step sweeps that find the measured limit within 10 %
+above it (plate with and without Poisson coupling, the tube against a wall, the
+aircraft against its wall), fix dem/shell/timestep (its step, its re-estimates, the same
+on 1 and 2 ranks, its bad input); the NaN guard and long runs."""
 
+import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from demshell.runner import LammpsError, parse_thermo, run_lammps
+from demshell.runner import LammpsError, parse_thermo, run_lammps, timestep_estimate
+from demshell.scenes import AircraftCrash, CylinderImpact, write_aircraft_case, write_cylinder_case
 from demshell.section import critical_timestep
-from conftest import energy_block, make_case, small_plate, wavy_velocity_block
+from conftest import (axis_angle_quat, energy_block, make_case, quat_mul, small_plate,
+                      wavy_velocity_block)
+
+#: undamped steps of a sweep run; stable: the energy stays finite and below 10 times
+#: its initial value (Verlet's energy fluctuates more as the step nears the limit, but
+#: stays bounded; above the limit the highest mode grows by orders of magnitude). At
+#: the limit itself, 2 / omega_max, the highest mode is marginal: the sweeps check 1 %
+#: below the estimate (SAFE) and 10 % above it
+SWEEP_STEPS = 3000
+BOUND = 10.0
+SAFE, ABOVE = 0.99, 1.1
 
 
-def sweep_run(tmp_path, model, factor, *, limit="warn", check=True):
-    """A short undamped run at `factor` times the estimate; `limit`: the bond style's
-    timestep_limit (the sweep runs above the estimate on purpose)."""
+def warn_above(text: str) -> str:
+    """The deck with bond_style dem/shell timestep_limit warn (sweeps run above the estimate)."""
+    return text.replace("bond_style      dem/shell", "bond_style      dem/shell timestep_limit warn", 1)
+
+
+def stable(deck: Path, energy) -> bool:
+    """Whether the run's energy (`energy` of its last thermo table) stays bounded."""
+    try:
+        rows = parse_thermo(run_lammps(deck, cwd=deck.parent).stdout)[-1]
+    except LammpsError:
+        return False                      # atoms flew apart (lost, NaN, overturned bond)
+    e = energy(rows)
+    return bool(np.all(np.isfinite(e)) and e.max() < BOUND * e[0])
+
+
+def measured_limit(deck_at, energy, *, lo=SAFE, hi=ABOVE, resolution=0.0025):
+    """Bracket of the stability limit, as a factor on the estimate, by bisection between
+    `lo` (must be stable) and `hi` (must be unstable)."""
+    assert stable(deck_at(lo), energy), f"unstable at {lo} x the estimate"
+    assert not stable(deck_at(hi), energy), f"still stable at {hi} x the estimate"
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        if stable(deck_at(mid), energy):
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
+
+
+# ---------------------------------------------------------------- the sweep cases
+
+def plate_deck(workdir: Path, factor: float, *, poisson: bool, model=None) -> Path:
+    """An undamped plate with small waves, at `factor` x the estimate (fix dem/shell/timestep)."""
+    model = model or small_plate(nx=10, ny=7)
     run = "\n".join([
         wavy_velocity_block(model, amplitude=0.01),
-        f"timestep {critical_timestep(model) * factor!r}",
+        f"fix timestep all dem/shell/timestep {factor!r}",
         "fix integrate all nve/bpm/sphere",
+        "fix poisson all dem/shell/poisson" if poisson else "",
         energy_block(),
         "thermo_style custom step v_energy", "thermo_modify format float %.10g",
-        "thermo 500", "run 5000"]) + "\n"
-    deck = make_case(tmp_path / f"{factor}_{limit}", model, run_block=run)
-    deck.write_text(deck.read_text().replace("bond_style      dem/shell",
-                                             f"bond_style      dem/shell timestep_limit {limit}"))
-    return run_lammps(deck, cwd=deck.parent, check=check)
+        "thermo 500", f"run {SWEEP_STEPS}"]) + "\n"
+    deck = make_case(workdir / f"{factor:.4f}", model, run_block=run)
+    deck.write_text(warn_above(deck.read_text()))
+    return deck
 
 
-def stable(tmp_path, model, factor) -> bool:
-    try:
-        energy = parse_thermo(sweep_run(tmp_path, model, factor).stdout)[-1]["v_energy"]
-    except LammpsError:
-        return False                      # atoms flew apart (lost or NaN)
-    return bool(np.all(np.isfinite(energy)) and energy.max() < 1.1 * energy[0])
+def plate_energy(rows):
+    return rows["v_energy"]
 
 
-def test_estimate_is_printed_and_matches_the_python_one(tmp_path):
+#: the paper's tube (100 x 17 x 0.6 mm, Ludwik, Poisson coupling, clamped bottom ring),
+#: coarse; its 55 g wall held fixed, pressed into the top ring by 1e-3 of the contact radius
+TUBE = CylinderImpact(n_around=13, n_along=23)
+
+
+def _without_output(text: str) -> str:
+    for pattern in (r"^dump .*$", r"^dump_modify .*$", r"^write_dump .*$", r"^fix\s+stop .*$",
+                    r"^fix\s+end .*$", r"^fix\s+balance .*$", r"^balance .*$"):
+        text = re.sub(pattern, "", text, flags=re.M)
+    return text
+
+
+def tube_deck(workdir: Path, factor: float, *, every: int = 0) -> Path:
+    """The tube vibrating slightly against its wall (in contact), undamped."""
+    folder = workdir / f"{factor:.4f}"
+    files = write_cylinder_case(TUBE, folder)
+    text = _without_output(files.deck.read_text())
+    half = 0.5 * TUBE.thickness
+    wall_z = TUBE.length + half - 1e-3 * half
+    text = re.sub(r"^fix\s+wall .*$", f"fix             wall all dem/shell/wall 0 0 {wall_z!r} 0 0 -1 "
+                  f"radius {half!r} damping 0", text, flags=re.M)
+    length = TUBE.length
+    motion = "\n".join([
+        f"variable        vx atom 0.003*sin(2*PI*z/{length!r})",
+        f"variable        vy atom 0.002*cos(3*PI*z/{length!r})",
+        f"variable        vz atom 0.01*sin(PI*z/{length!r})*cos(atan2(y,x))",
+        "velocity        mobile set v_vx v_vy v_vz",
+        f"fix             timestep mobile dem/shell/timestep {factor!r} every {every}",
+        "variable        energy equal c_ekin+c_erot+c_epot+f_wall[6]",
+        "thermo_style    custom step v_energy f_timestep",
+        "thermo_modify   format float %.10g",
+        "thermo          100",
+    ])
+    text = re.sub(r"^thermo_style .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo_modify .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo\s+\d+\s*$", "", text, flags=re.M)
+    text = re.sub(r"^run\s+\d+\s*$", motion + f"\nrun             {SWEEP_STEPS}", text, flags=re.M)
+    files.deck.write_text(warn_above(text))
+    return files.deck
+
+
+#: the aircraft at its coarsest, its fixed wall pressed into the nose tip
+AIRCRAFT = AircraftCrash(spacing=2.0)
+
+
+def aircraft_deck(workdir: Path, factor: float) -> Path:
+    """The aircraft vibrating slightly against its wall (in contact), undamped (no bond
+    damping; the wall's dashpot off); elastic-plastic bonds stay elastic."""
+    folder = workdir / f"{factor:.4f}"
+    files = write_aircraft_case(AIRCRAFT, folder)
+    text = _without_output(files.deck.read_text())
+    radius = 0.5 * files.model.shell.diameter
+    text = re.sub(r"(fix\s+wall all dem/shell/wall )(\S+)", lambda m: m.group(1) + repr(files.wall_x - 1e-3 * radius),
+                  text, flags=re.M)
+    text = re.sub(r"damping \S+$", "damping 0.0", text, flags=re.M)
+    motion = "\n".join([
+        "variable        vx atom 0.003*sin(2*PI*x/64.0)",
+        "variable        vy atom 0.002*cos(3*PI*x/64.0)",
+        "variable        vz atom 0.01*sin(PI*x/64.0)*cos(PI*y/60.0)",
+        "velocity        all set v_vx v_vy v_vz",
+        f"fix             timestep all dem/shell/timestep {factor!r}",
+        "variable        energy equal c_ekin+c_erot+c_epot+f_wall[6]",
+        "thermo_style    custom step v_energy f_timestep",
+        "thermo_modify   format float %.10g",
+        "thermo          100",
+    ])
+    text = re.sub(r"^velocity\s+all set .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo_style .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo_modify .*$", "", text, flags=re.M)
+    text = re.sub(r"^thermo\s+\d+\s*$", "", text, flags=re.M)
+    text = re.sub(r"^run\s+\d+\s*$", motion + f"\nrun             {SWEEP_STEPS}", text, flags=re.M)
+    files.deck.write_text(warn_above(text))
+    return files.deck
+
+
+SWEEPS = {
+    "plate": (lambda d, f: plate_deck(d, f, poisson=False), plate_energy),
+    "plate, Poisson coupling": (lambda d, f: plate_deck(d, f, poisson=True), plate_energy),
+    "tube against its wall": (tube_deck, plate_energy),
+    "aircraft against its wall": (aircraft_deck, plate_energy),
+}
+
+
+# ---------------------------------------------------------------- the estimate at setup
+
+def test_estimate_is_printed_beside_the_gershgorin_bound(tmp_path):
     model = small_plate(nx=10, ny=7)
-    out = sweep_run(tmp_path, model, 0.5, limit="error").stdout
-    printed = float(re.search(r"dem/shell: estimated critical time step (\S+),", out).group(1))
-    assert printed == pytest.approx(critical_timestep(model), rel=1e-5)
+    deck = plate_deck(tmp_path, 0.5, poisson=False, model=model)
+    deck.write_text(deck.read_text().replace("timestep_limit warn", "timestep_limit error"))
+    out = run_lammps(deck, cwd=deck.parent).stdout
+    found = re.search(r"dem/shell: estimated critical time step (\S+) \(largest frequency by "
+                      r"Lanczos, (\d+) iterations, 0 atoms in contact; \S+ s\), Gershgorin bound "
+                      r"(\S+); time step (\S+) \(0\.5 of the estimate\)", out)
+    assert found, out
+    estimate, gershgorin = float(found.group(1)), float(found.group(3))
+    assert gershgorin == pytest.approx(critical_timestep(model), rel=1e-5)
+    # the issue's sweep: the real limit at 1.4-1.6 x the Gershgorin bound
+    assert 1.4 < estimate / gershgorin < 1.6
+    assert float(found.group(4)) == pytest.approx(0.5 * estimate, rel=1e-5)
     assert "exceeds the estimated critical time step" not in out
 
 
 def test_timestep_above_the_estimate_stops_the_run(tmp_path):
     """The default (timestep_limit error) stops at setup naming both values; 'warn' runs."""
     model = small_plate(nx=10, ny=7)
+    dt = timestep_estimate(plate_deck(tmp_path / "probe", 1.0, poisson=False, model=model)).critical
+    run = "\n".join([f"timestep {1.5 * dt!r}", "fix integrate all nve/bpm/sphere", "run 10"]) + "\n"
+    deck = make_case(tmp_path / "error", model, run_block=run)
     with pytest.raises(LammpsError) as failure:
-        sweep_run(tmp_path, model, 1.5, limit="error")
-    dt = critical_timestep(model)
+        run_lammps(deck, cwd=deck.parent)
     message = failure.value.error_line
     found = re.search(r"Time step (\S+) exceeds the estimated critical time step (\S+) of "
                       r"bond_style dem/shell \(1\.5 times it\)", message)
     assert found, message
     assert float(found.group(1)) == pytest.approx(1.5 * dt, rel=1e-12)
-    assert float(found.group(2)) == pytest.approx(dt, rel=1e-5)
-    assert "timestep_limit warn" in message
-    warned = sweep_run(tmp_path, model, 1.2, limit="warn").stdout
+    assert float(found.group(2)) == pytest.approx(dt, rel=1e-12)
+    assert "timestep_limit warn" in message and "fix dem/shell/timestep" in message
+    deck.write_text(warn_above(deck.read_text()))
+    warned = run_lammps(deck, cwd=deck.parent).stdout
     assert "WARNING: Time step" in warned and "exceeds the estimated critical time step" in warned
 
 
-def test_measured_stability_limit_is_within_a_factor_two(tmp_path, figure):
+# ---------------------------------------------------------------- against the exact eigenvalue
+
+def finite_difference_lambda(lmp, n: int) -> tuple[float, float]:
+    """Largest eigenvalue of the mass-scaled stiffness of the real forces and torques by
+    central differences (translations 1e-9 m, rotations 1e-6 rad, in the space frame),
+    of its symmetric part, and the largest real part of its eigenvalues."""
+    x = lmp.numpy.extract_atom("x")
+    q = lmp.numpy.extract_atom("quat")
+    x0, q0 = x[:n].copy(), q[:n].copy()
+    mass = lmp.numpy.extract_atom("rmass")[:n].copy()
+    inertia = 0.4 * mass * lmp.numpy.extract_atom("radius")[:n] ** 2
+
+    def forces():
+        lmp.command("run 0 post no")
+        return np.hstack([lmp.numpy.extract_atom("f")[:n], lmp.numpy.extract_atom("torque")[:n]]).ravel()
+
+    stiffness = np.zeros((6 * n, 6 * n))
+    for i in range(n):
+        for c in range(6):
+            step = 1e-9 if c < 3 else 1e-6
+            columns = []
+            for sign in (1.0, -1.0):
+                x[:n], q[:n] = x0, q0
+                if c < 3:
+                    x[i, c] += sign * step
+                else:
+                    q[i] = quat_mul(axis_angle_quat(np.eye(3)[c - 3], sign * step), q0[i])
+                columns.append(forces().copy())
+            stiffness[:, 6 * i + c] = -(columns[0] - columns[1]) / (2 * step)
+    x[:n], q[:n] = x0, q0
+    scale = np.column_stack([np.repeat(mass[:, None], 3, 1), np.repeat(inertia[:, None], 3, 1)]).ravel()
+    a = stiffness / np.sqrt(np.outer(scale, scale))
+    return float(np.linalg.eigvalsh(0.5 * (a + a.T)).max()), float(np.linalg.eigvals(a).real.max())
+
+
+#: a free particle 0.4 mm above the middle of a 6 x 5 plate, pressed on it by
+#: pair_style bpm/spring 100 times as stiff as a bond's normal spring
+PAIR_CONTACT = ["atom_modify sort 0 0.0", "create_atoms 1 single 0.002 0.002 0.0004",
+                "set atom 31 diameter 0.001 density 2568.7607815031906",
+                "special_bonds lj 0 1 1 coul 1 1 1", "neighbor 0.0005 nsq",
+                "pair_style bpm/spring", "pair_coeff * * 3.485e9 0.0005 0.0"]
+
+STATES = {
+    # law, Poisson coupling, deformation, commands, bounds of estimate / exact
+    # the Lanczos estimate lies above the exact value by its residual bound
+    "flat, Poisson coupling": ("", True, None, [], (1.0, 1.002)),
+    # Ludwik fibres crushed to 45 % shorter: their nominal-stress tangent grows
+    "Ludwik, squeezed to 0.55": (" plastic ludwik 195e6 142e6 0.2 fracture no", False, 0.55, [],
+                                 (1.0, 1.002)),
+    # bent to 0.25 rad per link: the bonds' stress stiffness, left out, is 0.5 % of it
+    "bent": ("", False, "bend", [], (0.99, 1.002)),
+    # the contact's bound 2 k t t^T on both atoms lies above its exact block
+    "pair contact": ("", False, None, PAIR_CONTACT, (1.0, 1.02)),
+}
+
+
+@pytest.mark.parametrize("state", sorted(STATES))
+def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lammps_instance, state):
+    law, poisson, deform, commands, (low, high) = STATES[state]
+    model = small_plate(nx=6, ny=5)
+    deck = make_case(tmp_path, model, run_block="")
+    lmp = lammps_instance()
+    text = re.sub(r"^(bond_coeff .*)$", r"\1" + law, deck.read_text(), flags=re.M)
+    if commands:    # a fixed box: the particle above the plate lies outside a shrink-wrapped one
+        text = text.replace("boundary        s s s", "boundary        f f f")
+    lmp.commands_string(warn_above(text))
+    lmp.commands_list(commands + ["fix integrate all nve/bpm/sphere",
+                                  "fix poisson all dem/shell/poisson" if poisson else "",
+                                  "fix dt all dem/shell/timestep 1.0", "run 0 post no"])
+    n = lmp.get_natoms()
+    x, q = lmp.numpy.extract_atom("x"), lmp.numpy.extract_atom("quat")
+    if deform == "bend":
+        radius = 4e-3
+        for i in range(n):
+            angle = x[i, 0] / radius
+            x[i, 0], x[i, 2] = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
+            q[i] = quat_mul(axis_angle_quat([0.0, -1.0, 0.0], angle), q[i].copy())
+        lmp.command("run 0 post no")
+    elif deform:
+        x[:n, 0] *= deform                 # past yield in compression along x ...
+        lmp.command("run 0 post no")
+        x[:n, 0] *= 1.002                  # ... then unloaded a little: elastic again
+        lmp.command("run 0 post no")
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+    estimate = (2.0 / lmp.extract_fix("dt", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)) ** 2
+    symmetric, real_part = finite_difference_lambda(lmp, n)
+    assert low < estimate / symmetric < high, (estimate, symmetric)
+    assert real_part == pytest.approx(symmetric, rel=1e-4)
+
+
+# ---------------------------------------------------------------- measured limits
+
+@pytest.mark.parametrize("case", sorted(SWEEPS))
+def test_stable_just_below_the_estimate_and_not_10_percent_above(tmp_path, case):
+    deck_at, energy = SWEEPS[case]
+    assert stable(deck_at(tmp_path, SAFE), energy)
+    assert not stable(deck_at(tmp_path, ABOVE), energy)
+
+
+@pytest.mark.stress
+@pytest.mark.parametrize("case", sorted(SWEEPS))
+def test_measured_limit_lies_within_10_percent_above_the_estimate(tmp_path, case, figure):
+    deck_at, energy = SWEEPS[case]
+    lo, hi = measured_limit(lambda f: deck_at(tmp_path, f), energy)
+    print(f"{case}: limit between {lo:.4f} and {hi:.4f} x the estimate")
+    figure(lo, "x estimate", f"{case}: largest stable step found")
+
+
+def test_gershgorin_bound_is_stable_and_twice_it_is_not(tmp_path):
+    """The Gershgorin bound beside the estimate stays a safe step."""
     model = small_plate(nx=12, ny=10)
-    assert stable(tmp_path, model, 1.0)      # the estimate is on the safe side ...
-    assert not stable(tmp_path, model, 2.0)  # ... by less than a factor 2
-    figure(2.0, "x estimate", "time step that is unstable (the estimate itself is stable)")
+    ratio = timestep_estimate(plate_deck(tmp_path / "probe", 1.0, poisson=False, model=model))
+    factor = ratio.gershgorin / ratio.critical
+    assert stable(plate_deck(tmp_path, factor, poisson=False, model=model), plate_energy)
+    assert not stable(plate_deck(tmp_path, 2.0 * factor, poisson=False, model=model), plate_energy)
+
+
+# ---------------------------------------------------------------- fix dem/shell/timestep
+
+def fix_case(tmp_path, fix_line: str, *, model=None, extra: str = "", steps: int = 0) -> Path:
+    model = model or small_plate(nx=4, ny=3)
+    run = "\n".join([fix_line, extra, "fix integrate all nve/bpm/sphere", f"run {steps}"]) + "\n"
+    return make_case(tmp_path, model, run_block=run)
+
+
+def _newton_bond_on(text: str) -> str:
+    return text.replace("newton          on off", "newton          on on")
+
+
+def _bond_style_zero(text: str) -> str:
+    text = text.replace("bond_style      dem/shell", "bond_style      zero")
+    return re.sub(r"^bond_coeff .*$", "bond_coeff      * 1e-3", text, flags=re.M)
+
+
+FIX_CASES = {
+    "no fraction": ("fix ts all dem/shell/timestep", None,
+                    "fix dem/shell/timestep needs FRACTION (the time step as a fraction of the "
+                    "estimated critical time step), got 0"),
+    "zero fraction": ("fix ts all dem/shell/timestep 0", None,
+                      "fix dem/shell/timestep: FRACTION = 0 must be finite and > 0"),
+    "negative fraction": ("fix ts all dem/shell/timestep -0.5", None,
+                          "FRACTION = -0.5 must be finite and > 0"),
+    "fraction not a number": ("fix ts all dem/shell/timestep half", None,
+                              "Expected floating point parameter instead of 'half'"),
+    "negative every": ("fix ts all dem/shell/timestep 0.8 every -1", None,
+                       "fix dem/shell/timestep: every N = -1 must be >= 0 (0: at the setup of "
+                       "each run only)"),
+    "every not an integer": ("fix ts all dem/shell/timestep 0.8 every 2.5", None,
+                             "Expected integer parameter instead of '2.5'"),
+    "every without a value": ("fix ts all dem/shell/timestep 0.8 every", None,
+                              "fix dem/shell/timestep every"),
+    "unknown keyword": ("fix ts all dem/shell/timestep 0.8 evry 10", None,
+                        "Unknown fix dem/shell/timestep keyword 'evry': expected 'every'"),
+    "two fixes": ("fix ts all dem/shell/timestep 0.8\nfix ts2 all dem/shell/timestep 0.5", None,
+                  "Only one fix dem/shell/timestep may be defined"),
+    "newton_bond on": ("fix ts all dem/shell/timestep 0.8", _newton_bond_on,
+                       "fix dem/shell/timestep needs 'newton on off' (newton_bond off)"),
+    "another bond style": ("fix ts all dem/shell/timestep 0.8", _bond_style_zero,
+                           "fix dem/shell/timestep requires bond_style dem/shell, not zero"),
+    "fraction above one": ("fix ts all dem/shell/timestep 1.5", None,
+                           "(1.5 times it; its Gershgorin bound is"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FIX_CASES))
+def test_bad_fix_input_is_refused_with_a_clear_message(tmp_path, case):
+    line, edit, message = FIX_CASES[case]
+    deck = fix_case(tmp_path, line)
+    if edit:
+        deck.write_text(edit(deck.read_text()))
+    with pytest.raises(LammpsError) as failure:
+        run_lammps(deck, cwd=deck.parent)
+    assert message in failure.value.error_line, failure.value.error_line
+
+
+def test_fix_sets_the_step_and_follows_contact_as_it_starts(tmp_path):
+    """A plate moving onto a stiff fixed wall: the step is the fraction of the estimate
+    from the start; when atoms touch the wall the estimate is made again (their contact
+    stiffness raises the largest frequency) and the step falls; the elapsed time stays
+    the sum of the steps taken."""
+    model = small_plate(nx=4, ny=3)
+    radius = 0.5 * model.diameter
+    k_wall = 20 * 69.7e9 * 0.5e-3          # stiffer than the bonds: the contact sets the step
+    extra = "\n".join([
+        "velocity all set 0.0 0.0 -5.0",
+        f"fix wall all dem/shell/wall 0 0 {-radius - 2e-6!r} 0 0 1 stiffness {k_wall!r} damping 0",
+        "thermo_style custom step time dt f_ts f_ts[3] f_ts[5] f_ts[6] f_wall[4]",
+        "thermo_modify format float %.17g", "thermo 1"])
+    deck = fix_case(tmp_path, "fix ts all dem/shell/timestep 0.8", model=model, extra=extra, steps=60)
+    rows = parse_thermo(run_lammps(deck, cwd=deck.parent).stdout)[-1]
+    dt, time, estimate = rows["Dt"], rows["Time"], rows["f_ts"]
+    assert np.array_equal(dt, 0.8 * estimate) or np.allclose(dt, 0.8 * estimate, rtol=1e-15)
+    touched = np.flatnonzero(rows["f_wall[4]"] > 0)
+    assert touched.size, "the plate never reached the wall"
+    first = touched[0]
+    assert rows["f_ts[5]"][first - 1] == 0 and rows["f_ts[5]"][first] > 0
+    assert rows["f_ts[6]"][-1] >= 2                        # at setup and at contact
+    assert dt[first] < 0.9 * dt[0]
+    assert np.allclose(np.diff(time), dt[:-1], rtol=1e-12, atol=0.0)
+
+
+def test_scene_with_a_fraction_of_the_estimate_sets_its_step_through_the_fix(tmp_path):
+    files = write_cylinder_case(CylinderImpact(n_around=13, n_along=23, timestep_fraction=0.85,
+                                               reestimate_every=500), tmp_path)
+    text = files.deck.read_text()
+    assert "fix             timestep mobile dem/shell/timestep 0.85 every 500" in text
+    found = timestep_estimate(files.deck)
+    assert files.critical_timestep == found.critical
+    assert files.timestep == pytest.approx(0.85 * found.critical, rel=1e-15)
+    assert found.contacts == 13                            # the top ring touches the wall
+    assert 1.2 < found.critical / found.gershgorin < 1.8
+    legacy = write_cylinder_case(CylinderImpact(n_around=13, n_along=23), tmp_path / "legacy")
+    assert legacy.timestep == 0.5 * legacy.critical_timestep          # the shipped default
+    assert "dem/shell/timestep" not in legacy.deck.read_text()
+    for bad, message in (({"timestep_fraction": 0.0}, "timestep_fraction = 0.0 must be finite and > 0"),
+                         ({"timestep_fraction": 0.8, "timestep": 1e-8}, "not both"),
+                         ({"timestep_fraction": 0.8, "reestimate_every": -1}, "reestimate_every = -1")):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            CylinderImpact(**bad)
+
+
+def crushing_tube(folder: Path, steps: int, *, fraction=0.85, every=100) -> Path:
+    """The coarse tube crushed by its wall, its step following the estimate."""
+    files = write_cylinder_case(CylinderImpact(n_around=13, n_along=23, timestep_fraction=fraction,
+                                               reestimate_every=every), folder)
+    text = _without_output(files.deck.read_text())
+    text = re.sub(r"^thermo_style    custom step time", "thermo_style    custom step time dt f_timestep[6]",
+                  text, flags=re.M)
+    text = text.replace("thermo_modify   format float %.10g", "thermo_modify   format float %.17g")
+    text = re.sub(r"^thermo\s+\d+\s*$", "thermo          50", text, flags=re.M)
+    text = re.sub(r"^run\s+\d+\s*$", f"run             {steps}\n"
+                  "write_dump      all custom final.dump id x y z vx vy vz modify sort id format float %.17g",
+                  text, flags=re.M)
+    files.deck.write_text(text)
+    return files.deck
+
+
+@pytest.mark.stress
+def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_path, figure):
+    """The coarse short tube crushed by its wall to a stop: the critical step falls by
+    about 12 % as the top ring is squashed; following it (every 100 steps, and when more
+    atoms touch the wall) the run holds its energy balance at 0.98 of the estimate."""
+    case = CylinderImpact(n_around=13, n_along=23, length=100e-3 * 22 / 67, timestep_fraction=0.98,
+                          reestimate_every=100)
+    files = write_cylinder_case(case, tmp_path)
+    text = _without_output(files.deck.read_text())
+    text = re.sub(r"^fix\s+wall (.*)$", r"\g<0>", text, flags=re.M)
+    text = text.replace("thermo_style    custom step time", "thermo_style    custom step time dt f_timestep[6]")
+    stop = "fix             stop all halt 100 v_wall_speed <= 0.0 error continue"
+    text = re.sub(r"^(run\s+\d+)\s*$", "variable        wall_speed equal f_wall[2]\n" + stop + r"\n\1",
+                  text, flags=re.M)
+    files.deck.write_text(text)
+    rows = parse_thermo(run_lammps(files.deck, cwd=tmp_path).stdout)[-1]
+    parts = ("f_wall[5]", "f_wall[6]", "f_wall[7]", "c_ekin", "c_erot", "c_epot", "c_plastic")
+    residual = (case.kinetic_energy - sum(rows[k][-1] for k in parts)) / case.kinetic_energy
+    assert rows["f_wall[2]"][-1] <= 0.0                    # the wall stopped
+    assert rows["Dt"].min() < 0.92 * rows["Dt"][0]         # the step followed the estimate down
+    assert abs(residual) < 0.02
+    figure(residual, "relative", "energy residual of a tube crushed at 0.98 of its estimate")
+
+
+@pytest.mark.mpi
+def test_time_steps_and_trajectory_are_the_same_on_one_and_two_ranks(tmp_path):
+    runs = {}
+    for ranks in (1, 2):
+        deck = crushing_tube(tmp_path / str(ranks), 1000)
+        rows = parse_thermo(run_lammps(deck, np=ranks, cwd=deck.parent).stdout)[-1]
+        runs[ranks] = (rows, (deck.parent / "final.dump").read_text())
+    (one, dump_one), (two, dump_two) = runs[1], runs[2]
+    assert one["f_timestep[6]"][-1] >= 8                   # re-estimated as the tube crushes
+    assert len(set(one["Dt"])) > 5                         # ... and the step followed
+    assert np.array_equal(one["Dt"], two["Dt"])
+    assert dump_one == dump_two
 
 
 @pytest.mark.parametrize("guard", ["yes", "no"])

@@ -124,6 +124,12 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--timestep", type=float,
                        help="time step (s); default half the estimated critical step (aircraft: the "
                             "paper's is 1e-5)")
+    bench.add_argument("--timestep-fraction", type=float, metavar="F",
+                       help="instead of the default step: F times LAMMPS' estimate of the "
+                            "critical step (fix dem/shell/timestep), e.g. 0.85")
+    bench.add_argument("--reestimate-every", type=int, metavar="N",
+                       help="with --timestep-fraction: estimate again every N steps "
+                            "(default 1000; 0: at the start only)")
     bench.add_argument("--mesh-study", action="store_true", help="cylinder: paper resolution and two finer ones")
     bench.add_argument("--self-contact", action="store_true",
                        help="cylinder: folds repel each other (pair_style bpm/spring); off as in the paper")
@@ -193,6 +199,20 @@ def _cylinder_resolution(elements: int) -> tuple[int, int]:
     return n_around, max(int(round(elements / n_around)), 3)
 
 
+def _timestep_options(args: argparse.Namespace) -> dict:
+    """The scene's time-step options from --timestep, --timestep-fraction, --reestimate-every."""
+    options = {}
+    if args.timestep:
+        options["timestep"] = args.timestep
+    if args.timestep_fraction is not None:
+        options["timestep_fraction"] = args.timestep_fraction
+    if args.reestimate_every is not None:
+        if args.timestep_fraction is None:
+            raise ValueError("--reestimate-every applies with --timestep-fraction")
+        options["reestimate_every"] = args.reestimate_every
+    return options
+
+
 def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
     from demshell.aircraft import spacing_for_elements
     from demshell.impact import run_aircraft
@@ -205,11 +225,11 @@ def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
         options["spacing"] = spacing_for_elements(args.elements)
     if args.quick:
         options.update(spacing=2.0, duration=0.02, snapshot_interval=0.005)
-    if args.timestep:
-        options["timestep"] = args.timestep
+    options.update(_timestep_options(args))
     report = run_aircraft(AircraftCrash(**options), ranks=args.np, out=out, progress=not args.no_progress)
     first = report["first_failure"]
-    for key in ("elements", "ranks", "timestep_s", "critical_timestep_estimate_s", "wall_time_s",
+    for key in ("elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s",
+                "critical_timestep_estimate_s", "wall_time_s",
                 "total_mass_kg", "lower_fuselage_factor", "broken_bonds", "energy_residual"):
         print(f"{key:30s} {report[key]}")
     if first:
@@ -237,8 +257,7 @@ def _bench(args: argparse.Namespace) -> int:
         options["n_around"], options["n_along"] = _cylinder_resolution(args.elements)
     if args.quick:
         options.update(n_around=20, n_along=34, duration=0.2e-3)
-    if args.timestep:
-        options["timestep"] = args.timestep
+    options.update(_timestep_options(args))
     if args.self_contact:
         options["self_contact"] = True
     if args.grid:
@@ -255,7 +274,8 @@ def _bench(args: argparse.Namespace) -> int:
                    imperfection_seed=args.imperfection_seed)
     report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
                           progress=not args.no_progress)
-    keys = ("elements", "ranks", "timestep_s", "wall_time_s", "folds", "fold_wavelength_mm",
+    keys = ("elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s", "steps",
+            "wall_time_s", "folds", "fold_wavelength_mm",
             "fold_centres_mm", "max_radial_mm",
             "mean_force_N", "peak_force_N", "crush_mm", "energy_residual", "alexander_N",
             "abramowicz_jones_N")

@@ -94,6 +94,12 @@ def _thermo_table(log_text: str, columns: tuple[str, ...] = THERMO_COLUMNS) -> d
     return {name: raw[key] for name, key in zip(columns, raw)}
 
 
+def _step_times(thermo: dict, steps) -> np.ndarray:
+    """Simulated time at the given steps from the thermo rows (the time step may change
+    during a run: fix dem/shell/timestep)."""
+    return np.interp(np.asarray(steps, dtype=float), thermo["step"], thermo["time"])
+
+
 def _ring_profile(positions: np.ndarray, case: CylinderImpact):
     """Original ring heights and each ring's mean radial displacement."""
     rings = positions.reshape(case.n_along, case.n_around, 3)
@@ -231,8 +237,10 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
         "elements": case.elements,
         "ranks": ranks,
         "timestep_s": files.timestep,
+        "timestep_rule": files.timestep_rule,
         "critical_timestep_estimate_s": files.critical_timestep,
         "steps": int(thermo["step"][-1]),
+        "mean_timestep_s": float(thermo["time"][-1] / thermo["step"][-1]) if thermo["step"][-1] else files.timestep,
         "simulated_time_s": float(thermo["time"][-1]),
         "wall_time_s": wall_time,
         "folds": fold.folds,
@@ -274,7 +282,8 @@ def _markdown(r: dict) -> str:
         "# Thin-cylinder impact (Goto, Arai, Nagata, section 4)",
         "",
         f"A6063-T6 tube, {r['elements']} elements, 55 g wall at 60 m/s; {r['ranks']} MPI ranks, "
-        f"time step {r['timestep_s']:.3g} s (estimated critical {r['critical_timestep_estimate_s']:.3g} s), "
+        f"time step {r['timestep_s']:.3g} s ({r['timestep_rule']}; estimated critical "
+        f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s), "
         f"{r['steps']} steps, {r['simulated_time_s'] * 1e3:.3f} ms simulated in "
         f"{r['wall_time_s']:.1f} s.",
         "",
@@ -387,8 +396,8 @@ def _first_failure(frames, broken: np.ndarray, files, thermo) -> dict | None:
     bond_names, bond_counts = np.unique(plane.bond_region_names()[first], return_counts=True)
     thermo_first = np.flatnonzero(thermo["broken_bonds"] > 0)
     return {
-        "time_s": float(thermo["time"][thermo_first[0]]) if thermo_first.size else step * files.timestep,
-        "damage_frame_time_s": step * files.timestep,
+        "time_s": float(thermo["time"][thermo_first[0]]) if thermo_first.size else float(_step_times(thermo, step)),
+        "damage_frame_time_s": float(_step_times(thermo, step)),
         "nodes": int(nodes.size),
         "node_regions": {str(k): int(v) for k, v in zip(names, counts)},
         "bond_regions": {str(k): int(v) for k, v in zip(bond_names, bond_counts)},
@@ -458,7 +467,7 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
     plots["energy"] = "energy.png"
 
     # deformation at about 0, 0.2, 0.4, 0.6 and 0.8 s (paper Fig. 4): damaged nodes red
-    times = np.array([step * files.timestep for step, _ in frames])
+    times = _step_times(thermo, [step for step, _ in frames])
     picks = sorted({int(np.argmin(np.abs(times - w))) for w in np.linspace(0.0, times[-1], 5)})
     damage_steps = np.array([step for step, _, _ in damage_frames])
     colours = _region_colours(plane)
@@ -500,7 +509,7 @@ def _aircraft_plots(out: Path, thermo: dict, files, frames, damage_frames, final
     p0 = plane.shell.positions
     damage_steps = np.array([step for step, _, _ in damage_frames])
     early = np.zeros(plane.elements)
-    k = int(np.searchsorted(damage_steps * files.timestep, trusted, side="right")) - 1
+    k = int(np.searchsorted(_step_times(thermo, damage_steps), trusted, side="right")) - 1
     if k >= 0:
         early[damage_frames[k][1] - 1] = damage_frames[k][2]
     fig, axes = plt.subplots(2, 2, figsize=(16, 9), gridspec_kw={"height_ratios": [3, 1]})
@@ -592,6 +601,8 @@ def aircraft_report(case: AircraftCrash, files, log: str, *, wall_time: float, r
         "bonds": int(len(plane.shell.bonds)),
         "ranks": ranks,
         "timestep_s": files.timestep,
+        "timestep_rule": files.timestep_rule,
+        "mean_timestep_s": float(thermo["time"][-1] / thermo["step"][-1]) if thermo["step"][-1] else files.timestep,
         "critical_timestep_estimate_s": files.critical_timestep,
         "paper_timestep_s": PAPER_AIRCRAFT_TIMESTEP,
         "paper_timestep_exceeds_estimate": PAPER_AIRCRAFT_TIMESTEP > files.critical_timestep,
@@ -660,7 +671,8 @@ def _aircraft_markdown(r: dict) -> str:
         "",
         f"Simplified Boeing 777-200, {r['elements']} elements (paper 2894), {r['bonds']} bonds, "
         f"{r['total_mass_kg']:.1f} kg, 80 m/s into a fixed rigid wall; {r['ranks']} MPI ranks, time step "
-        f"{r['timestep_s']:.3g} s (estimated critical {r['critical_timestep_estimate_s']:.3g} s; {dt_note}), "
+        f"{r['timestep_s']:.3g} s ({r['timestep_rule']}; estimated critical "
+        f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s; {dt_note}), "
         f"{r['steps']} steps, {r['simulated_time_s']:.3f} s simulated in {r['wall_time_s']:.1f} s.",
         "",
         "| quantity | value |",

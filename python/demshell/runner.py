@@ -9,12 +9,14 @@ import re
 import subprocess
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 # ``np`` is the MPI rank count in run_lammps, so numpy keeps its full name.
 import numpy
 
-__all__ = ["LammpsError", "parse_thermo", "run_lammps", "timing_breakdown", "venv_bin"]
+__all__ = ["LammpsError", "TimestepEstimate", "parse_thermo", "run_lammps", "timestep_estimate",
+           "timing_breakdown", "venv_bin"]
 
 _ERROR_LINE = re.compile(r"^\s*ERROR\b.*$", re.MULTILINE)
 
@@ -362,3 +364,52 @@ def timing_breakdown(log_text: str) -> list[dict[str, float]]:
             continue
         current[parts[0]] = float(parts[2])
     return tables
+
+
+@dataclass(frozen=True)
+class TimestepEstimate:
+    """What ``fix dem/shell/timestep`` found at the setup of a run (its scalar and vector)."""
+
+    critical: float       # estimated critical time step (largest frequency by Lanczos)
+    gershgorin: float     # the bonds' Gershgorin bound beside it
+    timestep: float       # the time step the fix set: its fraction of the estimate
+    iterations: int       # Lanczos iterations
+    contacts: int         # atoms with contact stiffness in the estimate
+    seconds: float        # wall time of the estimate
+
+
+_RUN_LINE = re.compile(r"^\s*run\s", re.IGNORECASE)
+_OUTPUT_LINE = re.compile(r"^\s*(dump|dump_modify|undump|write_dump|write_data|write_restart)\s")
+
+
+def timestep_estimate(deck: Path, *, fix_id: str = "timestep") -> TimestepEstimate:
+    """Ask LAMMPS for the critical time step of a deck at the start of its first run.
+
+    The deck's commands before its first ``run`` (without output commands) run in this
+    process, from the deck's folder, on one rank, followed by ``run 0``; the estimate is
+    the one ``fix dem/shell/timestep`` (ID `fix_id`, added with fraction 1 if the deck
+    has none) makes at that setup, which is the same on any number of ranks.
+    """
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR, lammps
+
+    deck = Path(deck).resolve()
+    commands = []
+    for line in deck.read_text().splitlines():
+        if _RUN_LINE.match(line):
+            break
+        if not _OUTPUT_LINE.match(line):
+            commands.append(line)
+    if not any(re.match(rf"^\s*fix\s+{re.escape(fix_id)}\s+\S+\s+dem/shell/timestep\b", c) for c in commands):
+        commands.append(f"fix {fix_id} all dem/shell/timestep 1.0")
+    here = Path.cwd()
+    lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+    try:
+        os.chdir(deck.parent)
+        lmp.commands_list(commands + ["run 0 post no"])
+        scalar = lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
+        vector = [lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, k) for k in range(7)]
+    finally:
+        os.chdir(here)
+        lmp.close()
+    return TimestepEstimate(critical=scalar, gershgorin=vector[1], timestep=vector[2],
+                            iterations=int(vector[3]), contacts=int(vector[4]), seconds=vector[6])

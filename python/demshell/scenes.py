@@ -16,6 +16,7 @@ from .aircraft import DEFAULT_SPACING, AircraftModel, aircraft
 from .generate import cylinder
 from .lammps_input import write_data, write_deck
 from .model import ALUMINIUM_A6063_T6, Material
+from .runner import timestep_estimate
 from .section import critical_timestep
 
 __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CylinderImpact",
@@ -26,6 +27,10 @@ __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "Cyl
 THERMO_COLUMNS = ("step", "time", "wall_position", "wall_velocity", "wall_force", "contacts",
                   "wall_kinetic", "contact_energy", "contact_loss", "wall_work",
                   "kinetic", "rotational", "elastic", "plastic_work", "fracture_energy")
+
+
+#: with a ``timestep_fraction``: steps between two estimates of the critical step
+REESTIMATE_EVERY = 1000
 
 
 @dataclass(frozen=True)
@@ -40,6 +45,12 @@ class CylinderImpact:
     ``self_contact`` makes non-bonded particles repel within one wall thickness
     (``pair_style bpm/spring``, ``special_bonds lj 0 1 1``: bonded neighbours excluded),
     so that folds touching do not pass through each other; off by default, as in the paper.
+
+    Time step: ``timestep`` if given, else by default :data:`TIMESTEP_SAFETY` of the
+    Gershgorin bound :func:`demshell.section.critical_timestep`; with
+    ``timestep_fraction`` instead that fraction of LAMMPS' own estimate (the largest
+    frequency of the linearised lattice with its contacts, ``fix dem/shell/timestep``),
+    estimated again every ``reestimate_every`` steps and when more atoms touch the wall.
     """
 
     n_around: int = 39
@@ -64,6 +75,8 @@ class CylinderImpact:
     wall_mass: float = 0.055
     wall_speed: float = 60.0
     timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
+    timestep_fraction: float | None = None   # instead: this fraction of LAMMPS' estimate
+    reestimate_every: int = REESTIMATE_EVERY  # ... estimated again every this many steps
     duration: float = 4e-3             # upper bound; the run stops when the wall does
     snapshot_interval: float = 5e-5    # simulated time between shape dumps
     thermo_interval: float = 1e-6      # simulated time between thermo rows
@@ -76,6 +89,7 @@ class CylinderImpact:
                 raise ValueError(f"{name} = {value!r} must be finite and > 0")
         if self.timestep is not None and not (self.timestep > 0):
             raise ValueError(f"timestep = {self.timestep!r} must be > 0 (or None for the estimate)")
+        _check_timestep_rule(self)
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
                              f"{self.sigma_y / self.material.E!r}")
@@ -102,6 +116,40 @@ class CylinderImpact:
 TIMESTEP_SAFETY = 0.5
 
 
+def _check_timestep_rule(case) -> None:
+    fraction = case.timestep_fraction
+    if fraction is not None:
+        if not (isinstance(fraction, (int, float)) and math.isfinite(fraction) and fraction > 0):
+            raise ValueError(f"timestep_fraction = {fraction!r} must be finite and > 0 "
+                             "(or None for the default time step)")
+        if case.timestep is not None:
+            raise ValueError("give timestep or timestep_fraction, not both")
+    every = case.reestimate_every
+    if not (isinstance(every, int) and every >= 0):
+        raise ValueError(f"reestimate_every = {every!r} must be an integer >= 0 (0: at the start only)")
+
+
+def _timestep_fix(case) -> str:
+    """The deck's fix dem/shell/timestep line, or none for a fixed step."""
+    if case.timestep_fraction is None:
+        return ""
+    return (f"fix             timestep all dem/shell/timestep {case.timestep_fraction!r} "
+            f"every {case.reestimate_every}")
+
+
+def _initial_timestep(case, deck: Path, dt_crit: float) -> tuple[float, float, str]:
+    """The run's first time step, the critical step it refers to, and how it was chosen
+    (with a fraction: LAMMPS' estimate at the setup of the deck's run)."""
+    if case.timestep:
+        return case.timestep, dt_crit, "given"
+    if case.timestep_fraction is None:
+        return TIMESTEP_SAFETY * dt_crit, dt_crit, f"{TIMESTEP_SAFETY} x the Gershgorin bound"
+    found = timestep_estimate(deck)
+    every = f", estimated again every {case.reestimate_every} steps" if case.reestimate_every else ""
+    return found.timestep, found.critical, (f"{case.timestep_fraction} x LAMMPS' estimate "
+                                            f"(fix dem/shell/timestep){every}")
+
+
 @dataclass(frozen=True)
 class CaseFiles:
     """What a scene wrote: its folder, deck, data file, and the run's step and length."""
@@ -113,6 +161,7 @@ class CaseFiles:
     steps: int
     thermo_every: int
     critical_timestep: float
+    timestep_rule: str          # how the (first) time step was chosen
 
 
 def _law(case: CylinderImpact) -> str:
@@ -153,8 +202,20 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         _imperfect(model, case)
     info = write_data(model, folder / f"{name}.data")
     dt_crit = critical_timestep(model)
-    dt = case.timestep or TIMESTEP_SAFETY * dt_crit
-    steps = int(math.ceil(case.duration / dt))
+    deck = folder / f"{name}.in"
+    # with a fraction of LAMMPS' estimate, a first deck asks for it, the second uses it
+    steps = _cylinder_deck(case, model, info, deck, name, case.timestep or TIMESTEP_SAFETY * dt_crit)
+    dt, dt_crit, rule = _initial_timestep(case, deck, dt_crit)
+    steps = _cylinder_deck(case, model, info, deck, name, dt)
+    return CaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
+                     steps=steps, thermo_every=max(int(round(case.thermo_interval / dt)), 1),
+                     critical_timestep=dt_crit, timestep_rule=rule)
+
+
+def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt: float) -> int:
+    """Write the tube's deck for a first time step `dt`; returns its step count."""
+    # a time step that follows the estimate may fall: room for the duration at a third
+    steps = int(math.ceil(case.duration / dt)) * (3 if case.timestep_fraction else 1)
     thermo_every = max(int(round(case.thermo_interval / dt)), 1)
     dump_every = max(int(round(case.snapshot_interval / dt)), 1)
     half = 0.5 * case.thickness
@@ -169,6 +230,7 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         *contact,
         "group           mobile subtract all clamped",
         f"timestep        {dt!r}",
+        _timestep_fix(case).replace(" all ", " mobile ", 1),
         "fix             integrate mobile nve/dem/shell",
         "fix             poisson all dem/shell/poisson" if case.poisson else "",
         # a rough wall: the impacted ring keeps its x and y (it starts at rest)
@@ -192,15 +254,13 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
         f"run             {steps}",
         "write_dump      all custom final.dump id x y z modify sort id format float %.10g",
     ]) + "\n"
-    deck = folder / f"{name}.in"
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
                run_block=run)
     law = _law(case)
     lines = [line + " " + law if line.startswith("bond_coeff") else line
              for line in deck.read_text().splitlines()]
     deck.write_text("\n".join(lines) + "\n")
-    return CaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
-                     steps=steps, thermo_every=thermo_every, critical_timestep=dt_crit)
+    return steps
 
 
 #: the paper's time step of the aircraft crash (Table 2)
@@ -226,13 +286,18 @@ class AircraftCrash:
     a square fuselage cell, E x 3.67 x h per contact, which keeps the contact far below
     the bonds' frequencies (the fix's own default, the stiffest bond type, is the x50 wing
     root's). The time step defaults to ``TIMESTEP_SAFETY`` of the estimated critical step;
-    :data:`PAPER_AIRCRAFT_TIMESTEP` (10 us) is the paper's.
+    :data:`PAPER_AIRCRAFT_TIMESTEP` (10 us) is the paper's. With ``timestep_fraction`` it
+    is that fraction of LAMMPS' estimate (``fix dem/shell/timestep``), estimated again every
+    ``reestimate_every`` steps and when more atoms touch the wall; the run then ends at
+    ``duration`` by a ``fix halt`` on the simulated time.
     """
 
     spacing: float = DEFAULT_SPACING   # node spacing of the generator (m): the resolution
     speed: float = 80.0
     duration: float = 0.8
     timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
+    timestep_fraction: float | None = None   # instead: this fraction of LAMMPS' estimate
+    reestimate_every: int = REESTIMATE_EVERY  # ... estimated again every this many steps
     yield_strain: float = 0.0046
     fracture: float | None = 0.20
     lower_fuselage_density: float | None = None   # None: solved for 126 t (see aircraft())
@@ -253,6 +318,7 @@ class AircraftCrash:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be finite and > 0 (or None for the default)")
+        _check_timestep_rule(self)
         if not (math.isfinite(self.wall_gap) and self.wall_gap >= 0):
             raise ValueError(f"wall_gap = {self.wall_gap!r} must be finite and >= 0")
         if not (math.isfinite(self.wall_damping) and self.wall_damping >= 0):
@@ -291,25 +357,50 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
     model = plane.shell
     info = write_data(model, folder / f"{name}.data")
     dt_crit = critical_timestep(model)
-    dt = case.timestep or TIMESTEP_SAFETY * dt_crit
+    deck = folder / f"{name}.in"
+    radius = 0.5 * model.diameter
+    wall_x = float(model.positions[:, 0].max()) + radius + case.wall_gap
+    # with a fraction of LAMMPS' estimate, a first deck asks for it, the second uses it
+    _aircraft_deck(case, plane, info, deck, name, case.timestep or TIMESTEP_SAFETY * dt_crit,
+                   dt_crit, wall_x)
+    dt, dt_crit, rule = _initial_timestep(case, deck, dt_crit)
     warning = None
     if dt > dt_crit:
         warning = (f"time step {dt!r} s exceeds the estimated critical time step {dt_crit!r} s "
                    f"({dt / dt_crit:.3g} of it); the estimate is an upper bound of the frequencies, "
                    "so the run may still be stable, but it is not guaranteed")
         warnings.warn(warning, stacklevel=2)
+    steps, thermo_every = _aircraft_deck(case, plane, info, deck, name, dt, dt_crit, wall_x)
+    return AircraftCaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
+                             steps=steps, thermo_every=thermo_every, critical_timestep=dt_crit,
+                             timestep_rule=rule, model=plane, wall_x=wall_x,
+                             timestep_warning=warning)
+
+
+def _aircraft_deck(case: AircraftCrash, plane, info, deck: Path, name: str, dt: float,
+                   dt_crit: float, wall_x: float) -> tuple[int, int]:
+    """Write the aircraft's deck for a first time step `dt`; returns its step count and
+    thermo interval in steps."""
+    model = plane.shell
     steps = int(math.ceil(case.duration / dt - 1e-9))
     thermo_every = max(int(round(case.thermo_interval / dt)), 1)
     dump_every = max(int(round(case.snapshot_interval / dt)), 1)
     damage_every = max(int(round(case.damage_interval / dt)), 1)
-    radius = 0.5 * model.diameter
-    wall_x = float(model.positions[:, 0].max()) + radius + case.wall_gap
+    # a time step that follows the estimate may fall: the run ends on the simulated time
+    follows = case.timestep_fraction is not None
+    end = [
+        "variable        simulated equal time",
+        f"fix             end all halt 1 v_simulated >= {case.duration * (1.0 - 1e-12)!r} error continue",
+    ] if follows else []
+    if follows:
+        steps *= 3
     stiffness = case.wall_stiffness or model.material.E * plane.geometry["fuselage_stiffness"] * model.thickness
     run = "\n".join([
         # equal atoms per rank at the start, and again as the wreck piles up at the wall
         "balance         1.0 shift xy 20 1.02",
         f"fix             balance all balance {dump_every} 1.05 shift xy 20 1.02",
         f"timestep        {dt!r}",
+        _timestep_fix(case),
         f"velocity        all set {case.speed!r} 0.0 0.0",
         "fix             integrate all nve/dem/shell",
         f"fix             wall all dem/shell/wall {wall_x!r} 0.0 0.0 -1.0 0.0 0.0 "
@@ -337,13 +428,13 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
         f"dump            damage all custom {damage_every} damage.dump id v_lost",
         "dump_modify     damage sort id thresh v_lost > 0",
         "compute         pairs all property/local batom1 batom2 btype",
+        *end,
         f"run             {steps}",
         "write_dump      all custom final.dump id x y z modify sort id format float %.10g",
         "write_dump      all custom final_damage.dump id v_lost modify sort id",
         # the bonds left intact, to name the broken ones
         "write_dump      all local final_bonds.dump index c_pairs[1] c_pairs[2] c_pairs[3]",
     ]) + "\n"
-    deck = folder / f"{name}.in"
     header = "\n".join([
         f"# aircraft crash: {plane.elements} nodes, {plane.total_mass!r} kg, {case.speed!r} m/s into a "
         f"fixed wall at x = {wall_x!r}, {steps} steps of {dt!r} s",
@@ -356,6 +447,4 @@ def write_aircraft_case(case: AircraftCrash, folder: Path, *, name: str = "aircr
     lines = [line + " " + law if line.startswith("bond_coeff") else line
              for line in deck.read_text().splitlines()]
     deck.write_text("\n".join(lines) + "\n")
-    return AircraftCaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
-                             steps=steps, thermo_every=thermo_every, critical_timestep=dt_crit,
-                             model=plane, wall_x=wall_x, timestep_warning=warning)
+    return steps, thermo_every

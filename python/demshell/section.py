@@ -1,7 +1,17 @@
-"""Spring constants of a ``dem/shell`` bond and the stable time step they allow.
+"""Spring constants of a ``dem/shell`` bond and the Gershgorin bound of the time step.
 
 Mirrors ``Section`` in ``src/dem_shell_kernel.h`` (paper eqs. 2 and 4, plus the in-plane
 bending spring of the link's own strip); keep the two in step.
+
+The critical time step itself is LAMMPS' to estimate: ``bond_style dem/shell`` finds the
+largest frequency of the structure as it is (its bonds' tangents, the Poisson coupling,
+contacts) at every run's setup, and ``fix dem/shell/timestep`` sets the step from it
+(:func:`demshell.runner.timestep_estimate` asks for it from Python). The bound here,
+:func:`critical_timestep`, is the bonds' Gershgorin bound, which the bond style prints
+beside its estimate (with ``poisson``, the same bound as the bond style's): it is kept
+only as the rule of the decks' default step (``TIMESTEP_SAFETY`` of it in :mod:`demshell.scenes` and
+:mod:`demshell.verify`), so that the shipped scenes' results stay as they are until their
+default moves to a fraction of LAMMPS' estimate (``timestep_fraction``).
 """
 
 from __future__ import annotations
@@ -54,7 +64,8 @@ def bond_stiffness(*, E, nu, thickness, width, d0) -> BondStiffness:
 
 
 def critical_timestep(model: ShellModel, *, poisson: bool = False) -> float:
-    """Upper bound of the highest angular frequency turned into a time step 2/omega_max.
+    """Gershgorin bound of the highest angular frequency turned into a time step 2/omega_max
+    (the decks' default rule; LAMMPS' undamped estimate is 1.44-1.50 times it, see the module).
 
     Gershgorin's bound on each particle's row of the mass-scaled stiffness matrix
     (translation: normal and shear springs; rotation: rotational springs plus the shear

@@ -1,0 +1,168 @@
+/* ----------------------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   fix dem/shell/timestep, see doc/fix_dem_shell_timestep.md.
+------------------------------------------------------------------------- */
+
+#include "fix_dem_shell_timestep.h"
+
+#include "bond_dem_shell.h"
+#include "error.h"
+#include "fix_dem_shell_wall.h"
+#include "force.h"
+#include "modify.h"
+#include "output.h"
+#include "pair.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+enum { CRITICAL, GERSHGORIN, TIMESTEP, ITERATIONS, CONTACTS, ESTIMATES, SECONDS, NVECTOR };
+}
+
+/* ----------------------------------------------------------------------
+   fix ID group dem/shell/timestep FRACTION [every N]
+------------------------------------------------------------------------- */
+
+FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
+    Fix(_lmp, narg, arg), fraction(0.0), every(0), bond(nullptr), critical(0.0),
+    gershgorin(0.0), dt_set(0.0), seconds(0.0), iterations(0), contacts(0), estimates(0)
+{
+  if (narg < 4)
+    error->all(FLERR,
+               "fix dem/shell/timestep needs FRACTION (the time step as a fraction of the "
+               "estimated critical time step), got {} argument(s)",
+               narg - 3);
+  fraction = utils::numeric(FLERR, arg[3], false, lmp);
+  // above 1 the bond style's check at setup stops the run (unless 'timestep_limit warn')
+  if (!(fraction > 0.0) || !std::isfinite(fraction))
+    error->all(FLERR,
+               "fix dem/shell/timestep: FRACTION = {} must be finite and > 0 (the time step is "
+               "FRACTION times the estimated critical time step)",
+               arg[3]);
+  int iarg = 4;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "every") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix dem/shell/timestep every", error);
+      every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (every < 0)
+        error->all(FLERR,
+                   "fix dem/shell/timestep: every N = {} must be >= 0 (0: at the setup of each "
+                   "run only)",
+                   arg[iarg + 1]);
+      iarg += 2;
+    } else {
+      error->all(FLERR, "Unknown fix dem/shell/timestep keyword '{}': expected 'every'", arg[iarg]);
+    }
+  }
+  nevery = 1;
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = NVECTOR;
+  global_freq = 1;
+  extscalar = 0;
+  extvector = 0;
+  time_depend = 1;    // the elapsed time is accumulated across time-step changes
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixDEMShellTimestep::setmask()
+{
+  // setup_pre_force: the estimate before the setup forces; end_of_step: every N steps,
+  // and when more atoms touch a wall than the estimate counted
+  return PRE_FORCE | END_OF_STEP;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellTimestep::init()
+{
+  if (modify->get_fix_by_style("^dem/shell/timestep$").size() > 1)
+    error->all(FLERR, "Only one fix dem/shell/timestep may be defined");
+  bond = dynamic_cast<BondDEMShell *>(force->bond);
+  if (!bond)
+    error->all(FLERR, "fix dem/shell/timestep requires bond_style dem/shell, not {}",
+               force->bond_style ? force->bond_style : "none");
+  if (force->newton_bond)
+    error->all(FLERR,
+               "fix dem/shell/timestep needs 'newton on off' (newton_bond off): the estimate "
+               "needs every bond of each atom on the atom's rank");
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "fix dem/shell/timestep does not support run_style respa");
+}
+
+/* ----------------------------------------------------------------------
+   after the setup's neighbour lists, before its forces: the estimate, then the step,
+   so that the bond style's check at setup sees the step set here
+------------------------------------------------------------------------- */
+
+void FixDEMShellTimestep::setup_pre_force(int /*vflag*/)
+{
+  if (update->whichflag != 1) return;
+  estimate_and_set();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellTimestep::end_of_step()
+{
+  bool due = every > 0 && update->ntimestep % every == 0;
+  // the walls' contact counts are global: every rank decides alike
+  for (const auto &[wall, counted] : bond->last_estimate().walls)
+    due = due || wall->contact_count() > counted;
+  if (due) estimate_and_set();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDEMShellTimestep::estimate_and_set()
+{
+  const BondDEMShell::TimestepEstimate &found = bond->estimate_timestep(groupbit);
+  estimates++;
+  seconds += found.seconds;
+  critical = found.critical;
+  gershgorin = found.gershgorin;
+  iterations = found.iterations;
+  contacts = found.contacts;
+  if (!(critical > 0.0))
+    error->all(FLERR,
+               "fix dem/shell/timestep: no estimate of the critical time step (the group has "
+               "no moving atom with a dem/shell bond or a contact)");
+  dt_set = fraction * critical;
+  if (dt_set == update->dt) return;
+  // as fix dt/reset: the elapsed time so far at the old step, then whatever depends on it
+  update->update_time();
+  update->dt = dt_set;
+  update->dt_default = 0;
+  if (force->pair) force->pair->reset_dt();
+  for (auto &fix : modify->get_fix_list()) fix->reset_dt();
+  output->reset_dt();
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDEMShellTimestep::compute_scalar()
+{
+  return critical;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDEMShellTimestep::compute_vector(int n)
+{
+  switch (n) {
+    case CRITICAL: return critical;
+    case GERSHGORIN: return gershgorin;
+    case TIMESTEP: return dt_set;
+    case ITERATIONS: return iterations;
+    case CONTACTS: return static_cast<double>(contacts);
+    case ESTIMATES: return static_cast<double>(estimates);
+    case SECONDS: return seconds;
+    default: return 0.0;
+  }
+}
