@@ -191,7 +191,7 @@ def test_timestep_above_the_estimate_stops_the_run(tmp_path):
         run_lammps(deck, cwd=deck.parent)
     message = failure.value.error_line
     found = re.search(r"Time step (\S+) exceeds the estimated critical time step (\S+) of "
-                      r"bond_style dem/shell \(1\.5 times it\)", message)
+                      r"bond_style dem/shell \(1\.5 times it; its Gershgorin bound is (\S+)\)", message)
     assert found, message
     assert float(found.group(1)) == pytest.approx(1.5 * dt, rel=1e-12)
     assert float(found.group(2)) == pytest.approx(dt, rel=1e-12)
@@ -250,6 +250,9 @@ STATES = {
     # Ludwik fibres crushed to 45 % shorter: their nominal-stress tangent grows
     "Ludwik, squeezed to 0.55": (" plastic ludwik 195e6 142e6 0.2 fracture no", False, 0.55, [],
                                  (1.0, 1.002)),
+    # the plane-stress J2 points coupled to the transverse links, squeezed the same way
+    "J2 with Poisson coupling, squeezed to 0.55": (" plastic j2 195e6 142e6 0.2 fracture no", True,
+                                                   0.55, [], (1.0, 1.002)),
     # bent to 0.25 rad per link: the bonds' stress stiffness, left out, is 0.5 % of it
     "bent": ("", False, "bend", [], (0.99, 1.002)),
     # the contact's bound 2 k t t^T on both atoms lies above its exact block
