@@ -185,10 +185,12 @@ def test_vtk_command_turns_any_dump_into_a_series(punch, tmp_path):
 
 def test_energy_watchdog_stops_a_run_that_makes_energy(tmp_path):
     """A wall 10^4 times stiffer than the bonds, at the bonds' time step: the contact is
-    unstable and makes energy; the watchdog stops the run and says so."""
+    unstable and makes energy. The bond style's estimate includes the wall's stiffness and
+    would refuse the step, so the run opts in with timestep_limit = 'warn'; the watchdog
+    stops it and says so."""
     text = (EXAMPLES / "plate_punch" / "plate_punch.toml").read_text()
     text = text.replace("box = [7e-3", "stiffness = 1e12\nbox = [7e-3").replace("nx = 21", "nx = 11").replace(
-        "ny = 21", "ny = 11").replace("duration = 0.1e-3", "duration = 20e-6")
+        "ny = 21", "ny = 11").replace("duration = 0.1e-3", "duration = 20e-6\ntimestep_limit = 'warn'")
     scene = parse_scene(text, folder=tmp_path)
     with pytest.raises(LammpsError) as err:
         run_scene(scene, out=tmp_path / "results", progress=False)
