@@ -38,7 +38,7 @@ from demshell.impact import read_dump_positions
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder
 from demshell.cost import plugin_provenance
 from demshell.runner import parse_thermo, run_lammps
-from demshell.scenes import CylinderImpact, write_cylinder_case
+from demshell.scenes import PAPER_GRID, CylinderImpact, write_cylinder_case
 
 #: the breakage case (its duration only bounds the generated run; the tests set the steps)
 BREAKING = CylinderImpact(n_around=16, n_along=16, length=50e-3, fracture=0.03,
@@ -386,9 +386,9 @@ def test_explicit_wall_stiffness_is_the_default_one(runs):
 
 def paper_tube_positions(folder: Path, ranks: int, *, steps: int | None,
                          dump_every: int | None) -> tuple[list[tuple[str, np.ndarray]], str]:
-    """Run the default CylinderImpact (for `steps`, or until the wall stops), dumps at
+    """Run the paper's tube (39 x 68; for `steps`, or until the wall stops), dumps at
     full precision; positions of every dump read with MDAnalysis, and the plugin build."""
-    files = write_cylinder_case(CylinderImpact(), folder)
+    files = write_cylinder_case(CylinderImpact(n_around=PAPER_GRID[0], n_along=PAPER_GRID[1]), folder)
     text = files.deck.read_text().replace("%.10g", "%.17g")
     if steps is not None:
         text = re.sub(r"^run\s+\d+$", f"run             {steps}", text, flags=re.M)

@@ -238,7 +238,7 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
     fibres hold their crushed state (CRUSH_STRAIN) instead of reaching ln(0)."""
     from demshell.scenes import CylinderImpact, write_cylinder_case
 
-    case = CylinderImpact(wall_speed=300.0, fracture=0.2, duration=1.5e-4)
+    case = CylinderImpact(n_around=39, n_along=68, wall_speed=300.0, fracture=0.2, duration=1.5e-4)
     files = write_cylinder_case(case, tmp_path)
     deck = files.deck.read_text().replace(
         "compute         epot all pe",

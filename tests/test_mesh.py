@@ -90,6 +90,18 @@ def test_cylinder_areas_and_widths_are_arc_lengths_not_chords():
     assert np.allclose(faceted.areas, made.areas * chord_over_arc, rtol=1e-12)
 
 
+def test_graded_cylinder_has_the_mesh_readers_tributary_rules():
+    """Rings graded along the axis (unequal spacings): the generator's areas, masses and
+    section widths are the dual cell's, as the mesh reader computes them from the quads."""
+    from demshell.generate import graded_rings
+
+    z = graded_rings(length=30e-3, fine=0.5e-3, zone=8e-3, coarse=2e-3, ratio=1.2)
+    assert np.ptp(np.diff(z)) > 1e-3                       # truly unequal spacings
+    made = cylinder(n_around=12, n_along=len(z), length=30e-3, material=ALUMINIUM_A6063_T6, rings=z)
+    read = mesh.from_quads(made.positions, made.cells, thickness=made.thickness, material=made.material)
+    assert_same_model(read, made, rtol=1e-12)
+
+
 def two_part_plate():
     """A 4 x 2 cell plate: the left half 'skin' (1 mm), the right half 'doubler' (2 mm)."""
     made = plate(nx=5, ny=3, dx=1e-3, thickness=1e-3, material=ALUMINIUM_A6063_T6)

@@ -119,7 +119,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="run an impact benchmark and write its report")
     bench.add_argument("case", choices=["cylinder", "aircraft"], help="which scene")
     bench.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
-    bench.add_argument("--elements", type=int, help="about this many elements (square cells)")
+    bench.add_argument("--elements", type=int,
+                       help="about this many elements; cylinder: rings first (at most 0.08 R apart), "
+                            "the rest of the budget around, at least 16 (demshell.generate.cylinder_layout)")
     bench.add_argument("--quick", action="store_true", help="a coarse, short run to check the set-up")
     bench.add_argument("--timestep", type=float,
                        help="time step (s); default half the estimated critical step (aircraft: the "
@@ -130,7 +132,12 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--reestimate-every", type=int, metavar="N",
                        help="with --timestep-fraction: estimate again every N steps "
                             "(default 1000; 0: at the start only)")
-    bench.add_argument("--mesh-study", action="store_true", help="cylinder: paper resolution and two finer ones")
+    bench.add_argument("--mesh-study", action="store_true",
+                       help="cylinder: the convergence study (uniform meshes of 2652 to 42432 elements, the "
+                            "paper's 39 x 68, graded meshes), table in OUT_mesh/mesh_study.md")
+    bench.add_argument("--reuse", action="store_true",
+                       help="with --mesh-study: analyse again, instead of running again, finished runs whose "
+                            "deck and data file are unchanged")
     bench.add_argument("--self-contact", action="store_true",
                        help="cylinder: folds repel each other (pair_style bpm/spring); off as in the paper")
     bench.add_argument("--law", choices=["ludwik", "j2"], default="ludwik",
@@ -142,6 +149,11 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--imperfection-seed", type=int, default=1)
     bench.add_argument("--grid", type=int, nargs=2, metavar=("N_AROUND", "N_ALONG"),
                        help="cylinder: nodes around and rings along (instead of --elements)")
+    bench.add_argument("--graded", type=float, nargs=3, metavar=("FINE", "ZONE", "COARSE"),
+                       help="cylinder: rings FINE apart over the ZONE next to the impacted end, growing by "
+                            "--grading-ratio per ring to COARSE towards the clamp (m); with --grid's or "
+                            "--elements' nodes around")
+    bench.add_argument("--grading-ratio", type=float, default=1.1, help="with --graded (default 1.1)")
     bench.add_argument("--top-sticks", action="store_true",
                        help="cylinder: the impacted ring does not slide on the wall (rough wall)")
     bench.add_argument("--tube", type=float, nargs=2, metavar=("OUTER_DIAMETER", "THICKNESS"),
@@ -189,14 +201,13 @@ def _stress(args: argparse.Namespace) -> int:
 
 
 def _cylinder_resolution(elements: int) -> tuple[int, int]:
-    """Rings and nodes per ring for about `elements` nearly square cells on the tube."""
-    import math
+    """Nodes per ring and rings for about `elements` elements on the tube: the rule of
+    :func:`demshell.generate.cylinder_layout` (rings at most 0.08 R apart first)."""
+    from demshell.generate import cylinder_layout
 
     if elements < 24:
         raise ValueError(f"--elements {elements} is too few for a tube (at least 24)")
-    aspect = 100.0 / (math.pi * 16.4)          # length over mid-surface circumference
-    n_around = max(int(round(math.sqrt(elements / aspect))), 8)
-    return n_around, max(int(round(elements / n_around)), 3)
+    return cylinder_layout(elements)
 
 
 def _timestep_options(args: argparse.Namespace) -> dict:
@@ -247,11 +258,12 @@ def _bench(args: argparse.Namespace) -> int:
     if args.case == "aircraft":
         return _bench_aircraft(args, out)
     if args.mesh_study:
-        rows = cylinder_mesh_study(ranks=args.np, out=out.with_name(out.name + "_mesh"),
-                                   progress=not args.no_progress)
-        for r in rows:
-            print(r)
-        return 0
+        folder = out.with_name(out.name + "_mesh")
+        study = cylinder_mesh_study(ranks=args.np, out=folder, progress=not args.no_progress,
+                                    reuse=args.reuse, **_timestep_options(args))
+        print((folder / "mesh_study.md").read_text())
+        print(f"report: {folder / 'mesh_study.md'}")
+        return 0 if study["rows"] else 1
     options = {}
     if args.elements:
         options["n_around"], options["n_along"] = _cylinder_resolution(args.elements)
@@ -262,6 +274,9 @@ def _bench(args: argparse.Namespace) -> int:
         options["self_contact"] = True
     if args.grid:
         options["n_around"], options["n_along"] = args.grid
+    if args.graded:
+        options.pop("n_along", None)
+        options["grading"] = (*args.graded, args.grading_ratio)
     if args.tube:
         options["outer_diameter"], options["thickness"] = args.tube
     if args.top_sticks:
@@ -274,11 +289,11 @@ def _bench(args: argparse.Namespace) -> int:
                    imperfection_seed=args.imperfection_seed)
     report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
                           progress=not args.no_progress)
-    keys = ("elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s", "steps",
-            "wall_time_s", "folds", "fold_wavelength_mm",
-            "fold_centres_mm", "max_radial_mm",
+    keys = ("mesh", "elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s", "steps",
+            "wall_time_s", "folds", "folds_progressive",
+            "fold_wavelength_mm", "fold_depths_mm", "fold_first_seen_ms", "max_radial_mm",
             "mean_force_N", "peak_force_N", "crush_mm", "energy_residual", "alexander_N",
-            "abramowicz_jones_N")
+            "abramowicz_jones_N", "guillow_N")
     for key in keys:
         print(f"{key:20s} {report[key]}")
     print(f"report: {out / 'report.md'}")

@@ -25,6 +25,8 @@ __all__ = [
     "Material",
     "ShellModel",
     "cylinder",
+    "cylinder_layout",
+    "graded_rings",
     "plate",
     "square_tube",
     "write_data",
@@ -148,6 +150,7 @@ def cylinder(
     outer_diameter: float = 17e-3,
     thickness: float = 0.6e-3,
     material: Material,
+    rings: Sequence[float] | None = None,
 ) -> ShellModel:
     """Thin-walled circular tube along z, base ring at z = 0.
 
@@ -157,16 +160,27 @@ def cylinder(
     Links join neighbours around (chords, closing the ring) and along. The default
     39 x 68 = 2652 nodes of the paper's tube give nearly square 1.32 x 1.49 mm cells.
 
+    With `rings` (ring heights z_0 = 0 < z_1 < ... < z_{n-1} = length, for example from
+    :func:`graded_rings`) the rings sit there instead. Spacings s_j = z_{j+1} - z_j may then
+    differ; the tributary rules are the dual cell's, as for the uniform tube and the mesh
+    reader: ring j owns the height t_j = (s_{j-1} + s_j) / 2 (s_{-1} = s_{n-1} = 0, so an
+    end ring owns half its one spacing), a node's area is arc x t_j and a link around ring
+    j has section width t_j; a link along has width arc and rest length s_j. The node
+    diameter (rotary inertia, neighbour skin) is the shortest link, min(s_j, arc).
+    Equal spacings give the uniform tube (to round-off: j dz against sums of spacings).
+
     Parameters
     ----------
     n_around : int
         Nodes around a ring, >= 8.
     n_along : int
-        Rings, >= 3.
+        Rings, >= 3 (with `rings`: its length).
     length, outer_diameter, thickness : float
         Tube length, outer diameter and wall thickness (m).
     material : Material
         Tube material.
+    rings : sequence of float, optional
+        Ring heights (m), strictly increasing from 0 to `length`; default uniform.
 
     Returns
     -------
@@ -188,21 +202,38 @@ def cylinder(
         raise ValueError(f"thickness {thickness!r} must be smaller than the outer radius "
                          f"{0.5 * outer_diameter!r}")
     radius = 0.5 * (outer_diameter - thickness)
-    dz = length / (n_along - 1)
     arc = 2.0 * np.pi * radius / n_around
+    if rings is None:
+        dz = length / (n_along - 1)
+        z = np.arange(n_along) * dz
+        heights = dz * _edge_weights(n_along)      # each ring's share of the length
+        shortest = dz
+    else:
+        z = np.asarray(rings, dtype=float)
+        if z.ndim != 1 or len(z) != n_along:
+            raise ValueError(f"rings must hold n_along = {n_along} heights, got shape {z.shape}")
+        spacing = np.diff(z)
+        if not (np.all(np.isfinite(z)) and z[0] == 0.0 and np.all(spacing > 0.0)
+                and abs(z[-1] - length) <= 1e-12 * length):
+            raise ValueError(f"rings must increase strictly from 0 to length {length!r}, "
+                             f"got {z[0]!r} ... {z[-1]!r} (smallest spacing {spacing.min()!r})")
+        z = z.copy()
+        z[-1] = length
+        spacing = np.diff(z)
+        heights = 0.5 * (np.concatenate([[0.0], spacing]) + np.concatenate([spacing, [0.0]]))
+        shortest = float(spacing.min())
 
     k, j = np.meshgrid(np.arange(n_around), np.arange(n_along), indexing="xy")
     k, j = k.ravel(), j.ravel()
     phi = 2.0 * np.pi * k / n_around
-    positions = np.column_stack([radius * np.cos(phi), radius * np.sin(phi), j * dz])
+    positions = np.column_stack([radius * np.cos(phi), radius * np.sin(phi), z[j]])
     normals = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(k.size)])
-    wz = _edge_weights(n_along)
-    areas = arc * dz * wz[j]
+    areas = arc * heights[j]
 
     index = np.arange(n_around * n_along).reshape(n_along, n_around)
     around = np.column_stack([index.ravel(), np.roll(index, -1, axis=1).ravel()])
     around = np.sort(around, axis=1)
-    around_widths = np.repeat(dz * wz, n_around)
+    around_widths = np.repeat(heights, n_around)
     along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
     along_widths = np.full(len(along), arc)
 
@@ -220,12 +251,96 @@ def cylinder(
         thickness=thickness,
         material=material,
         groups=groups,
-        diameter=min(dz, arc),
+        diameter=min(shortest, arc),
         description=(f"cylinder {n_around}x{n_along} length={_fmt(length)} "
-                     f"outer_diameter={_fmt(outer_diameter)} thickness={_fmt(thickness)}"),
+                     f"outer_diameter={_fmt(outer_diameter)} thickness={_fmt(thickness)}"
+                     + ("" if rings is None else
+                        f" rings graded {_fmt(shortest)}-{_fmt(float(np.diff(z).max()))}")),
         cells=np.column_stack([index[:-1, :].ravel(), np.roll(index, -1, axis=1)[:-1, :].ravel(),
                                np.roll(index, -1, axis=1)[1:, :].ravel(), index[1:, :].ravel()]),
     )
+
+
+#: the ring-spacing criterion of :func:`cylinder_layout`: rings at most this many mid-surface
+#: radii apart (doc/studies/tube_crush.md: the lattice wrinkles only below ~0.12 R)
+RING_SPACING_CRITERION = 0.08
+#: fewest nodes around a ring that :func:`cylinder_layout` gives
+MIN_AROUND = 16
+
+
+def cylinder_layout(elements: int, *, length: float = 100e-3, outer_diameter: float = 17e-3,
+                    thickness: float = 0.6e-3, criterion: float = RING_SPACING_CRITERION,
+                    min_around: int = MIN_AROUND) -> tuple[int, int]:
+    """Nodes around and rings along a tube for an element budget: rings first.
+
+    The tube-crush study (doc/studies/tube_crush.md, section 4) found that the lattice
+    can fold only when its rings are closer than ~0.12 R (R the mid-surface radius): the
+    shortest axisymmetric wave it carries has k <= 2/d_z, and the hoop term of the wrinkle
+    energy grows as (d_z/R)^2; the node count around hardly matters. So:
+
+    1. rings: d_z <= `criterion` x R, i.e. at least
+       n_min = ceil(length / (criterion R)) + 1 rings;
+    2. if the budget gives square cells (n_along = round(sqrt(N length / (2 pi R)))) with
+       at least n_min rings, square cells;
+    3. otherwise n_min rings' worth of the budget around: n_around = floor(N / n_min)
+       (at least `min_around`), then n_along = round(N / n_around) (at least n_min), so
+       that n_around x n_along is close to N with the rings no further apart than the
+       criterion.
+
+    Below `min_around` x n_min elements the criterion wins and the layout has more
+    elements than asked for. For the paper tube (R = 8.2 mm, 100 mm, criterion 0.08:
+    n_min = 154): 2652 -> 17 x 156, 5304 -> 34 x 156, 10608 -> 68 x 156, 21216 ->
+    105 x 203, 42432 -> 148 x 287.
+    """
+    elements = _integer("elements", elements, 24)
+    length = _positive_finite("length", length)
+    radius = 0.5 * (_positive_finite("outer_diameter", outer_diameter)
+                    - _positive_finite("thickness", thickness))
+    criterion = _positive_finite("criterion", criterion)
+    min_around = _integer("min_around", min_around, 8)
+    rings_needed = int(np.ceil(length / (criterion * radius) - 1e-9)) + 1
+    circumference = 2.0 * np.pi * radius
+    square_rings = int(round(np.sqrt(elements * length / circumference)))
+    if square_rings >= rings_needed:
+        return max(int(round(elements / square_rings)), min_around), square_rings
+    n_around = max(elements // rings_needed, min_around)
+    return n_around, max(int(round(elements / n_around)), rings_needed)
+
+
+def graded_rings(*, length: float, fine: float, zone: float, coarse: float,
+                 ratio: float = 1.1) -> np.ndarray:
+    """Ring heights of a tube graded along its axis: fine at the top (z = length, the
+    impacted end), coarser towards the clamp (z = 0).
+
+    From the top: spacings `fine` over the `zone` nearest the top (round(zone / fine)
+    of them), then each spacing `ratio` times the one above, up to `coarse`, then equal
+    spacings (the rest of the length in round(rest / coarse) equal parts, at least one)
+    down to z = 0. A ratio of 1 or coarse = fine gives equal spacings throughout (fine
+    everywhere, the rest of the length shared out). Returns the heights in increasing
+    order, from 0 to `length` (for :func:`cylinder`'s `rings`).
+    """
+    length = _positive_finite("length", length)
+    fine = _positive_finite("fine", fine)
+    zone = _positive_finite("zone", zone)
+    coarse = _positive_finite("coarse", coarse)
+    if not (np.isfinite(ratio) and ratio >= 1.0):
+        raise ValueError(f"ratio must be finite and >= 1, got {ratio!r}")
+    if coarse < fine:
+        raise ValueError(f"coarse {coarse!r} must be at least fine {fine!r}")
+    if zone > length:
+        raise ValueError(f"zone {zone!r} must not exceed length {length!r}")
+    spacing = [fine] * max(int(round(zone / fine)), 1)
+    while ratio > 1.0 and spacing[-1] < coarse and sum(spacing) < length:
+        spacing.append(min(spacing[-1] * ratio, coarse))
+    rest = length - sum(spacing)
+    while rest < 0.5 * spacing[-1] and len(spacing) > 1:     # the top zone overran the tube
+        rest += spacing.pop()
+    parts = max(int(round(rest / spacing[-1])), 1) if rest > 0 else 0
+    spacing += [rest / parts] * parts
+    depth = np.concatenate([[0.0], np.cumsum(spacing)])       # distance from the top
+    z = length - depth[::-1]
+    z[0], z[-1] = 0.0, length
+    return z
 
 
 def square_tube(

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,72 +18,162 @@ from .runner import parse_thermo, run_lammps_streaming
 from .scenes import (AIRCRAFT_THERMO_COLUMNS, PAPER_AIRCRAFT_TIMESTEP, THERMO_COLUMNS, AircraftCrash,
                      CylinderImpact, write_aircraft_case, write_cylinder_case)
 
-__all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_mesh_study",
+__all__ = ["FoldCount", "STUDY_BUDGETS", "STUDY_GRADED", "STUDY_SPACING", "count_folds", "crush_theory", "cylinder_mesh_study",
+           "cylinder_report", "extrapolate_mean_force", "proof_stress", "study_cases", "tube_folds",
            "aircraft_report", "read_damage_frames", "read_dump_positions", "run_aircraft",
            "run_cylinder"]
 
 
 @dataclass(frozen=True)
 class FoldCount:
-    """Folds found on a tube's radial-displacement profile."""
+    """Folds found on a tube's radial-displacement profile, ordered from the impacted end."""
 
     folds: int
     centres: np.ndarray          # original axial positions of the fold crests (m)
     wavelength: float            # mean crest spacing (m), nan for fewer than 2 folds
+    depths: np.ndarray = field(default_factory=lambda: np.zeros(0))       # crest's distance from the impacted end (m)
+    amplitudes: np.ndarray = field(default_factory=lambda: np.zeros(0))   # crest's outward displacement (m)
+    prominences: np.ndarray = field(default_factory=lambda: np.zeros(0))  # crest's height over its lobe's bases (m)
+    first_seen: np.ndarray = field(default_factory=lambda: np.zeros(0))   # time each fold first stood out (s); nan unknown
+    progressive: bool = False    # a train of folds from the impacted end, formed one after another
+    why: str = ""                # why not progressive (empty when it is)
 
 
-def count_folds(z0: np.ndarray, radial: np.ndarray, *, threshold: float) -> FoldCount:
-    """Count folds as outward lobes of a tube's mean radial displacement.
+def _lobes(z: np.ndarray, w: np.ndarray, *, prominence: float, window: float):
+    """Crests (indices) and prominences of the outward lobes of w(z), z increasing: local
+    maxima (a plateau counts once, at its middle) whose height over the higher of their
+    two bases reaches `prominence`. A base is the lowest value between the crest and the
+    nearest higher point on that side, looked for within `window` of the crest (so a
+    uniform bulge longer than twice the window is not one lobe); both ends of the tube count
+    as troughs at zero (the clamp does not move, the wall pushes the top ring)."""
+    zp = np.concatenate([[z[0] - 1e-300], z, [z[-1] + 1e-300]])
+    wp = np.concatenate([[0.0], w, [0.0]])
+    crests, heights = [], []
+    k = 1
+    n = len(wp)
+    while k < n - 1:
+        right = k
+        while right + 1 < n - 1 and wp[right + 1] == wp[k]:
+            right += 1
+        if wp[k - 1] < wp[k] and wp[right + 1] < wp[k]:
+            top = wp[k]
+            middle = (k + right) // 2
+            bases = []
+            for step, edge in ((-1, k), (1, right)):
+                lowest, m = top, edge + step
+                while 0 <= m < n and wp[m] <= top and abs(zp[m] - zp[middle]) <= window:
+                    lowest = min(lowest, wp[m])
+                    m += step
+                bases.append(lowest)
+            height = top - max(bases)
+            if height >= prominence:
+                crests.append(middle - 1)
+                heights.append(height)
+        k = right + 1
+    return np.array(crests, dtype=np.int64), np.array(heights)
 
-    A fold is a maximal run of consecutive rings (ordered by their original axial
-    position `z0`) whose outward radial displacement exceeds `threshold`; its crest is
-    the run's largest displacement. The wavelength is the mean spacing of successive
-    crests in the original coordinate, i.e. the tube length one fold consumes (twice
-    Alexander's fold half-length).
 
-    Parameters
-    ----------
-    z0 : numpy.ndarray
-        Original axial position of each ring.
-    radial : numpy.ndarray
-        Mean radial displacement of each ring (outward positive).
-    threshold : float
-        Outward displacement that marks a lobe (for example half the wall thickness).
+def count_folds(z0: np.ndarray, radial: np.ndarray, *, prominence: float, wavelength: float,
+                top: float | None = None, frames=None) -> FoldCount:
+    """Count folds as the prominent outward lobes of a tube's ring-mean radial profile.
+
+    A fold of an axisymmetric (concertina) crush is an outward lobe of the mean radial
+    displacement of the rings, ordered by their original height `z0`. A lobe counts
+    when it stands at least `prominence` (one wall thickness is the bench's choice) above
+    the higher of its two bases, the bases being looked for within one `wavelength`
+    on either side of the crest (the expected fold wavelength, Alexander's 2 x 1.35 sqrt(R h)): a
+    uniform bulge of the whole wall, or wiggles on it, are not folds, however far the
+    bulge stands out. The ends of the tube count as troughs at zero displacement.
+
+    Positions are given from the impacted end (``top``, default the highest ring): the
+    depth of a crest is ``top - z0``. The wavelength is the mean spacing of successive
+    crests (the tube length one fold consumes, twice Alexander's half-length).
+
+    With `frames` (a sequence of (time, radial profile) of earlier shapes, in time order)
+    each fold's first appearance is the first frame with a prominent lobe within a third
+    of a wavelength of its final crest.
+
+    The folds are **progressive** when they make a train from the impacted end: the
+    first crest within 1.5 wavelengths of the top, no spacing between successive crests
+    above 1.5 wavelengths, and (with frames) each fold first seen no earlier than the
+    one above it. ``why`` says which condition failed.
     """
     z0 = np.asarray(z0, dtype=float)
     radial = np.asarray(radial, dtype=float)
     if z0.shape != radial.shape or z0.ndim != 1:
         raise ValueError(f"z0 and radial must be 1-D of one length, got {z0.shape} and {radial.shape}")
-    if not threshold > 0:
-        raise ValueError(f"threshold = {threshold!r} must be > 0")
+    if not prominence > 0:
+        raise ValueError(f"prominence = {prominence!r} must be > 0")
+    if not wavelength > 0:
+        raise ValueError(f"wavelength = {wavelength!r} must be > 0")
     order = np.argsort(z0)
-    z0, radial = z0[order], radial[order]
-    outside = radial > threshold
-    edges = np.diff(np.concatenate([[0], outside.astype(int), [0]]))
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
-    centres = np.array([z0[s + np.argmax(radial[s:e])] for s, e in zip(starts, ends)])
-    wavelength = float(np.diff(centres).mean()) if len(centres) > 1 else float("nan")
-    return FoldCount(folds=len(centres), centres=centres, wavelength=wavelength)
+    z, w = z0[order], radial[order]
+    top = float(z[-1]) if top is None else float(top)
+    crests, heights = _lobes(z, w, prominence=prominence, window=wavelength)
+    crests, heights = crests[::-1], heights[::-1]          # from the impacted end down
+    centres = z[crests]
+    depths = top - centres
+    spacing = np.diff(depths)
+    mean_spacing = float(spacing.mean()) if len(spacing) else float("nan")
+    first = np.full(len(crests), np.nan)
+    for time, profile in (frames or ()):
+        profile = np.asarray(profile, dtype=float)[order]
+        seen, _ = _lobes(z, profile, prominence=prominence, window=wavelength)
+        for i, c in enumerate(centres):
+            if np.isnan(first[i]) and seen.size and np.abs(z[seen] - c).min() <= wavelength / 3.0:
+                first[i] = time
+    why = ""
+    gap = 1.5 * wavelength
+    if not len(crests):
+        why = "no fold"
+    elif depths[0] > gap:
+        why = f"the first fold is {depths[0] * 1e3:.1f} mm from the impacted end"
+    elif len(spacing) and spacing.max() > gap:
+        why = f"a gap of {spacing.max() * 1e3:.1f} mm between folds"
+    else:
+        known = first[~np.isnan(first)]
+        if np.any(np.diff(known) < 0):
+            k = int(np.argmax(np.diff(known) < 0))
+            why = f"a fold formed before the one above it ({known[k + 1] * 1e3:.3f} ms < {known[k] * 1e3:.3f} ms)"
+    return FoldCount(folds=len(crests), centres=centres, wavelength=mean_spacing, depths=depths,
+                     amplitudes=w[crests], prominences=heights, first_seen=first,
+                     progressive=not why, why=why)
 
 
-def crush_theory(*, mean_radius: float, thickness: float, flow_stress: float) -> dict[str, float]:
+def crush_theory(*, mean_radius: float, thickness: float, flow_stress: float,
+                 proof_stress: float | None = None, outer_diameter: float | None = None) -> dict[str, float]:
     """Mean axial crushing force of a tube folding axisymmetrically.
 
     M0 = (2/sqrt(3)) sigma0 H^2 / 4 (Jones, Structural Impact). Alexander (1960):
     P = 20.73 M0 (2R/H)^1/2. Abramowicz and Jones (1984): P = M0 (20.79 (2R/H)^1/2 + 11.90),
     and divided by 0.86 - 0.568 (H/2R)^1/2 with the effective crushing distance.
     Alexander's fold half-length is 1.35 (R H)^1/2.
+
+    With `proof_stress` (the 0.2 % proof stress), Guillow, Lu and Grzebieta (2001), 70
+    quasi-static tests on 6060-T5 tubes: F = 72.3 M_p (D/t)^0.32 with M_p = sigma_0.2 t^2/4
+    and D the outer diameter (`outer_diameter`, default 2R + H); ``guillow_mean_diameter_N``
+    takes D = 2R instead (1 % lower for the paper tube).
     """
     m0 = 2.0 / math.sqrt(3.0) * flow_stress * thickness**2 / 4.0
     ratio = math.sqrt(2.0 * mean_radius / thickness)
     aj = m0 * (20.79 * ratio + 11.90)
-    return {
+    theory = {
         "M0_N": m0,
         "alexander_N": 20.73 * m0 * ratio,
         "abramowicz_jones_N": aj,
         "abramowicz_jones_effective_N": aj / (0.86 - 0.568 * math.sqrt(thickness / (2.0 * mean_radius))),
         "alexander_half_length_mm": 1.35 * math.sqrt(mean_radius * thickness) * 1e3,
     }
+    if proof_stress is not None:
+        outer = 2.0 * mean_radius + thickness if outer_diameter is None else outer_diameter
+        mp = proof_stress * thickness**2 / 4.0
+        theory.update({
+            "proof_stress_Pa": proof_stress,
+            "Mp_N": mp,
+            "guillow_N": 72.3 * mp * (outer / thickness) ** 0.32,
+            "guillow_mean_diameter_N": 72.3 * mp * (2.0 * mean_radius / thickness) ** 0.32,
+        })
+    return theory
 
 
 def _thermo_table(log_text: str, columns: tuple[str, ...] = THERMO_COLUMNS) -> dict[str, np.ndarray]:
@@ -104,8 +194,27 @@ def _ring_profile(positions: np.ndarray, case: CylinderImpact):
     """Original ring heights and each ring's mean radial displacement."""
     rings = positions.reshape(case.n_along, case.n_around, 3)
     radius = 0.5 * (case.outer_diameter - case.thickness)
-    z0 = np.linspace(0.0, case.length, case.n_along)
-    return z0, np.hypot(rings[..., 0], rings[..., 1]).mean(axis=1) - radius
+    return case.ring_heights, np.hypot(rings[..., 0], rings[..., 1]).mean(axis=1) - radius
+
+
+def proof_stress(case: CylinderImpact, offset: float = 0.002) -> float:
+    """The 0.2 % proof stress of the case's Ludwik curve: sigma_y + K offset^n (Pa)."""
+    return case.sigma_y + case.hardening_K * offset**case.hardening_n
+
+
+def fold_wavelength_reference(case: CylinderImpact) -> float:
+    """Alexander's fold wavelength 2 x 1.35 sqrt(R h) (m)."""
+    return 2.0 * 1.35 * math.sqrt(0.5 * (case.outer_diameter - case.thickness) * case.thickness)
+
+
+def tube_folds(case: CylinderImpact, final: np.ndarray, frames=(), timestep: float = 0.0) -> FoldCount:
+    """The folds of a finished tube run (:func:`count_folds` at a prominence of one wall
+    thickness and Alexander's wavelength): final positions `final`, and the shape dumps
+    `frames` as (step, positions) for when each fold appeared."""
+    z0, radial = _ring_profile(final, case)
+    history = [(step * timestep, _ring_profile(pos, case)[1]) for step, pos in frames if step >= 0]
+    return count_folds(z0, radial, prominence=case.thickness, wavelength=fold_wavelength_reference(case),
+                       top=case.length, frames=history)
 
 
 def read_dump_positions(path: Path) -> np.ndarray:
@@ -196,7 +305,7 @@ def _plots(out: Path, thermo: dict, case: CylinderImpact, frames, fold: FoldCoun
         ax.axhline(c * 1e3, color="r", lw=0.5)
     ax.set_xlabel("mean radial displacement (mm)")
     ax.set_ylabel("original height (mm)")
-    ax.set_title(f"{fold.folds} fold(s)")
+    ax.set_title(f"{fold.folds} fold(s)" + (", progressive" if fold.progressive else ""))
     fig.tight_layout()
     fig.savefig(out / "fold_profile.png", dpi=120)
     plt.close(fig)
@@ -204,23 +313,74 @@ def _plots(out: Path, thermo: dict, case: CylinderImpact, frames, fold: FoldCoun
     return files
 
 
+def _digest(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _reusable(out: Path, case: CylinderImpact) -> dict | None:
+    """The report of a finished run in `out` whose deck and data file are the ones `case`
+    writes now (written to a scratch folder and compared byte for byte), else None."""
+    import tempfile
+
+    folder = out / "case"
+    record = out / "run.json" if (out / "run.json").is_file() else out / "report.json"
+    if not (record.is_file() and (folder / "final.dump").is_file() and (folder / "log.lammps").is_file()):
+        return None
+    with tempfile.TemporaryDirectory() as scratch:
+        fresh = write_cylinder_case(case, Path(scratch))
+        for path in (fresh.deck, fresh.data):
+            old = folder / path.name
+            if not old.is_file() or _digest(old) != _digest(path):
+                return None
+    return json.loads(record.read_text())
+
+
 def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
-                 out: Path = Path("results/cylinder"), progress: bool = True) -> dict:
-    """Run the tube impact and write its report; returns the report dictionary."""
+                 out: Path = Path("results/cylinder"), progress: bool = True,
+                 reuse: bool = False) -> dict:
+    """Run the tube impact and write its report; returns the report dictionary.
+
+    With `reuse`, a finished run already in `out` whose deck and data file are exactly
+    what `case` writes is analysed again instead of run again (its wall time, rank count
+    and plugin build are the ones recorded in ``run.json``, or in an older run's
+    ``report.json``)."""
+    from .cost import plugin_provenance
+
     case = case or CylinderImpact()
     out = Path(out)
+    old = _reusable(out, case) if reuse else None
     files = write_cylinder_case(case, out / "case")
-    start = time.perf_counter()
-    # the run ends when the wall stops, well before the duration bound: show its speed
-    log = run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
-                               progress=progress, log=files.folder / "log.lammps",
-                               status=(THERMO_COLUMNS.index("wall_velocity"), "wall {:.1f} m/s"))
-    wall_time = time.perf_counter() - start
+    if old is None:
+        plugin = plugin_provenance()
+        start = time.perf_counter()
+        # the run ends when the wall stops, well before the duration bound: show its speed
+        run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
+                             progress=progress, log=files.folder / "log.lammps",
+                             status=(THERMO_COLUMNS.index("wall_velocity"), "wall {:.1f} m/s"))
+        wall_time = time.perf_counter() - start
+        # what the analysis cannot recompute, written before it (see reuse)
+        (out / "run.json").write_text(json.dumps({"wall_time_s": wall_time, "ranks": ranks, "plugin": plugin,
+                                                  "mesh": case.mesh_name}, indent=2) + "\n")
+    else:
+        wall_time, ranks = old["wall_time_s"], old["ranks"]
+        plugin = old.get("plugin", "not recorded")
+    log = (files.folder / "log.lammps").read_text()
+    return cylinder_report(case, files, log, wall_time=wall_time, ranks=ranks, out=out, plugin=plugin,
+                           reused=old is not None)
+
+
+def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, ranks: int,
+                    out: Path, plugin: str = "not recorded", reused: bool = False) -> dict:
+    """Analyse a finished tube run (its case folder `files.folder`, log text `log`) and
+    write ``report.json``, ``report.md`` and the plots into `out`."""
+    out = Path(out)
     thermo = _thermo_table(log)
     frames = _read_dumps(files.folder)
     final = frames[-1][1]
     z0, radial = _ring_profile(final, case)
-    fold = count_folds(z0, radial, threshold=0.5 * case.thickness)
+    fold = tube_folds(case, final, frames[:-1], files.timestep)
 
     crush = thermo["wall_position"] - thermo["wall_position"][0]
     force = thermo["wall_force"]
@@ -231,11 +391,21 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
                "fracture_energy", "contact_energy", "contact_loss")}
     residual = (ke0 - sum(stored.values())) / ke0
     theory = crush_theory(mean_radius=0.5 * (case.outer_diameter - case.thickness),
-                          thickness=case.thickness, flow_stress=case.sigma_y)
+                          thickness=case.thickness, flow_stress=case.sigma_y,
+                          proof_stress=proof_stress(case), outer_diameter=case.outer_diameter)
+    spacing = np.diff(case.ring_heights)
     report = {
         "case": "cylinder",
+        "mesh": case.mesh_name,
         "elements": case.elements,
+        "n_around": case.n_around,
+        "n_along": case.n_along,
+        "graded": case.grading is not None,
+        "ring_spacing_mm": [float(spacing.min() * 1e3), float(spacing.max() * 1e3)],
+        "arc_mm": float(math.pi * (case.outer_diameter - case.thickness) / case.n_around * 1e3),
         "ranks": ranks,
+        "plugin": plugin,
+        "reanalysed": reused,
         "timestep_s": files.timestep,
         "timestep_rule": files.timestep_rule,
         "critical_timestep_estimate_s": files.critical_timestep,
@@ -246,6 +416,11 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
         "folds": fold.folds,
         "fold_wavelength_mm": fold.wavelength * 1e3,
         "fold_centres_mm": [float(c * 1e3) for c in fold.centres],
+        "fold_depths_mm": [float(d * 1e3) for d in fold.depths],
+        "fold_amplitudes_mm": [float(a * 1e3) for a in fold.amplitudes],
+        "fold_first_seen_ms": [float(t * 1e3) for t in fold.first_seen],
+        "folds_progressive": fold.progressive,
+        "folds_not_progressive_because": fold.why,
         "max_radial_mm": float(radial.max() * 1e3),
         "mean_force_N": mean_force,
         "peak_force_N": float(force.max()),
@@ -256,6 +431,7 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
         "energy_residual": residual,
         "alexander_N": theory["alexander_N"],
         "abramowicz_jones_N": theory["abramowicz_jones_N"],
+        "guillow_N": theory["guillow_N"],
         "theory": theory,
         "flow_stress_Pa": case.sigma_y,
         "paper_folds": 3,
@@ -275,13 +451,29 @@ def _wavelength(mm: float, folds: int) -> str:
     return f"– ({folds} fold{'' if folds == 1 else 's'}: a wavelength needs two)"
 
 
+def _fold_positions(r: dict) -> str:
+    """Fold crests' original distances from the impacted end (mm), top first."""
+    if not r["folds"]:
+        return "none"
+    return ", ".join(f"{d:.1f}" for d in r["fold_depths_mm"])
+
+
+def _mesh_text(r: dict) -> str:
+    lo, hi = r["ring_spacing_mm"]
+    rings = f"rings {lo:.3f} mm apart" if not r["graded"] else f"rings {lo:.3f} mm apart at the top to {hi:.3f} mm at the clamp"
+    return f"{r['n_around']} x {r['n_along']} = {r['elements']} elements ({rings}, {r['arc_mm']:.3f} mm around)"
+
+
 def _markdown(r: dict) -> str:
     e = r["energy_J"]
     t = r["theory"]
+    progressive = ("progressive from the impacted end" if r["folds_progressive"]
+                   else f"not progressive: {r['folds_not_progressive_because']}")
+    seen = ", ".join("–" if not math.isfinite(x) else f"{x:.2f}" for x in r["fold_first_seen_ms"])
     lines = [
         "# Thin-cylinder impact (Goto, Arai, Nagata, section 4)",
         "",
-        f"A6063-T6 tube, {r['elements']} elements, 55 g wall at 60 m/s; {r['ranks']} MPI ranks, "
+        f"A6063-T6 tube, {_mesh_text(r)}, 55 g wall at 60 m/s; {r['ranks']} MPI ranks, "
         f"time step {r['timestep_s']:.3g} s ({r['timestep_rule']}; estimated critical "
         f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s), "
         f"{r['steps']} steps, {r['simulated_time_s'] * 1e3:.3f} ms simulated in "
@@ -289,15 +481,21 @@ def _markdown(r: dict) -> str:
         "",
         "| quantity | model | reference |",
         "|---|---|---|",
-        f"| folds | {r['folds']} | 3 (paper, experiment) |",
+        f"| folds | {r['folds']} ({progressive}) | 3 (paper, experiment) |",
+        (f"| fold crests from the impacted end (original length) | {_fold_positions(r)} mm; first seen at {seen} ms | |"
+         if r["folds"] else "| fold crests from the impacted end | none | |"),
         f"| fold wavelength | {_wavelength(r['fold_wavelength_mm'], r['folds'])} | 2 x {t['alexander_half_length_mm']:.2f} mm (Alexander) |",
-        f"| mean crushing force | {r['mean_force_N']:.0f} N | Alexander {t['alexander_N']:.0f} N, "
+        f"| mean crushing force | {r['mean_force_N']:.0f} N | Guillow {t['guillow_N']:.0f} N (sigma_0.2 = "
+        f"{t['proof_stress_Pa'] / 1e6:.0f} MPa); Alexander {t['alexander_N']:.0f} N, "
         f"Abramowicz-Jones {t['abramowicz_jones_N']:.0f} N ({t['abramowicz_jones_effective_N']:.0f} N "
         "with effective crushing distance) |",
         f"| peak force | {r['peak_force_N']:.0f} N | |",
         f"| crush | {r['crush_mm']:.2f} mm | |",
         "",
-        f"Theory with flow stress sigma0 = sigma_y = {r['flow_stress_Pa'] / 1e6:.0f} MPa and "
+        "Folds: outward lobes of the rings' mean radial displacement standing at least one wall "
+        "thickness above their bases (`demshell.impact.count_folds`). Theory: Guillow's empirical "
+        "fit with M_p = sigma_0.2 t^2/4 and the outer diameter; Alexander and Abramowicz-Jones "
+        f"with sigma0 = sigma_y = {r['flow_stress_Pa'] / 1e6:.0f} MPa and "
         f"M0 = (2/sqrt 3) sigma0 H^2/4 = {t['M0_N']:.2f} N.",
         "",
         "## Energy balance",
@@ -317,37 +515,280 @@ def _markdown(r: dict) -> str:
     return "\n".join(lines)
 
 
-def cylinder_mesh_study(*, resolutions=((39, 68), (52, 91), (78, 135)), ranks: int = 2,
-                        out: Path = Path("results/cylinder_mesh"), progress: bool = True) -> list[dict]:
-    """The tube at several resolutions: mean force, folds and run time, table and plot."""
+#: element budgets of the study's uniform meshes (:func:`demshell.generate.cylinder_layout`):
+#: the paper's 2652, doubled four times
+STUDY_BUDGETS = (2652, 5304, 10608, 21216, 42432)
+#: the study's graded meshes: nodes around and (fine, zone, coarse, ratio) of the rings
+#: (:func:`demshell.generate.graded_rings`): each has the same nodes around and the same
+#: ring spacing at the top as one uniform mesh, coarser rings below the top 30 mm
+STUDY_GRADED = ((17, (100e-3 / 155, 30e-3, 1.5e-3, 1.1)),
+                (105, (100e-3 / 202, 30e-3, 1.0e-3, 1.1)),
+                (148, (100e-3 / 286, 30e-3, 1.0e-3, 1.1)))
+#: the study's ring-spacing series: nodes around, and rings of uniform meshes at that count
+#: (d_z = 0.75, 0.56 and 0.40 mm), between and beside the budget series' spacings
+STUDY_SPACING = (48, (135, 180, 250))
+#: mean forces within this fraction of each other on the two finest uniform meshes: converged
+CONVERGED_TOLERANCE = 0.10
+
+
+def study_cases(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=STUDY_GRADED, paper: bool = True,
+                **options) -> list[tuple[str, CylinderImpact]]:
+    """The meshes of :func:`cylinder_mesh_study` as (role, case), role ``uniform`` (the
+    layout rule's meshes for the element budgets), ``spacing`` (uniform, a fixed count
+    around and more rings), ``paper`` (the paper's 39 x 68) or ``graded``; cheapest first
+    (elements over the estimated critical step), so that the largest run last. `options`
+    go to every case."""
+    from .generate import cylinder, cylinder_layout
+    from .scenes import PAPER_GRID
+    from .section import critical_timestep
+
+    cases = []
+    for budget in budgets:
+        n_around, n_along = cylinder_layout(budget)
+        cases.append(("uniform", CylinderImpact(n_around=n_around, n_along=n_along, **options)))
+    if spacing:
+        n_around, rings = spacing
+        cases += [("spacing", CylinderImpact(n_around=n_around, n_along=n, **options)) for n in rings]
+    if paper:
+        cases.append(("paper", CylinderImpact(n_around=PAPER_GRID[0], n_along=PAPER_GRID[1], **options)))
+    for n_around, grading in graded:
+        cases.append(("graded", CylinderImpact(n_around=n_around, grading=tuple(grading), **options)))
+
+    def cost(case: CylinderImpact) -> float:
+        model = cylinder(n_around=case.n_around, n_along=case.n_along, length=case.length,
+                         outer_diameter=case.outer_diameter, thickness=case.thickness,
+                         material=case.material,
+                         rings=None if case.grading is None else case.ring_heights)
+        return case.elements / critical_timestep(model)
+
+    return sorted(cases, key=lambda rc: cost(rc[1]))
+
+
+def extrapolate_mean_force(rows: list[dict]) -> dict:
+    """The converged mean force from the uniform meshes that fold (ring spacing below the
+    lattice's wrinkle floor), finest last.
+
+    Richardson extrapolation in the ring spacing d_z needs three meshes whose forces
+    change monotonically with d_z: F(d) = F_inf + a d^p, p from the three finest (their
+    spacings need not be in a constant ratio: p solves the two differences' ratio). It
+    is used when p lies in [0.5, 4]; its uncertainty is the distance from the finest
+    mesh's force times 1.25 (Roache's safety factor for three meshes). Otherwise the
+    forces scatter rather than converge, and the estimate is the middle of the band the
+    folding meshes span, with half its width as the uncertainty."""
+    folding = sorted((r for r in rows if r["folds"] >= 1), key=lambda r: -r["ring_spacing_mm"][0])
+    forces = [r["mean_force_N"] for r in folding]
+    band = [min(forces), max(forces)] if forces else [float("nan")] * 2
+    result = {"meshes": [r["mesh"] for r in folding], "band_N": band, "method": "band",
+              "order": None}
+    if len(folding) >= 3:
+        (d1, f1), (d2, f2), (d3, f3) = [(r["ring_spacing_mm"][0], r["mean_force_N"]) for r in folding[-3:]]
+        if (f1 - f2) * (f2 - f3) > 0:
+            order = _observed_order(d1, d2, d3, f1, f2, f3)
+            if order is not None and 0.5 <= order <= 4.0:
+                a = (f2 - f3) / (d2**order - d3**order)
+                f_inf = f3 - a * d3**order
+                result.update(method="richardson", order=order, value_N=f_inf,
+                              uncertainty_N=1.25 * abs(f3 - f_inf),
+                              used=[r["mesh"] for r in folding[-3:]])
+                return result
+        result["richardson_refused"] = (
+            "the three finest forces do not change monotonically with the ring spacing"
+            if (f1 - f2) * (f2 - f3) <= 0 else "observed order outside [0.5, 4]")
+    result.update(value_N=0.5 * (band[0] + band[1]), uncertainty_N=0.5 * (band[1] - band[0]))
+    return result
+
+
+def _observed_order(d1, d2, d3, f1, f2, f3) -> float | None:
+    """p with (f1 - f2) / (f2 - f3) = (d1^p - d2^p) / (d2^p - d3^p), d1 > d2 > d3, by
+    bisection on [0.05, 8]; None without a root there."""
+    target = (f1 - f2) / (f2 - f3)
+
+    def g(p):
+        return (d1**p - d2**p) / (d2**p - d3**p) - target
+
+    lo, hi = 0.05, 8.0
+    if g(lo) * g(hi) > 0:
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(lo) * g(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def _study_checks(rows: list[dict], converged: dict) -> dict:
+    """The issue's requirements, measured: two finest uniform meshes, folds, Guillow band,
+    paper count, energy residual, and the demo mesh (the fewest elements within 15 % of
+    the converged force with at least 3 progressive folds)."""
+    uniform = sorted((r for r in rows if r["role"] == "uniform"), key=lambda r: r["elements"])
+    value = converged["value_N"]
+    guillow = rows[0]["guillow_N"]
+    checks = {}
+    if len(uniform) >= 2:
+        a, b = uniform[-2], uniform[-1]
+        checks["two_finest"] = {
+            "meshes": [a["mesh"], b["mesh"]],
+            "mean_force_difference": abs(a["mean_force_N"] - b["mean_force_N"]) / b["mean_force_N"],
+            "fold_difference": abs(a["folds"] - b["folds"]),
+        }
+        checks["two_finest"]["passes"] = bool(checks["two_finest"]["mean_force_difference"] <= CONVERGED_TOLERANCE
+                                              and checks["two_finest"]["fold_difference"] <= 1)
+        checks["finest_folds"] = {"mesh": b["mesh"], "folds": b["folds"], "progressive": b["folds_progressive"],
+                                  "passes": bool(b["folds"] >= 3 and b["folds_progressive"])}
+    checks["guillow"] = {"guillow_N": guillow, "ratio": value / guillow,
+                         "passes": bool(0.8 <= value / guillow <= 1.5)}
+    paper_count = [r for r in rows if r["elements"] == 2652 and r["role"] != "paper"]
+    if paper_count:
+        r = paper_count[0]
+        checks["paper_count"] = {"mesh": r["mesh"], "folds": r["folds"], "progressive": r["folds_progressive"],
+                                 "error": r["mean_force_N"] / value - 1.0,
+                                 "passes": bool(r["folds"] >= 3 and r["folds_progressive"]
+                                                and abs(r["mean_force_N"] / value - 1.0) <= 0.25)}
+    checks["energy_residual"] = {"largest": max(abs(r["energy_residual"]) for r in rows),
+                                 "passes": bool(all(abs(r["energy_residual"]) < 0.02 for r in rows))}
+    demo = sorted((r for r in rows if r["folds"] >= 3 and r["folds_progressive"]
+                   and abs(r["mean_force_N"] / value - 1.0) <= 0.15),
+                  key=lambda r: (r["elements"], r["wall_time_s"]))
+    checks["demo"] = ({"mesh": demo[0]["mesh"], "elements": demo[0]["elements"],
+                       "error": demo[0]["mean_force_N"] / value - 1.0, "wall_time_s": demo[0]["wall_time_s"]}
+                      if demo else None)
+    return checks
+
+
+STUDY_KEYS = ("mesh", "role", "elements", "n_around", "n_along", "graded", "ring_spacing_mm", "arc_mm",
+              "folds", "fold_depths_mm", "fold_first_seen_ms", "folds_progressive",
+              "folds_not_progressive_because", "fold_wavelength_mm", "mean_force_N", "peak_force_N",
+              "crush_mm", "energy_residual", "wall_time_s", "ranks", "timestep_s", "steps", "plugin",
+              "guillow_N", "alexander_N", "abramowicz_jones_N")
+
+
+def _spacing_text(r: dict) -> str:
+    lo, hi = r["ring_spacing_mm"]
+    return f"{lo:.3f}" if not r["graded"] else f"{lo:.3f}–{hi:.2f}"
+
+
+def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
+    def line(r):
+        depths = ", ".join(f"{d:.1f}" for d in r["fold_depths_mm"]) or "–"
+        prog = "yes" if r["folds_progressive"] else "no"
+        return (f"| {r['mesh']} ({r['role']}) | {r['elements']} | {_spacing_text(r)} | {r['arc_mm']:.2f} "
+                f"| {r['folds']} ({prog}) | {depths} | "
+                f"{'–' if not math.isfinite(r['fold_wavelength_mm']) else format(r['fold_wavelength_mm'], '.2f')} "
+                f"| {r['mean_force_N']:.0f} | {r['peak_force_N']:.0f} | {r['crush_mm']:.2f} "
+                f"| {r['energy_residual']:+.2%} | {r['wall_time_s']:.0f} | {r['ranks']} |")
+
+    g = rows[0]
+    method = (f"Richardson in the ring spacing over {', '.join(converged['used'])}: observed order "
+              f"{converged['order']:.2f}" if converged["method"] == "richardson" else
+              f"the middle of the band of the folding uniform meshes ({', '.join(converged['meshes'])}; "
+              f"Richardson refused: {converged.get('richardson_refused', 'fewer than three folding meshes')})")
+    lines = [
+        "# Tube crush: mesh convergence",
+        "",
+        "| mesh | elements | d_z (mm) | arc (mm) | folds (progressive) | fold crests from the top (mm) "
+        "| wavelength (mm) | mean force (N) | peak force (N) | crush (mm) | energy residual | wall time (s) | ranks |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        *[line(r) for r in rows],
+        "",
+        f"Converged mean force: **{converged['value_N']:.0f} ± {converged['uncertainty_N']:.0f} N** "
+        f"({method}); folding uniform meshes span {converged['band_N'][0]:.0f}–{converged['band_N'][1]:.0f} N.",
+        "",
+        f"References: Guillow {g['guillow_N']:.0f} N (sigma_0.2, outer diameter); Alexander "
+        f"{g['alexander_N']:.0f} N, Abramowicz-Jones {g['abramowicz_jones_N']:.0f} N (sigma_y); paper and "
+        "experiment 3 folds; Alexander's wavelength 2 x 1.35 sqrt(R h) = "
+        f"{2 * 1.35 * math.sqrt(8.2e-3 * 0.6e-3) * 1e3:.2f} mm (for the paper tube).",
+        "",
+        "## Checks",
+        "",
+    ]
+    c = checks
+    if "two_finest" in c:
+        t = c["two_finest"]
+        lines.append(f"* two finest uniform meshes ({' and '.join(t['meshes'])}): mean forces "
+                     f"{t['mean_force_difference']:.1%} apart, folds differ by {t['fold_difference']} "
+                     f"(within 10 % and 1: {'yes' if t['passes'] else '**no**'})")
+        f = c["finest_folds"]
+        lines.append(f"* finest mesh {f['mesh']}: {f['folds']} folds, "
+                     f"{'progressive from the impacted end' if f['progressive'] else 'not progressive'} "
+                     f"(>= 3 progressive: {'yes' if f['passes'] else '**no**'})")
+    t = c["guillow"]
+    lines.append(f"* converged mean force / Guillow = {t['ratio']:.2f} (0.8-1.5: {'yes' if t['passes'] else '**no**'})")
+    if "paper_count" in c:
+        t = c["paper_count"]
+        lines.append(f"* the paper's 2652 elements as {t['mesh']}: {t['folds']} folds "
+                     f"({'progressive' if t['progressive'] else 'not progressive'}), mean force "
+                     f"{t['error']:+.1%} of the converged (>= 3 progressive and within 25 %: "
+                     f"{'yes' if t['passes'] else '**no**'})")
+    t = c["energy_residual"]
+    lines.append(f"* largest energy residual {t['largest']:.2%} (under 2 % everywhere: {'yes' if t['passes'] else '**no**'})")
+    d = c["demo"]
+    lines.append("* demo mesh (fewest elements with >= 3 progressive folds and the mean force within 15 %): "
+                 + (f"{d['mesh']}, {d['elements']} elements, {d['error']:+.1%}, {d['wall_time_s']:.0f} s"
+                    if d else "**none**"))
+    lines.append("")
+    return "\n".join(lines)
+
+
+def cylinder_mesh_study(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=STUDY_GRADED,
+                        paper: bool = True, ranks: int = 2,
+                        out: Path = Path("results/cylinder_mesh"), progress: bool = True,
+                        reuse: bool = False, **options) -> dict:
+    """The tube at the study's meshes (:func:`study_cases`): uniform meshes for growing
+    element budgets and for growing ring counts, the paper's 39 x 68 and graded meshes. Each run's report goes to
+    ``out/<mesh>/``; ``mesh_study.json``, ``mesh_study.md`` (table, extrapolated force,
+    the issue's checks) and ``mesh_study.png`` to `out`. With `reuse`, finished runs
+    whose deck and data file are unchanged are analysed again instead of run again.
+    Returns the rows, the extrapolation and the checks."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for n_around, n_along in resolutions:
-        report = run_cylinder(CylinderImpact(n_around=n_around, n_along=n_along), ranks=ranks,
-                              out=out / f"{n_around}x{n_along}", progress=progress)
-        rows.append({k: report[k] for k in ("elements", "folds", "fold_wavelength_mm",
-                                            "mean_force_N", "peak_force_N", "crush_mm",
-                                            "energy_residual", "wall_time_s")})
-    (out / "mesh_study.json").write_text(json.dumps(rows, indent=2) + "\n")
-    header = "| elements | folds | wavelength (mm) | mean force (N) | crush (mm) | residual | wall time (s) |"
-    table = [header, "|---|---|---|---|---|---|---|"] + [
-        f"| {r['elements']} | {r['folds']} | {_wavelength(r['fold_wavelength_mm'], r['folds'])} | {r['mean_force_N']:.0f} "
-        f"| {r['crush_mm']:.2f} | {r['energy_residual']:+.4f} | {r['wall_time_s']:.1f} |" for r in rows]
-    (out / "mesh_study.md").write_text("\n".join(table) + "\n")
+    for role, case in study_cases(budgets=budgets, spacing=spacing, graded=graded, paper=paper, **options):
+        print(f"{role} {case.mesh_name}: {case.elements} elements", flush=True)
+        report = run_cylinder(case, ranks=ranks, out=out / case.mesh_name, progress=progress, reuse=reuse)
+        print(f"  {report['folds']} folds ({'progressive' if report['folds_progressive'] else 'not progressive'}), "
+              f"{report['mean_force_N']:.0f} N, residual {report['energy_residual']:+.2%}, "
+              f"{report['wall_time_s']:.0f} s{' (reanalysed)' if report['reanalysed'] else ''}", flush=True)
+        rows.append({"role": role, **{k: report[k] for k in STUDY_KEYS if k != "role"}})
+    order = ("uniform", "spacing", "paper", "graded")
+    rows.sort(key=lambda r: (order.index(r["role"]), r["elements"]))
+    converged = extrapolate_mean_force([r for r in rows if r["role"] in ("uniform", "spacing")])
+    checks = _study_checks(rows, converged)
+    study = {"rows": rows, "converged": converged, "checks": checks}
+    (out / "mesh_study.json").write_text(json.dumps(study, indent=2, default=float) + "\n")
+    (out / "mesh_study.md").write_text(_study_markdown(rows, converged, checks))
+    _study_plot(out / "mesh_study.png", rows, converged)
+    return study
+
+
+def _study_plot(path: Path, rows: list[dict], converged: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot([r["elements"] for r in rows], [r["mean_force_N"] for r in rows], "o-")
-    ax.set_xscale("log")
-    ax.set_xlabel("elements")
-    ax.set_ylabel("mean crushing force (N)")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for role, style in (("uniform", "o-"), ("paper", "s"), ("graded", "^")):
+        sel = sorted((r for r in rows if r["role"] == role), key=lambda r: r["elements"])
+        if not sel:
+            continue
+        axes[0].plot([r["elements"] for r in sel], [r["mean_force_N"] for r in sel], style, label=role)
+        axes[1].plot([r["ring_spacing_mm"][0] for r in sel], [r["mean_force_N"] for r in sel],
+                     style if role != "uniform" else "o", label=role)
+    for ax in axes:
+        ax.axhspan(converged["value_N"] - converged["uncertainty_N"], converged["value_N"] + converged["uncertainty_N"],
+                   color="0.85", label="converged")
+        ax.axhline(rows[0]["guillow_N"], color="tab:red", lw=0.8, ls="--", label="Guillow")
+        ax.set_ylabel("mean crushing force (N)")
+        ax.grid(alpha=0.3)
+    axes[0].set_xscale("log")
+    axes[0].set_xlabel("elements")
+    axes[1].set_xlabel("ring spacing at the impacted end d_z (mm)")
+    axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "mesh_study.png", dpi=120)
+    fig.savefig(path, dpi=120)
     plt.close(fig)
-    return rows
 
 
 # --- aircraft crash (paper section 3)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .generate import cylinder, plate, square_tube
+from .generate import cylinder, graded_rings, plate, square_tube
 from .lammps_input import BondType, write_data, write_deck
 from .model import ALUMINIUM_A2024_T4, Material, ShellModel, _fmt
 from .scenefile import Part, Scene, SceneError, load_scene
@@ -55,6 +55,13 @@ def _part_model(scene: Scene, part: Part):
         if part.generator == "plate":
             model = plate(material=material, thickness=part.thickness, **p)
         elif part.generator == "cylinder":
+            if "grading" in p:           # rings graded along the axis (see CylinderImpact)
+                fine, zone, coarse, ratio = p.pop("grading")
+                p["rings"] = graded_rings(length=p.get("length", 100e-3), fine=fine, zone=zone,
+                                          coarse=coarse, ratio=ratio)
+                if p.setdefault("n_along", len(p["rings"])) != len(p["rings"]):
+                    raise SceneError(f"parts.{part.name}: n_along = {p['n_along']} does not match the "
+                                     f"grading's {len(p['rings'])} rings (leave n_along out with grading)")
             model = cylinder(material=material, thickness=part.thickness, **p)
         elif part.generator == "square_tube":
             model = square_tube(material=material, thickness=part.thickness, **p)

@@ -374,7 +374,7 @@ def _materials(table: _Table):
 _GENERATOR_KEYS = {
     "plate": {"nx": "int", "ny": "int", "dx": "pos", "dy": "pos", "thickness": "pos"},
     "cylinder": {"n_around": "int", "n_along": "int", "length": "pos", "outer_diameter": "pos",
-                 "thickness": "pos"},
+                 "thickness": "pos", "grading": "vec4"},
     "square_tube": {"width": "pos", "thickness": "pos", "length": "pos", "cell": "pos"},
     "aircraft": {"spacing": "pos", "lower_fuselage_density": "pos"},
     "mesh": {"file": "str", "unit_scale": "pos", "feature_angle": "pos", "check_units": "bool",
@@ -398,6 +398,8 @@ def _part(t: _Table, k: int, materials) -> Part:
             value = t.positive(key, None)
         elif kind == "bool":
             value = t.boolean(key, True)
+        elif kind == "vec4":
+            value = t.vector(key, None, length=4)
         else:
             value = t.string(key, None)
         if value is not None:

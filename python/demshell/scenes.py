@@ -13,14 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .aircraft import DEFAULT_SPACING, AircraftModel, aircraft
-from .generate import cylinder
+from .generate import cylinder, graded_rings
 from .lammps_input import write_data, write_deck
 from .model import ALUMINIUM_A6063_T6, Material
 from .runner import timestep_estimate
 from .section import critical_timestep
 
 __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CylinderImpact",
-           "CaseFiles", "PAPER_AIRCRAFT_TIMESTEP", "write_aircraft_case", "write_cylinder_case",
+           "CaseFiles", "DEFAULT_GRID", "PAPER_AIRCRAFT_TIMESTEP", "PAPER_GRID", "write_aircraft_case", "write_cylinder_case",
            "THERMO_COLUMNS"]
 
 #: thermo columns of the impact decks, in order
@@ -31,6 +31,11 @@ THERMO_COLUMNS = ("step", "time", "wall_position", "wall_velocity", "wall_force"
 
 #: with a ``timestep_fraction``: steps between two estimates of the critical step
 REESTIMATE_EVERY = 1000
+
+#: the paper's mesh of the tube: 39 x 68 = 2652 nearly square cells (squashes; see README)
+PAPER_GRID = (39, 68)
+#: the default mesh of :class:`CylinderImpact` (the demo)
+DEFAULT_GRID = PAPER_GRID
 
 
 @dataclass(frozen=True)
@@ -51,10 +56,17 @@ class CylinderImpact:
     ``timestep_fraction`` instead that fraction of LAMMPS' own estimate (the largest
     frequency of the linearised lattice with its contacts, ``fix dem/shell/timestep``),
     estimated again every ``reestimate_every`` steps and when more atoms touch the wall.
+
+    Mesh: ``n_around`` nodes on each of ``n_along`` rings, equally spaced; or, with
+    ``grading = (fine, zone, coarse, ratio)``, rings ``fine`` apart over the ``zone`` next
+    to the impacted end, growing by ``ratio`` per ring to ``coarse`` towards the clamp
+    (:func:`demshell.generate.graded_rings`); ``n_along`` is then the graded ring count
+    (leave it out, or give that count).
     """
 
-    n_around: int = 39
-    n_along: int = 68
+    n_around: int = DEFAULT_GRID[0]
+    n_along: int | None = None         # default DEFAULT_GRID's; with grading: its ring count
+    grading: tuple[float, float, float, float] | None = None   # (fine, zone, coarse, ratio), see ring_heights
     length: float = 100e-3
     outer_diameter: float = 17e-3
     thickness: float = 0.6e-3
@@ -87,6 +99,18 @@ class CylinderImpact:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be finite and > 0")
+        if self.grading is None:
+            if self.n_along is None:
+                object.__setattr__(self, "n_along", DEFAULT_GRID[1])
+        else:
+            if len(self.grading) != 4:
+                raise ValueError(f"grading = {self.grading!r}: expected (fine, zone, coarse, ratio)")
+            object.__setattr__(self, "grading", tuple(float(g) for g in self.grading))
+            rings = len(self.ring_heights)
+            if self.n_along not in (None, rings):
+                raise ValueError(f"n_along = {self.n_along!r} does not match the grading's {rings} rings "
+                                 "(leave n_along out with grading)")
+            object.__setattr__(self, "n_along", rings)
         if self.timestep is not None and not (self.timestep > 0):
             raise ValueError(f"timestep = {self.timestep!r} must be > 0 (or None for the estimate)")
         _check_timestep_rule(self)
@@ -106,6 +130,25 @@ class CylinderImpact:
     @property
     def elements(self) -> int:
         return self.n_around * self.n_along
+
+    @property
+    def ring_heights(self):
+        """Original heights of the rings (m), from the clamp (0) to the impacted end."""
+        import numpy as np
+
+        if self.grading is None:
+            return np.arange(self.n_along) * (self.length / (self.n_along - 1))
+        fine, zone, coarse, ratio = self.grading
+        return graded_rings(length=self.length, fine=fine, zone=zone, coarse=coarse, ratio=ratio)
+
+    @property
+    def mesh_name(self) -> str:
+        """``NAxNL``, or ``NAxNL-graded-FINE-COARSE`` (spacings in um) for a graded tube."""
+        if self.grading is None:
+            return f"{self.n_around}x{self.n_along}"
+        fine, zone, coarse, ratio = self.grading
+        return (f"{self.n_around}x{self.n_along}-graded-{fine * 1e6:.0f}-{coarse * 1e6:.0f}"
+                f"-zone{zone * 1e3:g}-r{ratio:g}")
 
     @property
     def kinetic_energy(self) -> float:
@@ -197,7 +240,8 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
     folder.mkdir(parents=True, exist_ok=True)
     model = cylinder(n_around=case.n_around, n_along=case.n_along, length=case.length,
                      outer_diameter=case.outer_diameter, thickness=case.thickness,
-                     material=case.material)
+                     material=case.material,
+                     rings=None if case.grading is None else case.ring_heights)
     if case.imperfection > 0:
         _imperfect(model, case)
     info = write_data(model, folder / f"{name}.data")
