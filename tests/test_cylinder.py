@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from demshell.impact import (count_folds, crush_theory, extrapolate_mean_force, proof_stress, read_dump_positions,
-                            tube_folds)
+from demshell.impact import (STUDY_KEYS, count_folds, crush_theory, extrapolate_mean_force, mesh_study_summary,
+                            proof_stress, read_dump_positions, study_cases, tube_folds)
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder, cylinder_layout, graded_rings
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
@@ -201,6 +201,41 @@ def test_extrapolation_of_the_mean_force():
     # scatter: the band of the folding meshes
     r = extrapolate_mean_force([row("a", 0.65, 5040), row("b", 0.5, 5660), row("c", 0.35, 5300)])
     assert r["method"] == "band" and r["value_N"] == pytest.approx(5350.0) and r["uncertainty_N"] == pytest.approx(310.0)
+
+
+def test_the_mesh_study_extrapolates_over_its_ring_series_only(tmp_path):
+    """The study's meshes: the ring series 17 x 156 ... 300, 105 x 203 and the paper's mesh;
+    the summary extrapolates over the series (17 around), not over 105 x 203 at the
+    spacing of 17 x 203, and refuses rows of no known role."""
+    cases = study_cases()
+    assert sorted((role, c.mesh_name) for role, c in cases) == [
+        ("paper", "39x68"), ("spacing", "17x203"), ("spacing", "17x250"), ("spacing", "17x300"),
+        ("uniform", "105x203"), ("uniform", "17x156")]
+
+    def row(role, n_around, n_along, force, folds=3):
+        dz = 100.0 / (n_along - 1)
+        values = {"mesh": f"{n_around}x{n_along}", "role": role, "elements": n_around * n_along,
+                  "n_around": n_around, "n_along": n_along, "graded": False, "ring_spacing_mm": [dz, dz],
+                  "arc_mm": math.pi * 16.4 / n_around, "folds": folds, "fold_depths_mm": [4.0] * folds,
+                  "fold_first_seen_ms": [0.1] * folds, "folds_progressive": folds >= 3,
+                  "folds_not_progressive_because": "", "fold_wavelength_mm": 6.5, "mean_force_N": force,
+                  "peak_force_N": 2 * force, "crush_mm": 20.0, "energy_residual": 0.012, "wall_time_s": 100.0,
+                  "ranks": 2, "timestep_s": 1e-8, "steps": 1000, "plugin": "test", "guillow_N": 4477.0,
+                  "alexander_N": 2196.0, "abramowicz_jones_N": 2444.0}
+        assert set(values) == set(STUDY_KEYS)
+        return values
+
+    law = lambda n: 4000.0 + 600.0 * (100.0 / (n - 1)) ** 2       # F(d_z) = 4000 + 600 d_z^2
+    rows = [row("uniform", 17, 156, law(156)), *(row("spacing", 17, n, law(n)) for n in (203, 250, 300)),
+            row("uniform", 105, 203, 3000.0), row("paper", 39, 68, 8800.0, folds=0)]
+    study = mesh_study_summary(rows, out=tmp_path, series_around=17)
+    assert study["converged"]["method"] == "richardson"
+    assert study["converged"]["used"] == ["17x203", "17x250", "17x300"]
+    assert study["converged"]["order"] == pytest.approx(2.0, abs=1e-6)
+    assert study["converged"]["value_N"] == pytest.approx(4000.0, abs=1e-3)
+    assert {p.name for p in tmp_path.iterdir()} == {"mesh_study.json", "mesh_study.md", "mesh_study.png"}
+    with pytest.raises(ValueError, match="roles"):
+        mesh_study_summary([dict(rows[0], role="coarse")], out=tmp_path)
 
 
 

@@ -40,9 +40,11 @@ from demshell.cost import plugin_provenance
 from demshell.runner import parse_thermo, run_lammps
 from demshell.scenes import PAPER_GRID, CylinderImpact, write_cylinder_case
 
-#: the breakage case (its duration only bounds the generated run; the tests set the steps)
+#: the breakage case (its duration only bounds the generated run; the tests set the steps),
+#: at a fixed step: a restart's setup would estimate the step again, and the continuation
+#: decks keep the generated deck's timestep line only
 BREAKING = CylinderImpact(n_around=16, n_along=16, length=50e-3, fracture=0.03,
-                          wall_speed=100.0)
+                          wall_speed=100.0, timestep_fraction=None)
 BONDS = 16 * 16 + 16 * 15                   # links around and along
 TILT, AZIMUTH = math.radians(5.0), math.radians(10.0)
 PAIRS_EVERY = 100                           # steps between broken-pair dumps

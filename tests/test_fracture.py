@@ -238,7 +238,10 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
     fibres hold their crushed state (CRUSH_STRAIN) instead of reaching ln(0)."""
     from demshell.scenes import CylinderImpact, write_cylinder_case
 
-    case = CylinderImpact(n_around=39, n_along=68, wall_speed=300.0, fracture=0.2, duration=1.5e-4)
+    # a fixed step: the run lasts the duration (with a step that follows the estimate the deck
+    # leaves room for three times its steps, the wall's stop ending it)
+    case = CylinderImpact(n_around=39, n_along=68, wall_speed=300.0, fracture=0.2, duration=1.5e-4,
+                          timestep_fraction=None)
     files = write_cylinder_case(case, tmp_path)
     deck = files.deck.read_text().replace(
         "compute         epot all pe",
@@ -266,8 +269,11 @@ def test_fracture_energy_closes_the_energy_balance_of_a_breaking_tube(tmp_path, 
     from demshell.impact import _thermo_table
     from demshell.scenes import CylinderImpact, write_cylinder_case
 
+    # at the fixed step (half the Gershgorin bound: fracture energy 0.73 J of a 1.28 J gap);
+    # at 0.85 of LAMMPS' estimate fewer links break (0.58 J of 1.18 J), the rest of the gap
+    # is the same 0.55-0.60 J (0.2 % of the kinetic energy)
     case = CylinderImpact(n_around=16, n_along=16, length=50e-3, fracture=0.03,
-                          wall_speed=100.0, duration=1.5e-4)
+                          wall_speed=100.0, duration=1.5e-4, timestep_fraction=None)
     files = write_cylinder_case(case, tmp_path)
     t = _thermo_table(run_lammps(files.deck, cwd=tmp_path).stdout)
     parts = ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",

@@ -123,12 +123,16 @@ def test_every_example_scene_writes_its_case(tmp_path):
     for path in sorted(EXAMPLES.glob("*/*.toml")):
         case = write_scene_case(load_scene(path), tmp_path / path.stem)
         assert case.deck.is_file() and case.data.is_file(), path
-    # the cylinder scene is the benchmark's case: same model, time step and steps
+    # the cylinder scene is the benchmark's case: the same model. Its step is smaller: scene
+    # files take half the Gershgorin bound with the Poisson coupling's 1/(1 - nu), the bench
+    # 0.85 of LAMMPS' estimate
     from demshell.scenes import CylinderImpact, write_cylinder_case
 
     bench = write_cylinder_case(CylinderImpact(), tmp_path / "bench")
     scene = write_scene_case(load_scene(EXAMPLES / "cylinder_impact" / "cylinder.toml"), tmp_path / "scene")
-    assert scene.timestep == bench.timestep and scene.steps == bench.steps
+    assert len(scene.model.positions) == CylinderImpact().elements == 17 * 156
+    assert scene.timestep == 0.5 * scene.critical_timestep < bench.timestep
+    assert "dem/shell/timestep 0.85" in bench.deck.read_text()
     coeffs = lambda deck: [line for line in deck.read_text().splitlines() if line.startswith("bond_coeff")]
     assert coeffs(scene.deck) == coeffs(bench.deck)
 

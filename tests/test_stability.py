@@ -81,7 +81,7 @@ def plate_energy(rows):
 
 #: the paper's tube (100 x 17 x 0.6 mm, Ludwik, Poisson coupling, clamped bottom ring),
 #: coarse; its 55 g wall held fixed, pressed into the top ring by 1e-3 of the contact radius
-TUBE = CylinderImpact(n_around=13, n_along=23)
+TUBE = CylinderImpact(n_around=13, n_along=23, timestep_fraction=None)   # the sweeps add their own fix
 
 
 def _without_output(text: str) -> str:
@@ -415,11 +415,14 @@ def test_scene_with_a_fraction_of_the_estimate_sets_its_step_through_the_fix(tmp
     assert files.timestep == pytest.approx(0.85 * found.critical, rel=1e-15)
     assert found.contacts == 13                            # the top ring touches the wall
     assert 1.2 < found.critical / found.gershgorin < 1.8
-    legacy = write_cylinder_case(CylinderImpact(n_around=13, n_along=23), tmp_path / "legacy")
-    assert legacy.timestep == 0.5 * legacy.critical_timestep          # the shipped default
-    assert "dem/shell/timestep" not in legacy.deck.read_text()
+    assert CylinderImpact().timestep_fraction == 0.85                  # the tube's default
+    fixed = write_cylinder_case(CylinderImpact(n_around=13, n_along=23, timestep_fraction=None),
+                                tmp_path / "fixed")
+    assert fixed.timestep == 0.5 * fixed.critical_timestep            # half the Gershgorin bound
+    assert "dem/shell/timestep" not in fixed.deck.read_text()
     for bad, message in (({"timestep_fraction": 0.0}, "timestep_fraction = 0.0 must be finite and > 0"),
                          ({"timestep_fraction": 0.8, "timestep": 1e-8}, "not both"),
+                         ({"timestep": 1e-8}, "a fixed timestep needs timestep_fraction=None"),
                          ({"timestep_fraction": 0.8, "reestimate_every": -1}, "reestimate_every = -1")):
         with pytest.raises(ValueError, match=re.escape(message)):
             CylinderImpact(**bad)

@@ -124,17 +124,20 @@ def _build_parser() -> argparse.ArgumentParser:
                             "the rest of the budget around, at least 16 (demshell.generate.cylinder_layout)")
     bench.add_argument("--quick", action="store_true", help="a coarse, short run to check the set-up")
     bench.add_argument("--timestep", type=float,
-                       help="time step (s); default half the estimated critical step (aircraft: the "
-                            "paper's is 1e-5)")
+                       help="a fixed time step (s); default: cylinder 0.85 x LAMMPS' estimate of the "
+                            "critical step, aircraft half the Gershgorin bound (the paper's is 1e-5)")
     bench.add_argument("--timestep-fraction", type=float, metavar="F",
-                       help="instead of the default step: F times LAMMPS' estimate of the "
-                            "critical step (fix dem/shell/timestep), e.g. 0.85")
+                       help="F times LAMMPS' estimate of the critical step (fix dem/shell/timestep); "
+                            "cylinder default 0.85")
+    bench.add_argument("--gershgorin-step", action="store_true",
+                       help="cylinder: the fixed step of half the Gershgorin bound (the default before "
+                            "the mesh study)")
     bench.add_argument("--reestimate-every", type=int, metavar="N",
-                       help="with --timestep-fraction: estimate again every N steps "
+                       help="with a step that follows the estimate: estimate again every N steps "
                             "(default 1000; 0: at the start only)")
     bench.add_argument("--mesh-study", action="store_true",
-                       help="cylinder: the convergence study (uniform meshes of 2652 to 42432 elements, the "
-                            "paper's 39 x 68, graded meshes), table in OUT_mesh/mesh_study.md")
+                       help="cylinder: the convergence study (17 x 156, 203, 250 and 300 rings, 105 x 203, "
+                            "the paper's 39 x 68), table in OUT_mesh/mesh_study.md")
     bench.add_argument("--reuse", action="store_true",
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
@@ -210,16 +213,26 @@ def _cylinder_resolution(elements: int) -> tuple[int, int]:
     return cylinder_layout(elements)
 
 
-def _timestep_options(args: argparse.Namespace) -> dict:
-    """The scene's time-step options from --timestep, --timestep-fraction, --reestimate-every."""
+def _timestep_options(args: argparse.Namespace, *, follows_by_default: bool) -> dict:
+    """The scene's time-step options from --timestep, --timestep-fraction, --reestimate-every
+    and --gershgorin-step; `follows_by_default`: the scene's default step is a fraction of
+    LAMMPS' estimate (the cylinder's), so that a fixed step must switch it off."""
+    fixed = bool(args.timestep) or args.gershgorin_step
+    if args.timestep and args.gershgorin_step:
+        raise ValueError("give --timestep or --gershgorin-step, not both")
+    if fixed and args.timestep_fraction is not None:
+        raise ValueError("give a fixed step (--timestep, --gershgorin-step) or --timestep-fraction, not both")
     options = {}
     if args.timestep:
         options["timestep"] = args.timestep
+    if fixed and follows_by_default:
+        options["timestep_fraction"] = None
     if args.timestep_fraction is not None:
         options["timestep_fraction"] = args.timestep_fraction
     if args.reestimate_every is not None:
-        if args.timestep_fraction is None:
-            raise ValueError("--reestimate-every applies with --timestep-fraction")
+        if fixed or (args.timestep_fraction is None and not follows_by_default):
+            raise ValueError("--reestimate-every applies with a step that follows the estimate "
+                             "(--timestep-fraction, or the cylinder's default)")
         options["reestimate_every"] = args.reestimate_every
     return options
 
@@ -229,14 +242,14 @@ def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
     from demshell.impact import run_aircraft
     from demshell.scenes import AircraftCrash
 
-    if args.mesh_study or args.self_contact:
-        raise ValueError("--mesh-study and --self-contact are options of the cylinder scene")
+    if args.mesh_study or args.self_contact or args.gershgorin_step:
+        raise ValueError("--mesh-study, --self-contact and --gershgorin-step are options of the cylinder scene")
     options = {}
     if args.elements:
         options["spacing"] = spacing_for_elements(args.elements)
     if args.quick:
         options.update(spacing=2.0, duration=0.02, snapshot_interval=0.005)
-    options.update(_timestep_options(args))
+    options.update(_timestep_options(args, follows_by_default=False))
     report = run_aircraft(AircraftCrash(**options), ranks=args.np, out=out, progress=not args.no_progress)
     first = report["first_failure"]
     for key in ("elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s",
@@ -260,7 +273,8 @@ def _bench(args: argparse.Namespace) -> int:
     if args.mesh_study:
         folder = out.with_name(out.name + "_mesh")
         study = cylinder_mesh_study(ranks=args.np, out=folder, progress=not args.no_progress,
-                                    reuse=args.reuse, **_timestep_options(args))
+                                    reuse=args.reuse,
+                                    **_timestep_options(args, follows_by_default=True))
         print((folder / "mesh_study.md").read_text())
         print(f"report: {folder / 'mesh_study.md'}")
         return 0 if study["rows"] else 1
@@ -269,7 +283,7 @@ def _bench(args: argparse.Namespace) -> int:
         options["n_around"], options["n_along"] = _cylinder_resolution(args.elements)
     if args.quick:
         options.update(n_around=20, n_along=34, duration=0.2e-3)
-    options.update(_timestep_options(args))
+    options.update(_timestep_options(args, follows_by_default=True))
     if args.self_contact:
         options["self_contact"] = True
     if args.grid:

@@ -18,8 +18,9 @@ from .runner import parse_thermo, run_lammps_streaming
 from .scenes import (AIRCRAFT_THERMO_COLUMNS, PAPER_AIRCRAFT_TIMESTEP, THERMO_COLUMNS, AircraftCrash,
                      CylinderImpact, write_aircraft_case, write_cylinder_case)
 
-__all__ = ["FoldCount", "STUDY_BUDGETS", "STUDY_GRADED", "STUDY_SPACING", "count_folds", "crush_theory", "cylinder_mesh_study",
-           "cylinder_report", "extrapolate_mean_force", "proof_stress", "study_cases", "tube_folds",
+__all__ = ["FoldCount", "STUDY_BUDGETS", "STUDY_SPACING", "count_folds", "crush_theory", "cylinder_mesh_study",
+           "cylinder_report", "extrapolate_mean_force", "mesh_study_summary", "proof_stress", "study_cases",
+           "study_row", "tube_folds",
            "aircraft_report", "read_damage_frames", "read_dump_positions", "run_aircraft",
            "run_cylinder"]
 
@@ -516,28 +517,24 @@ def _markdown(r: dict) -> str:
 
 
 #: element budgets of the study's uniform meshes (:func:`demshell.generate.cylinder_layout`):
-#: the paper's 2652, doubled four times
-STUDY_BUDGETS = (2652, 5304, 10608, 21216, 42432)
-#: the study's graded meshes: nodes around and (fine, zone, coarse, ratio) of the rings
-#: (:func:`demshell.generate.graded_rings`): each has the same nodes around and the same
-#: ring spacing at the top as one uniform mesh, coarser rings below the top 30 mm
-STUDY_GRADED = ((17, (100e-3 / 155, 30e-3, 1.5e-3, 1.1)),
-                (105, (100e-3 / 202, 30e-3, 1.0e-3, 1.1)),
-                (148, (100e-3 / 286, 30e-3, 1.0e-3, 1.1)))
+#: the paper's 2652 (17 x 156, the default mesh) and eight times it (105 x 203)
+STUDY_BUDGETS = (2652, 21216)
 #: the study's ring-spacing series: nodes around, and rings of uniform meshes at that count
-#: (d_z = 0.75, 0.56 and 0.40 mm), between and beside the budget series' spacings
-STUDY_SPACING = (48, (135, 180, 250))
+#: (d_z = 0.495, 0.402 and 0.334 mm; with the 2652 budget's 17 x 156, 0.645 mm): the
+#: series the mean force is extrapolated over
+STUDY_SPACING = (17, (203, 250, 300))
 #: mean forces within this fraction of each other on the two finest uniform meshes: converged
 CONVERGED_TOLERANCE = 0.10
 
 
-def study_cases(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=STUDY_GRADED, paper: bool = True,
+def study_cases(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=(), paper: bool = True,
                 **options) -> list[tuple[str, CylinderImpact]]:
     """The meshes of :func:`cylinder_mesh_study` as (role, case), role ``uniform`` (the
     layout rule's meshes for the element budgets), ``spacing`` (uniform, a fixed count
-    around and more rings), ``paper`` (the paper's 39 x 68) or ``graded``; cheapest first
-    (elements over the estimated critical step), so that the largest run last. `options`
-    go to every case."""
+    around and more rings), ``paper`` (the paper's 39 x 68) or ``graded`` (`graded`: pairs
+    of nodes around and (fine, zone, coarse, ratio), :func:`demshell.generate.graded_rings`;
+    none by default); cheapest first (elements over the estimated critical step), so that
+    the largest run last. `options` go to every case."""
     from .generate import cylinder, cylinder_layout
     from .scenes import PAPER_GRID
     from .section import critical_timestep
@@ -731,16 +728,15 @@ def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
     return "\n".join(lines)
 
 
-def cylinder_mesh_study(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=STUDY_GRADED,
+def cylinder_mesh_study(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=(),
                         paper: bool = True, ranks: int = 2,
                         out: Path = Path("results/cylinder_mesh"), progress: bool = True,
                         reuse: bool = False, **options) -> dict:
-    """The tube at the study's meshes (:func:`study_cases`): uniform meshes for growing
-    element budgets and for growing ring counts, the paper's 39 x 68 and graded meshes. Each run's report goes to
-    ``out/<mesh>/``; ``mesh_study.json``, ``mesh_study.md`` (table, extrapolated force,
-    the issue's checks) and ``mesh_study.png`` to `out`. With `reuse`, finished runs
-    whose deck and data file are unchanged are analysed again instead of run again.
-    Returns the rows, the extrapolation and the checks."""
+    """The tube at the study's meshes (:func:`study_cases`): uniform meshes for element
+    budgets and for growing ring counts, the paper's 39 x 68 (and graded meshes if given).
+    Each run's report goes to ``out/<mesh>/``; the summary (:func:`mesh_study_summary`)
+    to `out`. With `reuse`, finished runs whose deck and data file are unchanged are
+    analysed again instead of run again. Returns the rows, the extrapolation and the checks."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -750,12 +746,35 @@ def cylinder_mesh_study(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=
         print(f"  {report['folds']} folds ({'progressive' if report['folds_progressive'] else 'not progressive'}), "
               f"{report['mean_force_N']:.0f} N, residual {report['energy_residual']:+.2%}, "
               f"{report['wall_time_s']:.0f} s{' (reanalysed)' if report['reanalysed'] else ''}", flush=True)
-        rows.append({"role": role, **{k: report[k] for k in STUDY_KEYS if k != "role"}})
+        rows.append(study_row(role, report))
+    return mesh_study_summary(rows, out=out, series_around=spacing[0] if spacing else None)
+
+
+def study_row(role: str, report: dict) -> dict:
+    """One row of the mesh study from a run's report (:func:`run_cylinder`)."""
+    return {"role": role, **{k: report[k] for k in STUDY_KEYS if k != "role"}}
+
+
+def mesh_study_summary(rows: list[dict], *, out: Path, series_around: int | None = None) -> dict:
+    """Extrapolate, check and write the mesh study of `rows` (:func:`study_row`):
+    ``mesh_study.json``, ``mesh_study.md`` (table, extrapolated force, the checks) and
+    ``mesh_study.png`` into `out`. The mean force is extrapolated over the uniform meshes
+    with `series_around` nodes around (the ring-spacing series; all uniform meshes if None),
+    so that the ring spacing is the one parameter that changes. Returns the rows, the
+    extrapolation and the checks."""
+    out = Path(out)
     order = ("uniform", "spacing", "paper", "graded")
-    rows.sort(key=lambda r: (order.index(r["role"]), r["elements"]))
-    converged = extrapolate_mean_force([r for r in rows if r["role"] in ("uniform", "spacing")])
+    unknown = sorted({r["role"] for r in rows} - set(order))
+    if unknown or not rows:
+        raise ValueError(f"mesh study rows: roles {unknown} are not among {order}" if unknown
+                         else "mesh study: no rows")
+    rows = sorted(rows, key=lambda r: (order.index(r["role"]), r["elements"]))
+    series = [r for r in rows if r["role"] in ("uniform", "spacing")
+              and (series_around is None or r["n_around"] == series_around)]
+    converged = extrapolate_mean_force(series)
     checks = _study_checks(rows, converged)
     study = {"rows": rows, "converged": converged, "checks": checks}
+    out.mkdir(parents=True, exist_ok=True)
     (out / "mesh_study.json").write_text(json.dumps(study, indent=2, default=float) + "\n")
     (out / "mesh_study.md").write_text(_study_markdown(rows, converged, checks))
     _study_plot(out / "mesh_study.png", rows, converged)
@@ -769,7 +788,7 @@ def _study_plot(path: Path, rows: list[dict], converged: dict) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for role, style in (("uniform", "o-"), ("paper", "s"), ("graded", "^")):
+    for role, style in (("uniform", "o-"), ("spacing", "D-"), ("paper", "s"), ("graded", "^")):
         sel = sorted((r for r in rows if r["role"] == role), key=lambda r: r["elements"])
         if not sel:
             continue

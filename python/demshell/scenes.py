@@ -19,7 +19,7 @@ from .model import ALUMINIUM_A6063_T6, Material
 from .runner import timestep_estimate
 from .section import critical_timestep
 
-__all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CylinderImpact",
+__all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CYLINDER_TIMESTEP_FRACTION", "CylinderImpact",
            "CaseFiles", "DEFAULT_GRID", "PAPER_AIRCRAFT_TIMESTEP", "PAPER_GRID", "write_aircraft_case", "write_cylinder_case",
            "THERMO_COLUMNS"]
 
@@ -34,8 +34,13 @@ REESTIMATE_EVERY = 1000
 
 #: the paper's mesh of the tube: 39 x 68 = 2652 nearly square cells (squashes; see README)
 PAPER_GRID = (39, 68)
-#: the default mesh of :class:`CylinderImpact` (the demo)
-DEFAULT_GRID = PAPER_GRID
+#: the default mesh of :class:`CylinderImpact` (the demo): the paper's 2652 elements laid out
+#: rings first (:func:`demshell.generate.cylinder_layout`, rings 0.079 R apart): it folds
+#: progressively as the finer meshes do; its mean force is not converged (README, Mesh size)
+DEFAULT_GRID = (17, 156)
+#: the default time step of :class:`CylinderImpact`: this fraction of LAMMPS' estimate of
+#: the critical step (the mesh study: the same answer as half the Gershgorin bound)
+CYLINDER_TIMESTEP_FRACTION = 0.85
 
 
 @dataclass(frozen=True)
@@ -51,11 +56,13 @@ class CylinderImpact:
     (``pair_style bpm/spring``, ``special_bonds lj 0 1 1``: bonded neighbours excluded),
     so that folds touching do not pass through each other; off by default, as in the paper.
 
-    Time step: ``timestep`` if given, else by default :data:`TIMESTEP_SAFETY` of the
-    Gershgorin bound :func:`demshell.section.critical_timestep`; with
-    ``timestep_fraction`` instead that fraction of LAMMPS' own estimate (the largest
-    frequency of the linearised lattice with its contacts, ``fix dem/shell/timestep``),
-    estimated again every ``reestimate_every`` steps and when more atoms touch the wall.
+    Time step: by default ``timestep_fraction`` (:data:`CYLINDER_TIMESTEP_FRACTION`) of
+    LAMMPS' own estimate of the critical step (the largest frequency of the linearised
+    lattice with its contacts, ``fix dem/shell/timestep``), estimated again every
+    ``reestimate_every`` steps and when more atoms touch the wall. With
+    ``timestep_fraction=None`` a fixed step instead: ``timestep`` if given, else
+    :data:`TIMESTEP_SAFETY` of the Gershgorin bound :func:`demshell.section.critical_timestep`
+    (the default before the mesh study).
 
     Mesh: ``n_around`` nodes on each of ``n_along`` rings, equally spaced; or, with
     ``grading = (fine, zone, coarse, ratio)``, rings ``fine`` apart over the ``zone`` next
@@ -86,8 +93,8 @@ class CylinderImpact:
     top_sticks: bool = False           # the top ring cannot slide on the wall (no radial or tangential motion)
     wall_mass: float = 0.055
     wall_speed: float = 60.0
-    timestep: float | None = None      # default: TIMESTEP_SAFETY x estimated critical step
-    timestep_fraction: float | None = None   # instead: this fraction of LAMMPS' estimate
+    timestep: float | None = None      # with timestep_fraction=None; default: TIMESTEP_SAFETY x Gershgorin
+    timestep_fraction: float | None = CYLINDER_TIMESTEP_FRACTION   # of LAMMPS' estimate; None: a fixed step
     reestimate_every: int = REESTIMATE_EVERY  # ... estimated again every this many steps
     duration: float = 4e-3             # upper bound; the run stops when the wall does
     snapshot_interval: float = 5e-5    # simulated time between shape dumps
@@ -164,9 +171,12 @@ def _check_timestep_rule(case) -> None:
     if fraction is not None:
         if not (isinstance(fraction, (int, float)) and math.isfinite(fraction) and fraction > 0):
             raise ValueError(f"timestep_fraction = {fraction!r} must be finite and > 0 "
-                             "(or None for the default time step)")
+                             "(or None for a fixed step)")
         if case.timestep is not None:
-            raise ValueError("give timestep or timestep_fraction, not both")
+            raise ValueError("give timestep or timestep_fraction, not both"
+                             + (f" (the tube's timestep_fraction defaults to {CYLINDER_TIMESTEP_FRACTION}: "
+                                "a fixed timestep needs timestep_fraction=None)"
+                                if isinstance(case, CylinderImpact) else ""))
     every = case.reestimate_every
     if not (isinstance(every, int) and every >= 0):
         raise ValueError(f"reestimate_every = {every!r} must be an integer >= 0 (0: at the start only)")
@@ -295,14 +305,25 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
         # the wall stops, then rebounds: the crush is over
         "variable        wall_speed equal f_wall[2]",
         f"fix             stop all halt {thermo_every} v_wall_speed <= 0.0 error continue",
+        # a step that follows the estimate: the run's room of steps is three times the
+        # duration's, the duration itself ends it
+        *([ "variable        simulated equal time",
+            f"fix             duration all halt {thermo_every} v_simulated >= {case.duration!r} "
+            "error continue"] if case.timestep_fraction else []),
         f"run             {steps}",
         "write_dump      all custom final.dump id x y z modify sort id format float %.10g",
     ]) + "\n"
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
                run_block=run)
     law = _law(case)
-    lines = [line + " " + law if line.startswith("bond_coeff") else line
-             for line in deck.read_text().splitlines()]
+    lines = []
+    for line in deck.read_text().splitlines():
+        if line.startswith("read_data"):
+            # slabs along x, never across the axis: each rank holds a part of every ring, so
+            # that the crush's work at the impacted end is shared (README, Rank balance); a
+            # 2 x 2 grid would change the wall force's sum at round-off (rank independence)
+            lines.append("processors      * 1 1")
+        lines.append(line + " " + law if line.startswith("bond_coeff") else line)
     deck.write_text("\n".join(lines) + "\n")
     return steps
 
