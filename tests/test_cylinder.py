@@ -198,6 +198,11 @@ def test_extrapolation_of_the_mean_force():
     r = extrapolate_mean_force(rows)
     assert r["method"] == "richardson" and r["order"] == pytest.approx(2.0, abs=1e-6)
     assert r["value_N"] == pytest.approx(5000.0, abs=1e-3) and "squash" not in r["meshes"]
+    # monotone, but not in the asymptotic range (no order below 8): the finest, with its
+    # two-mesh index
+    r = extrapolate_mean_force([row("a", 0.495, 4770), row("b", 0.402, 4609), row("c", 0.334, 4587)])
+    assert r["method"] == "finest" and r["order"] is None and r["value_N"] == 4587
+    assert r["uncertainty_N"] == pytest.approx(3 * 22 / (0.402 / 0.334 - 1)) and r["used"] == ["b", "c"]
     # scatter: the band of the folding meshes
     r = extrapolate_mean_force([row("a", 0.65, 5040), row("b", 0.5, 5660), row("c", 0.35, 5300)])
     assert r["method"] == "band" and r["value_N"] == pytest.approx(5350.0) and r["uncertainty_N"] == pytest.approx(310.0)

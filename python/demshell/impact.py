@@ -569,9 +569,13 @@ def extrapolate_mean_force(rows: list[dict]) -> dict:
     change monotonically with d_z: F(d) = F_inf + a d^p, p from the three finest (their
     spacings need not be in a constant ratio: p solves the two differences' ratio). It
     is used when p lies in [0.5, 4]; its uncertainty is the distance from the finest
-    mesh's force times 1.25 (Roache's safety factor for three meshes). Otherwise the
-    forces scatter rather than converge, and the estimate is the middle of the band the
-    folding meshes span, with half its width as the uncertainty."""
+    mesh's force times 1.25 (Roache's safety factor for three meshes). When the forces
+    change monotonically but p falls outside that range (the meshes are not in the
+    asymptotic range: ``method`` "finest"), the estimate is the finest mesh's force, with
+    Roache's two-mesh grid convergence index at an assumed first order as the uncertainty:
+    3 |F_n - F_(n-1)| / (d_(n-1)/d_n - 1). Otherwise the forces scatter rather than
+    converge, and the estimate is the middle of the band the folding meshes span, with
+    half its width as the uncertainty."""
     folding = sorted((r for r in rows if r["folds"] >= 1), key=lambda r: -r["ring_spacing_mm"][0])
     forces = [r["mean_force_N"] for r in folding]
     band = [min(forces), max(forces)] if forces else [float("nan")] * 2
@@ -588,9 +592,13 @@ def extrapolate_mean_force(rows: list[dict]) -> dict:
                               uncertainty_N=1.25 * abs(f3 - f_inf),
                               used=[r["mesh"] for r in folding[-3:]])
                 return result
-        result["richardson_refused"] = (
-            "the three finest forces do not change monotonically with the ring spacing"
-            if (f1 - f2) * (f2 - f3) <= 0 else "observed order outside [0.5, 4]")
+            result.update(method="finest", order=order, value_N=f3,
+                          uncertainty_N=3.0 * abs(f2 - f3) / (d2 / d3 - 1.0),
+                          used=[r["mesh"] for r in folding[-2:]],
+                          richardson_refused=("no observed order in [0.05, 8]" if order is None else
+                                              f"observed order {order:.2f} outside [0.5, 4]"))
+            return result
+        result["richardson_refused"] = "the three finest forces do not change monotonically with the ring spacing"
     result.update(value_N=0.5 * (band[0] + band[1]), uncertainty_N=0.5 * (band[1] - band[0]))
     return result
 
@@ -679,6 +687,9 @@ def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
     g = rows[0]
     method = (f"Richardson in the ring spacing over {', '.join(converged['used'])}: observed order "
               f"{converged['order']:.2f}" if converged["method"] == "richardson" else
+              f"the finest mesh, {converged['used'][1]}, with the two-mesh grid convergence index of "
+              f"{' and '.join(converged['used'])} at an assumed first order (Richardson refused: "
+              f"{converged['richardson_refused']})" if converged["method"] == "finest" else
               f"the middle of the band of the folding uniform meshes ({', '.join(converged['meshes'])}; "
               f"Richardson refused: {converged.get('richardson_refused', 'fewer than three folding meshes')})")
     lines = [

@@ -316,14 +316,8 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
                run_block=run)
     law = _law(case)
-    lines = []
-    for line in deck.read_text().splitlines():
-        if line.startswith("read_data"):
-            # slabs along x, never across the axis: each rank holds a part of every ring, so
-            # that the crush's work at the impacted end is shared (README, Rank balance); a
-            # 2 x 2 grid would change the wall force's sum at round-off (rank independence)
-            lines.append("processors      * 1 1")
-        lines.append(line + " " + law if line.startswith("bond_coeff") else line)
+    lines = [line + " " + law if line.startswith("bond_coeff") else line
+             for line in deck.read_text().splitlines()]
     deck.write_text("\n".join(lines) + "\n")
     return steps
 
