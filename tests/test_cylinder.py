@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from demshell.impact import (STUDY_KEYS, count_folds, crush_theory, extrapolate_mean_force, mesh_study_summary,
-                            proof_stress, read_dump_positions, study_cases, tube_folds)
+from demshell.impact import (STUDY_KEYS, count_folds, crush_theory, cylinder_report, extrapolate_mean_force,
+                             mesh_study_summary, proof_stress, read_dump_positions, study_cases, tube_folds)
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder, cylinder_layout, graded_rings
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
@@ -276,7 +276,7 @@ def test_a_short_tube_folds_progressively_from_the_impacted_end(tmp_path):
     the other, a wavelength apart (the 100 mm tube's first two at this ring spacing)."""
     case = CylinderImpact(n_around=16, n_along=32, length=20e-3, duration=0.2e-3, snapshot_interval=2.5e-5)
     files = write_cylinder_case(case, tmp_path)
-    run_lammps(files.deck, cwd=files.folder)
+    run_lammps(files.deck, cwd=files.folder, log=files.folder / "log.lammps")
     frames = [(int(p.name.split(".")[1]), read_dump_positions(p))
               for p in sorted(tmp_path.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))]
     fold = tube_folds(case, read_dump_positions(tmp_path / "final.dump"), frames, files.timestep)
@@ -284,3 +284,12 @@ def test_a_short_tube_folds_progressively_from_the_impacted_end(tmp_path):
     assert 2.5e-3 < fold.depths[0] < 5e-3 and 5e-3 < fold.wavelength < 8e-3
     assert np.all(fold.amplitudes > 1.5 * case.thickness)
     assert fold.first_seen[0] < fold.first_seen[1] < 0.2e-3
+
+    # the report carries the run's own cost, from LAMMPS' timing breakdown
+    report = cylinder_report(case, files, (files.folder / "log.lammps").read_text(), wall_time=1.0,
+                             ranks=1, out=tmp_path / "report")
+    c = report["cost"]
+    assert c["ranks"] == 1 and c["steps"] == report["steps"]
+    assert c["ns_per_bond_step"] > 0 and c["ns_per_particle_step"] > 0
+    assert c["bond_rank_spread"] == 0.0 and 0 < c["bond_share"] < 1
+    assert "ns per bond-step" in (tmp_path / "report" / "report.md").read_text()

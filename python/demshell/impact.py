@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cost import plugin_provenance, scene_cost
 from .runner import parse_thermo, run_lammps_streaming
 from .scenes import (AIRCRAFT_THERMO_COLUMNS, PAPER_AIRCRAFT_TIMESTEP, THERMO_COLUMNS, AircraftCrash,
                      CylinderImpact, write_aircraft_case, write_cylinder_case)
@@ -347,8 +348,6 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     what `case` writes is analysed again instead of run again (its wall time, rank count
     and plugin build are the ones recorded in ``run.json``, or in an older run's
     ``report.json``)."""
-    from .cost import plugin_provenance
-
     case = case or CylinderImpact()
     out = Path(out)
     old = _reusable(out, case) if reuse else None
@@ -372,11 +371,21 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
                            reused=old is not None)
 
 
+def _cost_text(c: dict) -> str:
+    return (f"Cost (LAMMPS' timing breakdown): {c['ns_per_bond_step']:.0f} ns per bond-step, "
+            f"{c['ns_per_particle_step']:.0f} ns per particle-step (core time), "
+            f"{c['particle_steps_per_s']:.3g} particle-steps/s; of the loop Bond "
+            f"{c['bond_share']:.0%}, Comm {c['comm_share']:.0%}, Modify {c['modify_share']:.0%}, "
+            f"Output {c['output_share']:.0%}; the ranks' Bond times spread by "
+            f"{c['bond_rank_spread']:.1%}.")
+
+
 def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, ranks: int,
                     out: Path, plugin: str = "not recorded", reused: bool = False) -> dict:
     """Analyse a finished tube run (its case folder `files.folder`, log text `log`) and
-    write ``report.json``, ``report.md`` and the plots into `out`."""
+    write ``report.json``, ``report.md`` and the plots into `out` (made if missing)."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     thermo = _thermo_table(log)
     frames = _read_dumps(files.folder)
     final = frames[-1][1]
@@ -414,6 +423,7 @@ def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, 
         "mean_timestep_s": float(thermo["time"][-1] / thermo["step"][-1]) if thermo["step"][-1] else files.timestep,
         "simulated_time_s": float(thermo["time"][-1]),
         "wall_time_s": wall_time,
+        "cost": scene_cost(log, particles=case.n_around * case.n_along),
         "folds": fold.folds,
         "fold_wavelength_mm": fold.wavelength * 1e3,
         "fold_centres_mm": [float(c * 1e3) for c in fold.centres],
@@ -479,6 +489,8 @@ def _markdown(r: dict) -> str:
         f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s), "
         f"{r['steps']} steps, {r['simulated_time_s'] * 1e3:.3f} ms simulated in "
         f"{r['wall_time_s']:.1f} s.",
+        "",
+        _cost_text(r["cost"]),
         "",
         "| quantity | model | reference |",
         "|---|---|---|",

@@ -331,21 +331,27 @@ def _columns(header: list[str], rows: list[list[float]]) -> dict[str, numpy.ndar
     return {name: table[:, k].copy() for k, name in enumerate(header)}
 
 
-def timing_breakdown(log_text: str) -> list[dict[str, float]]:
-    """Average section times from every "MPI task timing breakdown" table.
+def timing_breakdown(log_text: str, *, statistic: str = "avg") -> list[dict[str, float]]:
+    """Section times from every "MPI task timing breakdown" table.
 
     Parameters
     ----------
     log_text : str
         Log file or screen output.
+    statistic : {"avg", "min", "max"}, optional
+        Which column: the average over MPI ranks (default), or the least or largest
+        rank's time (``Other`` has only the average; it is left out of the others).
 
     Returns
     -------
     list of dict of str to float
         One dict per run mapping section (``Pair``, ``Bond``, ``Neigh``,
-        ``Comm``, ``Output``, ``Modify``, ``Other``, ...) to its average time
-        over MPI ranks (s).
+        ``Comm``, ``Output``, ``Modify``, ``Other``, ...) to its time (s).
     """
+    columns = {"min": 1, "avg": 2, "max": 3}
+    if statistic not in columns:
+        raise ValueError(f"statistic = {statistic!r}: expected one of {sorted(columns)}")
+    column = columns[statistic]
     tables: list[dict[str, float]] = []
     current: dict[str, float] | None = None
     for line in log_text.splitlines():
@@ -362,7 +368,8 @@ def timing_breakdown(log_text: str) -> list[dict[str, float]]:
             continue  # the dashed rule under the column titles
         if parts[0] == "Section":
             continue
-        current[parts[0]] = float(parts[2])
+        if parts[column]:
+            current[parts[0]] = float(parts[column])
     return tables
 
 
