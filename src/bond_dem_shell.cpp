@@ -390,6 +390,19 @@ void BondDEMShell::init_style()
 
 void BondDEMShell::estimate_r0_max()
 {
+  const std::vector<double> longest = longest_bond_per_type();
+  for (int t = 1; t <= atom->nbondtypes; t++) r0_max[t] = std::max(r0_max[t], longest[t]);
+}
+
+/* ----------------------------------------------------------------------
+   largest current bond length per type over all ranks (collective). Only bonds whose
+   partner is present count: before the first setup there are no ghost atoms, so the
+   result then depends on the decomposition; from a setup on, every bond is seen by a rank
+   holding both atoms and the result is the same on any number of ranks.
+------------------------------------------------------------------------- */
+
+std::vector<double> BondDEMShell::longest_bond_per_type()
+{
   const int nbt = atom->nbondtypes;
   std::vector<double> local(nbt + 1, 0.0), global(nbt + 1, 0.0);
   double **x = atom->x;
@@ -405,17 +418,18 @@ void BondDEMShell::estimate_r0_max()
     }
   }
   MPI_Allreduce(local.data(), global.data(), nbt + 1, MPI_DOUBLE, MPI_MAX, world);
-  for (int t = 1; t <= nbt; t++) r0_max[t] = std::max(r0_max[t], global[t]);
+  return global;
 }
 
 /* ---------------------------------------------------------------------- */
 
-double BondDEMShell::typical_normal_stiffness() const
+double BondDEMShell::typical_normal_stiffness()
 {
   double k = 0.0;
   if (!allocated) return k;
+  const std::vector<double> longest = longest_bond_per_type();
   for (int t = 1; t <= atom->nbondtypes; t++)
-    if (setflag[t] && r0_max[t] > 0.0) k = std::max(k, section[t].EA / r0_max[t]);
+    if (setflag[t] && longest[t] > 0.0) k = std::max(k, section[t].EA / longest[t]);
   return k;
 }
 

@@ -48,8 +48,9 @@ class BondDEMShell : public Bond {
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
 
-  // a bond's normal stiffness E db h / d0 for the stiffest type (contact defaults)
-  double typical_normal_stiffness() const;
+  // a bond's normal stiffness E db h / d0 for the stiffest type at its longest bond
+  // (contact defaults); collective, and it needs the ghost atoms (call it at a setup)
+  double typical_normal_stiffness();
 
   // the stable time step of the lattice as it is now (see doc/bond_dem_shell.md, Stable
   // time step), the atoms of the group `groupbit` moving; collective
@@ -105,6 +106,7 @@ class BondDEMShell : public Bond {
   void map_bonds();
   void capture_reference(int, int, int, double *);
   void estimate_r0_max();
+  std::vector<double> longest_bond_per_type();
   void report_timestep();
   std::vector<DEMShell::ContactBlock> contact_blocks(int groupbit, TimestepEstimate &);
   void check_finite();

@@ -111,6 +111,7 @@ std::vector<ContactBlock> BondDEMShell::contact_blocks(int groupbit, TimestepEst
   for (auto *fix : modify->get_fix_by_style("^dem/shell/wall$")) {
     auto *wall = dynamic_cast<FixDEMShellWall *>(fix);
     if (!wall) continue;
+    wall->resolve_stiffness();
     walls.push_back({wall, {}});
     wall->atoms_touching(walls.back().atoms);
     bigint mine = static_cast<bigint>(walls.back().atoms.size()), all = 0;

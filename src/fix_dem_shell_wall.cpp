@@ -131,18 +131,27 @@ void FixDEMShellWall::init()
 {
   if (!atom->rmass_flag || !atom->radius_flag)
     error->all(FLERR, "fix dem/shell/wall requires per-atom mass and radius (atom_style bpm/sphere)");
-  if (stiffness == 0.0) {
-    auto bond = dynamic_cast<BondDEMShell *>(force->bond);
-    if (!bond)
-      error->all(FLERR,
-                 "fix dem/shell/wall: give 'stiffness', or use bond_style dem/shell whose "
-                 "normal springs set the default");
-    stiffness = bond->typical_normal_stiffness();
-    if (!(stiffness > 0.0))
-      error->all(FLERR, "fix dem/shell/wall: no dem/shell bond to take the stiffness from; "
-                        "give 'stiffness'");
-  }
+  if (stiffness == 0.0 && !dynamic_cast<BondDEMShell *>(force->bond))
+    error->all(FLERR,
+               "fix dem/shell/wall: give 'stiffness', or use bond_style dem/shell whose "
+               "normal springs set the default");
   reset_dt();
+}
+
+/* ----------------------------------------------------------------------
+   the default stiffness, from the bonds' lengths once the setup has made the ghost atoms
+   (at init they are missing, and the longest bonds seen would depend on the
+   decomposition); collective: the bond style's time-step estimate calls it before it
+   reads the stiffness, and setup() does for runs without it
+------------------------------------------------------------------------- */
+
+void FixDEMShellWall::resolve_stiffness()
+{
+  if (stiffness != 0.0) return;
+  stiffness = dynamic_cast<BondDEMShell &>(*force->bond).typical_normal_stiffness();
+  if (!(stiffness > 0.0))
+    error->all(FLERR, "fix dem/shell/wall: no dem/shell bond to take the stiffness from; "
+                      "give 'stiffness'");
 }
 
 /* ---------------------------------------------------------------------- */
@@ -157,6 +166,7 @@ void FixDEMShellWall::reset_dt()
 
 void FixDEMShellWall::setup(int vflag)
 {
+  resolve_stiffness();
   post_force(vflag);
 }
 
@@ -312,7 +322,7 @@ double FixDEMShellWall::compute_vector(int n)
 
 void FixDEMShellWall::write_restart(FILE *fp)
 {
-  // the stiffness too: its default comes from the bond lengths at the first init, which a
+  // the stiffness too: its default comes from the bond lengths at the first setup, which a
   // continuation must not take again from the deformed geometry
   const double list[7] = {position, velocity, force_sum, contact_energy, dissipated, work,
                           stiffness};

@@ -52,6 +52,7 @@ class FixDEMShellWall : public Fix {
   double contact_damping() const { return zeta; }
   const double *plane_normal() const { return normal; }
   void atoms_touching(std::vector<int> &atoms) const;
+  void resolve_stiffness();
   int contact_count() const { return contacts; }
 
  private:

@@ -247,16 +247,24 @@ def test_the_mesh_study_extrapolates_over_its_ring_series_only(tmp_path):
 
 @pytest.mark.mpi
 def test_short_impact_does_not_depend_on_rank_count(tmp_path):
+    """1 rank, 2 (LAMMPS' slabs along the axis) and 4 on a 2 x 2 x 1 grid (each rank a
+    quarter of the circumference: bonds around the tube cross the ranks; before the wall
+    took its default stiffness at the setup, with the ghost atoms there, this grid moved
+    the wall force by one unit in the last place from step 0)."""
     case = CylinderImpact(n_around=16, n_along=24, duration=4e-5)
     positions = {}
-    for ranks in (1, 2):
+    for ranks, grid in ((1, None), (2, None), (4, "2 2 1")):
         files = write_cylinder_case(case, tmp_path / str(ranks))
+        if grid:
+            deck = files.deck.read_text()
+            files.deck.write_text(deck.replace("read_data", f"processors      {grid}\nread_data", 1))
         run_lammps(files.deck, np=ranks, cwd=files.folder)
         positions[ranks] = read_dump_positions(files.folder / "final.dump")
     moved = np.abs(positions[1] - cylinder(n_around=16, n_along=24,
                                            material=ALUMINIUM_A6063_T6).positions).max()
     assert moved > 1e-6                           # the wall did crush the tube
     np.testing.assert_array_equal(positions[1], positions[2])
+    np.testing.assert_array_equal(positions[1], positions[4])
 
 
 def test_self_contact_option_adds_a_pair_style_that_runs(tmp_path):
