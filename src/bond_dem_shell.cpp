@@ -311,8 +311,10 @@ void BondDEMShell::update_section(int i)
   s.GJ = G * db * h * h * h / 6.0;
   s.EIb = E * db * h * h * h / 12.0;
   s.EIi = E * h * db * db * db / 12.0;
+  s.law.width = db;
   s.law.inv_EA = 1.0 / s.EA;
   s.law.inv_EIb = 1.0 / s.EIb;
+  s.law.inv_EIi = 1.0 / s.EIi;
   s.damping_ratio = damping[i];
 }
 

@@ -210,10 +210,14 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
 
   const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
   const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
+  // the law's fibres take the in-plane bending too (plastic ludwik width_layers M > 1)
+  bool inplane_law = false;
+  if constexpr (Law::inplane_fibres) inplane_law = pl.nwidth > 1;
 
   // the most stretched fibre: plastic laws record the largest reached, fracture tests it
   if (Law::plastic || pl.eps_f > 0.0) {
-    const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h) * inv_d0;
+    const double fibre = (stretch + std::fabs(th[1]) * 0.5 * sec.law.h +
+                          (inplane_law ? std::fabs(th[2]) * 0.5 * sec.law.width : 0.0)) * inv_d0;
     if (Law::plastic && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
     if (pl.eps_f > 0.0 && (fibre >= pl.eps_f || kin.overturned)) {
       broken = true;
@@ -221,7 +225,7 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
       // what the bond takes with it: its shear, twist and in-plane bending energy, and
       // the work done on its normal and bending springs (their energy when elastic)
       const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
-                                   ki * th[2] * th[2]);
+                                   (inplane_law ? 0.0 : ki * th[2] * th[2]));
       return others + (!Law::plastic ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
                                      : ref[H_WORK]);
     }
@@ -236,21 +240,32 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
   }
 
   // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
-  double fn, m2, energy;
+  double fn, m2, energy, m3 = ki * th[2];
   if constexpr (!Law::plastic) {
     fn = -kn * u;
     m2 = kb * theta;
     // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
     energy = ENERGY ? 0.5 * (kn * u * stretch + kb * theta * th[1]) : 0.0;
   } else {
-    const Resultants res =
-        Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, POISSON ? tr : nullptr, ref);
+    Resultants res;
+    if constexpr (Law::inplane_fibres) {
+      if (inplane_law) res = Law::respond_inplane(sec.law, pl, d0, inv_d0, u, theta, th[2], ref);
+    }
+    if (!inplane_law)
+      res = Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, POISSON ? tr : nullptr, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;
     // the springs' work on the real stretch and rotation, trapezoidal between evaluations
     ref[H_WORK] += 0.5 * (ref[H_LAST_N] + res.normal) * (stretch - ref[H_LAST_U]) +
         0.5 * (ref[H_LAST_M] + res.moment) * (th[1] - ref[H_LAST_THETA]);
+    if (inplane_law) {
+      double *last = ref + inplane_slot(pl);
+      ref[H_WORK] += 0.5 * (last[IN_LAST_M] + res.inplane) * (th[2] - last[IN_LAST_THETA]);
+      last[IN_LAST_M] = res.inplane;
+      last[IN_LAST_THETA] = th[2];
+      m3 = res.inplane;
+    }
     ref[H_LAST_N] = res.normal;
     ref[H_LAST_M] = res.moment;
     ref[H_LAST_U] = stretch;
@@ -258,9 +273,10 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     if (STATE) state->recoverable = res.energy;
   }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
-  double m1 = kt * th[0], m3 = ki * th[2];
+  double m1 = kt * th[0];
   if (ENERGY || Law::plastic)
-    energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] + ki * th[2] * th[2]);
+    energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
+                     (inplane_law ? 0.0 : ki * th[2] * th[2]));
 
   // normal force acts along r, not along e1 of the mid frame
   const double inv_len = 1.0 / len;

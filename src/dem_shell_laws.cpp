@@ -100,7 +100,8 @@ void LudwikLaw::parse(CoeffReader &in, double /*E*/, Plasticity &pl)
   parse_ludwik_hardening(in, pl, "bond_coeff dem/shell plastic ludwik sigma_y K n");
 }
 
-bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
+namespace {
+bool layers_keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
 {
   if (key != "layers") return false;
   pl.nlayer = in.integer("bond_coeff dem/shell layers");
@@ -110,16 +111,47 @@ bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
                         pl.nlayer, MAX_LAYERS));
   return true;
 }
+}    // namespace
+
+bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
+{
+  if (layers_keyword(key, in, pl)) return true;
+  if (key != "width_layers") return false;
+  pl.nwidth = in.integer("bond_coeff dem/shell width_layers");
+  if (pl.nwidth != 1 && (pl.nwidth < 3 || pl.nwidth > MAX_WIDTH_LAYERS))
+    in.fail(fmt::format("width_layers M = {} must be 1 (in-plane bending elastic) or lie in "
+                        "3..{} (Gauss-Lobatto points across the width; 3 integrate elastic "
+                        "in-plane bending exactly)",
+                        pl.nwidth, MAX_WIDTH_LAYERS));
+  return true;
+}
+
+void LudwikLaw::derive(Plasticity &pl)
+{
+  lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight);
+  pl.ludwik_power = ludwik_integer_power(pl.n);
+  if (pl.nwidth > 1) {
+    lobatto_rule(pl.nwidth, pl.fibre_y, pl.weight_y);
+  } else {
+    pl.fibre_y[0] = 0.0;
+    pl.weight_y[0] = 1.0;
+  }
+}
 
 std::string LudwikLaw::text(const Plasticity &pl)
 {
-  return fmt::format(" plastic ludwik {:.17g} {:.17g} {:.17g} layers {}", pl.sigma_y, pl.K, pl.n,
-                     pl.nlayer);
+  return fmt::format(" plastic ludwik {:.17g} {:.17g} {:.17g} layers {}{}", pl.sigma_y, pl.K, pl.n,
+                     pl.nlayer, pl.nwidth > 1 ? fmt::format(" width_layers {}", pl.nwidth) : "");
 }
 
 /* ----------------------------------------------------------------------
    plastic j2 sigma_y K n, layers N (as ludwik's)
 ------------------------------------------------------------------------- */
+
+bool J2Law::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
+{
+  return layers_keyword(key, in, pl);
+}
 
 void J2Law::parse(CoeffReader &in, double /*E*/, Plasticity &pl)
 {

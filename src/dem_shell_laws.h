@@ -12,6 +12,7 @@
 #define DEMSHELL_LAWS_H
 
 #include "dem_shell_kernel.h"
+#include "dem_shell_width_fibres.h"
 
 #include <string>
 #include <tuple>
@@ -61,6 +62,8 @@ struct ElasticLaw {
   static constexpr bool plane_stress_springs = true;
   // elastic_tangent depends on the bond's state (else on its type and d0 only)
   static constexpr bool state_tangent = false;
+  // the law may take the in-plane bending too (respond_inplane, when pl.nwidth > 1)
+  static constexpr bool inplane_fibres = false;
   // its keywords besides 'plastic NAME ...', separated by spaces
   static constexpr const char *keywords = "";
   static void parse(CoeffReader &, double, Plasticity &) {}
@@ -75,16 +78,19 @@ struct ElasticLaw {
   static void init_history(const Plasticity &, const LawSection &, double, double *) {}
   // mean absolute plastic strain of the bond (compute bond/local b13)
   static double plastic_strain(const Plasticity &, const double *) { return 0.0; }
-  /* the stiffness of the normal and bending springs for small changes about the bond's
-     state (stretch, bending rotation, history), elastic: dN/du, dN/dtheta = dM/du, and
-     dM/dtheta, for the time-step estimate; a plastic law gives its elastic (unloading)
-     tangent, which bounds its plastic one from above */
+  /* the stiffness of the normal, bending and in-plane bending springs for small changes
+     about the bond's state (stretch, bending and in-plane rotations, history), elastic:
+     dN/du, dN/dtheta = dM/du, dM/dtheta, dN/dtheta_i = dM_i/du, dM/dtheta_i = dM_i/dtheta
+     and dM_i/dtheta_i, for the time-step estimate; a plastic law gives its elastic
+     (unloading) tangent, which bounds its plastic one from above */
   static void elastic_tangent(const LawSection &sec, const Plasticity &, double d0, double,
-                              double, const double *, double k[3])
+                              double, double, const double *, double k[6])
   {
     k[0] = sec.E * sec.area / d0;
     k[1] = 0.0;
     k[2] = 1.0 / (sec.inv_EIb * d0);
+    k[3] = k[4] = 0.0;
+    k[5] = 1.0 / (sec.inv_EIi * d0);
   }
 };
 
@@ -113,21 +119,28 @@ struct PerfectLaw : ElasticLaw {
   }
 };
 
-// 'plastic ludwik sigma_y K n [layers N]': Ludwik fibres through the thickness (eqs. 14-19)
+// 'plastic ludwik sigma_y K n [layers N] [width_layers M]': Ludwik fibres through the
+// thickness (eqs. 14-19), and with M > 1 across the width too (in-plane bending plastic)
 struct LudwikLaw : ElasticLaw {
   static constexpr const char *name = "ludwik";
   static constexpr bool plastic = true;
   static constexpr bool state_tangent = true;
-  static constexpr const char *keywords = "layers";
+  static constexpr bool inplane_fibres = true;
+  static constexpr const char *keywords = "layers width_layers";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
-  static void derive(Plasticity &pl)
-  {
-    lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight);
-    pl.ludwik_power = ludwik_integer_power(pl.n);
-  }
+  static void derive(Plasticity &pl);
   static std::string text(const Plasticity &pl);
-  static int history_size(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer; }
+  static int history_size(const Plasticity &pl)
+  {
+    return H_LAYERS + 2 * pl.nlayer * pl.nwidth + (pl.nwidth > 1 ? IN_SLOTS : 0);
+  }
+  static DEMSHELL_INLINE Resultants respond_inplane(const LawSection &sec, const Plasticity &pl,
+                                                    double d0, double inv_d0, double stretch,
+                                                    double theta, double theta_i, double *hist)
+  {
+    return ludwik_law_2d(sec, pl, d0, inv_d0, stretch, theta, theta_i, hist);
+  }
   static DEMSHELL_INLINE Resultants respond(const LawSection &sec, const Plasticity &pl,
                                             double d0, double inv_d0, double /*kb*/,
                                             double stretch, double theta,
@@ -138,15 +151,25 @@ struct LudwikLaw : ElasticLaw {
   static double plastic_strain(const Plasticity &pl, const double *hist)
   {
     double mean = 0.0;
-    for (int k = 0; k < pl.nlayer; k++) mean += pl.weight[k] * std::fabs(hist[H_LAYERS + 2 * k]);
+    for (int j = 0; j < pl.nwidth; j++)
+      for (int k = 0; k < pl.nlayer; k++)
+        mean += pl.weight_y[j] * pl.weight[k] * std::fabs(hist[H_LAYERS + 2 * (j * pl.nlayer + k)]);
     return mean;
   }
   // the nominal stress's elastic tangent, fibre by fibre (ludwik_tangent): it grows as
-  // links shorten, up to about 4 E at the crush strain
+  // links shorten, up to about 4 E at the crush strain; with width_layers the columns'
+  // (ludwik_tangent_2d), else the in-plane spring
   static void elastic_tangent(const LawSection &sec, const Plasticity &pl, double d0,
-                              double stretch, double theta, const double *hist, double k[3])
+                              double stretch, double theta, double theta_i, const double *hist,
+                              double k[6])
   {
+    if (pl.nwidth > 1) {
+      ludwik_tangent_2d(sec, pl, d0, stretch, theta, theta_i, hist, k);
+      return;
+    }
     ludwik_tangent(sec, pl, d0, stretch, theta, hist, k);
+    k[3] = k[4] = 0.0;
+    k[5] = 1.0 / (sec.inv_EIi * d0);
   }
 };
 
@@ -155,6 +178,9 @@ struct LudwikLaw : ElasticLaw {
 struct J2Law : LudwikLaw {
   static constexpr const char *name = "j2";
   static constexpr bool plane_stress_springs = false;
+  static constexpr bool inplane_fibres = false;
+  static constexpr const char *keywords = "layers";
+  static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static std::string text(const Plasticity &pl);
   static int history_size(const Plasticity &pl) { return H_LAYERS + J2_STRIDE * pl.nlayer; }
@@ -177,9 +203,12 @@ struct J2Law : LudwikLaw {
   // the Ludwik fibres' tangent with the points' strain along the link (the Poisson
   // coupling of the estimate adds the plane-stress factor and the transverse means)
   static void elastic_tangent(const LawSection &sec, const Plasticity &pl, double d0,
-                              double stretch, double theta, const double *hist, double k[3])
+                              double stretch, double theta, double, const double *hist,
+                              double k[6])
   {
     ludwik_tangent(sec, pl, d0, stretch, theta, hist, k, J2_STRIDE, J2_EPX);
+    k[3] = k[4] = 0.0;
+    k[5] = 1.0 / (sec.inv_EIi * d0);
   }
 };
 

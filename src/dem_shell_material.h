@@ -19,10 +19,13 @@
             one return mapping, which couples the two directions in plastic flow (see
             j2_return). Without transverse links it is the LUDWIK fibre.
 
-   Shear, twist and in-plane bending stay elastic (paper). Fracture, in every law with a
-   fracture strain, when the most stretched fibre reaches it:
-   (|r| - d0 + |theta_b| h/2) / d0 >= eps_f, which is eq. 9 without bending and eq. 11
-   without stretch.
+   LUDWIK with width_layers M > 1: the fibres on an M x N grid over the section, so that
+   in-plane bending is plastic too (dem_shell_width_fibres.h).
+
+   Shear, twist and (without width_layers) in-plane bending stay elastic (paper).
+   Fracture, in every law with a fracture strain, when the most stretched fibre reaches
+   it: (|r| - d0 + |theta_b| h/2 [+ |theta_i| db/2 with width_layers]) / d0 >= eps_f,
+   which is eq. 9 without bending and eq. 11 without stretch.
 ------------------------------------------------------------------------- */
 
 #ifndef DEMSHELL_MATERIAL_H
@@ -36,6 +39,7 @@
 namespace DEMShell {
 
 constexpr int MAX_LAYERS = 64;
+constexpr int MAX_WIDTH_LAYERS = 16;
 
 // A state returned to the yield surface sits on it to round-off; re-evaluating the same
 // configuration (the setup of a continued run evaluates the step a restart was written
@@ -53,6 +57,9 @@ struct Plasticity {
   int ludwik_power;              // Ludwik: 1/n when an integer (ludwik_integer_power), else 0
   double fibre_z[MAX_LAYERS];    // fibre positions z/h in [-1/2, 1/2]
   double weight[MAX_LAYERS];     // weights, summing to 1
+  int nwidth = 1;                // Ludwik: points across the width (1: in-plane bending elastic)
+  double fibre_y[MAX_WIDTH_LAYERS];    // their positions y/db in [-1/2, 1/2]
+  double weight_y[MAX_WIDTH_LAYERS];   // and weights, summing to 1
 };
 
 // Plastic history after the 9 reference values (see dem_shell_kernel.h).
@@ -70,6 +77,11 @@ enum {
   H_LAYERS = 15        // LUDWIK: per point true plastic strain and current flow stress;
                        // J2: per point J2_STRIDE values, see j2_return
 };
+
+// LUDWIK with width_layers: after the nwidth x nlayer points, the in-plane moment and
+// rotation of the last evaluation (for the work increment)
+enum { IN_LAST_M = 0, IN_LAST_THETA = 1, IN_SLOTS = 2 };
+inline int inplane_slot(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer * pl.nwidth; }
 
 // J2: values per through-thickness point: the plastic strains along the link and across
 // it, the equivalent plastic strain and the current flow stress. The first two slots are
@@ -117,12 +129,15 @@ inline void lobatto_rule(int n, double *z, double *weight)
 // is the bond's work less this energy (see bond_response).
 struct Resultants {
   double normal, moment, energy;
+  double inplane = 0.0;      // in-plane bending moment (laws with width points only)
 };
 
 // Section constants the laws need (set from the bond type, see dem_shell_kernel.h).
 struct LawSection {
   double E, nu, area, h;
+  double width;              // db
   double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
+  double inv_EIi;            // 1 / (E h db^3 / 12)
   double yield_curvature;    // perfect: 2 sigma_y / (E h), theta_y = yield_curvature d0
 };
 

@@ -130,13 +130,13 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
       with_law(in.plasticity[type].law, [&](auto law) { tangents_vary = law.state_tangent; });
   }
   if (tangents_vary) {
-    tangent.assign(3 * static_cast<size_t>(in.nbonds), 0.0);
+    tangent.assign(TANGENTS * static_cast<size_t>(in.nbonds), 0.0);
     each_bond([&](int p, int, int, int type, const Kinematics &kin, const double *) {
       const double *ref = in.bonds.history + static_cast<size_t>(p) * in.bonds.nhistory;
       const double d0 = ref[REF_D0];
       with_law(in.plasticity[type].law, [&](auto law) {
         law.elastic_tangent(in.sections[type].law, in.plasticity[type], d0, kin.len - d0,
-                            kin.th[1], ref, &tangent[3 * static_cast<size_t>(p)]);
+                            kin.th[1], kin.th[2], ref, &tangent[TANGENTS * static_cast<size_t>(p)]);
       });
     });
   }
@@ -163,7 +163,7 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
     }
     lmp->comm->forward_comm_array(6, strain_sums.data());
     weight.assign(in.nbonds, 0.0);
-    link_increment.assign(2 * static_cast<size_t>(in.nbonds), 0.0);
+    link_increment.assign(3 * static_cast<size_t>(in.nbonds), 0.0);
     for (int p = 0; p < in.nbonds; p++) {
       const auto &[n, a, b] = in.bonds.bonds[p];
       if (bondlist[n][2] <= 0) continue;
@@ -206,15 +206,16 @@ template <class F> void StiffnessOperator::each_bond(F &&f)
 
 /* ---------------------------------------------------------------------- */
 
-void StiffnessOperator::spring_tangent(int p, double k[3]) const
+void StiffnessOperator::spring_tangent(int p, double k[TANGENTS]) const
 {
   if (tangents_vary) {
-    for (int c = 0; c < 3; c++) k[c] = tangent[3 * static_cast<size_t>(p) + c];
+    for (int c = 0; c < TANGENTS; c++) k[c] = tangent[TANGENTS * static_cast<size_t>(p) + c];
     return;
   }
   const int type = in.bonds.bondlist[in.bonds.bonds[p].n][2];
   const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
-  ElasticLaw::elastic_tangent(in.sections[type].law, in.plasticity[type], d0, 0.0, 0.0, nullptr, k);
+  ElasticLaw::elastic_tangent(in.sections[type].law, in.plasticity[type], d0, 0.0, 0.0, 0.0,
+                              nullptr, k);
 }
 
 /* ----------------------------------------------------------------------
@@ -238,8 +239,9 @@ void StiffnessOperator::poisson_passes(double **v)
       wb[c] = v[b][3 + c] * scale_r[b];
     }
     increments(kin, r, ua, wa, ub, wb, q);
-    link_increment[2 * static_cast<size_t>(p)] = q[0];
-    link_increment[2 * static_cast<size_t>(p) + 1] = q[4];
+    link_increment[3 * static_cast<size_t>(p)] = q[0];
+    link_increment[3 * static_cast<size_t>(p) + 1] = q[4];
+    link_increment[3 * static_cast<size_t>(p) + 2] = q[5];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     const double t[3] = {r[0] / kin.len, r[1] / kin.len, r[2] / kin.len};
     for (const int i : {a, b}) {
@@ -256,14 +258,16 @@ void StiffnessOperator::poisson_passes(double **v)
     const auto &[n, a, b] = in.bonds.bonds[p];
     const int type = bondlist[n][2];
     if (type <= 0 || weight[p] == 0.0) continue;
-    const double q0 = link_increment[2 * static_cast<size_t>(p)];
-    const double q4 = link_increment[2 * static_cast<size_t>(p) + 1];
-    double k[3];
+    const double q0 = link_increment[3 * static_cast<size_t>(p)];
+    const double q4 = link_increment[3 * static_cast<size_t>(p) + 1];
+    const double q5 = link_increment[3 * static_cast<size_t>(p) + 2];
+    double k[TANGENTS];
     spring_tangent(p, k);
     const Section &sec = in.sections[type];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     const double factor = sec.plane_stress * sec.nu * d0 / weight[p];
-    const double zeta[2] = {factor * (k[0] * q0 + k[1] * q4), factor * (k[1] * q0 + k[2] * q4)};
+    const double zeta[2] = {factor * (k[0] * q0 + k[1] * q4 + k[3] * q5),
+                            factor * (k[1] * q0 + k[2] * q4 + k[4] * q5)};
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     const double len = norm3(r);
     const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
@@ -294,11 +298,12 @@ void StiffnessOperator::apply(double **v, double *y)
     increments(kin, r, ua, wa, ub, wb, q);
     const Section &sec = in.sections[type];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
-    double k[3];
+    double k[TANGENTS];
     spring_tangent(p, k);
     double g[6];
-    g[0] = k[0] * q[0] + k[1] * q[4];
-    g[4] = k[1] * q[0] + k[2] * q[4];
+    g[0] = k[0] * q[0] + k[1] * q[4] + k[3] * q[5];
+    g[4] = k[1] * q[0] + k[2] * q[4] + k[4] * q[5];
+    g[5] = k[3] * q[0] + k[4] * q[4] + k[5] * q[5];
     if (in.poisson) {
       /* plane stress: the springs act on P q, the bond's own increment and the
          transverse means (c (q + nu d0 mean) when the link has transverse links); the
@@ -312,17 +317,20 @@ void StiffnessOperator::apply(double **v, double *y)
         pq[0] = own * (q[0] + scale * transverse(t, strain_sums[a], strain_sums[b]));
         pq[1] = own * (q[4] + scale * transverse(t, strain_sums[a] + 6, strain_sums[b] + 6));
       }
-      const double dpq[2] = {k[0] * pq[0] + k[1] * pq[1], k[1] * pq[0] + k[2] * pq[1]};
+      // the in-plane rotation is not coupled (P is the identity on it)
+      const double dpq[3] = {k[0] * pq[0] + k[1] * pq[1] + k[3] * q[5],
+                             k[1] * pq[0] + k[2] * pq[1] + k[4] * q[5],
+                             k[3] * pq[0] + k[4] * pq[1] + k[5] * q[5]};
       const double ptdq[2] = {own * g[0] + transverse(t, dual_sums[a], dual_sums[b]) / d0,
                               own * g[4] + transverse(t, dual_sums[a] + 6, dual_sums[b] + 6) / d0};
       g[0] = 0.5 * (dpq[0] + ptdq[0]);
       g[4] = 0.5 * (dpq[1] + ptdq[1]);
+      g[5] = 0.5 * (dpq[2] + g[5]);
     }
     const double ks = sec.GA2 / d0;
     g[1] = ks * q[1];
     g[2] = ks * q[2];
     g[3] = sec.GJ / d0 * q[3];
-    g[5] = sec.EIi / d0 * q[5];
     double fa[3], ta[3], fb[3], tb[3];
     scatter(kin, r, g, fa, ta, fb, tb);
     if (a < nlocal) {

@@ -7,7 +7,8 @@
 
    Bonds: each bond's springs about its current mid frame, with their elastic tangent
    (the law's elastic_tangent: constant for the elastic and perfect laws, the Ludwik
-   fibres' nominal-stress slope, which grows as links shorten), the exact map between
+   fibres' nominal-stress slope, which grows as links shorten; with width_layers the
+   in-plane bending and its coupling to the normal force and bending are the fibres' too), the exact map between
    the particles' rotations and the rotation vector (arc = (|theta|/2)/sin(|theta|/2)
    across theta), the shear spring's lever about the mid frame; the stress (geometric)
    stiffness of loaded bonds is left out. Poisson coupling: the plane-stress operator of
@@ -78,15 +79,17 @@ class StiffnessOperator {
   std::vector<ContactBlock> contacts;
   int nlocal, nall;
   std::vector<double> scale_t, scale_r;    // 1/sqrt(m), 1/sqrt(I) of local and ghost atoms
-  std::vector<double> tangent;             // per bond dN/du, dN/dtheta, dM/dtheta (Ludwik)
+  // per bond (Ludwik) the springs' tangent, as the laws' elastic_tangent gives it
+  static constexpr int TANGENTS = 6;
+  std::vector<double> tangent;
   bool tangents_vary;
-  // Poisson coupling: each link's transverse weight W (0: uniaxial), its strain and
-  // curvature increments of the product, and per atom (nmax rows) the sums over its
-  // links of (eps, kappa) t t^T and of the transposed terms
+  // Poisson coupling: each link's transverse weight W (0: uniaxial), its strain,
+  // curvature and in-plane rotation increments of the product, and per atom (nmax rows)
+  // the sums over its links of (eps, kappa) t t^T and of the transposed terms
   std::vector<double> weight, link_increment;
   std::vector<double *> strain_sums, dual_sums;    // rows of the scratch: 12 values each
 
-  void spring_tangent(int p, double k[3]) const;
+  void spring_tangent(int p, double k[TANGENTS]) const;
   template <class F> void each_bond(F &&f);
   void poisson_passes(double **v);
 };

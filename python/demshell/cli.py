@@ -117,7 +117,7 @@ def _build_parser() -> argparse.ArgumentParser:
     perf.set_defaults(func=_perf)
 
     bench = commands.add_parser("bench", help="run an impact benchmark and write its report")
-    bench.add_argument("case", choices=["cylinder", "aircraft"], help="which scene")
+    bench.add_argument("case", choices=["cylinder", "aircraft", "square-tube"], help="which scene")
     bench.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
     bench.add_argument("--elements", type=int,
                        help="about this many elements; cylinder: rings first (at most 0.08 R apart), "
@@ -137,7 +137,8 @@ def _build_parser() -> argparse.ArgumentParser:
                             "(default 1000; 0: at the start only)")
     bench.add_argument("--mesh-study", action="store_true",
                        help="cylinder: the convergence study (17 x 156, 203, 250 and 300 rings, 105 x 203, "
-                            "the paper's 39 x 68), table in OUT_mesh/mesh_study.md")
+                            "the paper's 39 x 68), table in OUT_mesh/mesh_study.md; "
+                            "square-tube: the meshes of the README's convergence table")
     bench.add_argument("--reuse", action="store_true",
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
@@ -162,6 +163,14 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--tube", type=float, nargs=2, metavar=("OUTER_DIAMETER", "THICKNESS"),
                        help="cylinder: another tube section (m); length stays 100 mm")
     bench.add_argument("--no-poisson", action="store_true", help="cylinder: without fix dem/shell/poisson")
+    bench.add_argument("--cells", type=float, nargs=2, metavar=("ACROSS", "ALONG"),
+                       help="square-tube: cell sizes across the faces and along the tube (m)")
+    bench.add_argument("--width-layers", type=int, metavar="M",
+                       help="square-tube, cylinder: Ludwik points across the section width (3..16; "
+                            "in-plane bending plastic too); default 1, in-plane bending elastic")
+    bench.add_argument("--trigger", type=float,
+                       help="square-tube: dent of the symmetric folding mode at the impacted end, in wall "
+                            "thicknesses (0: none)")
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
@@ -263,13 +272,53 @@ def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
     return 0
 
 
+def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
+    from demshell.impact_square import (README_MESHES, SquareTubeImpact, run_square_tube,
+                                        square_tube_mesh_study)
+
+    options = {}
+    if args.quick:
+        options.update(cell=4e-3, cell_along=4e-3, length=24e-3, wall_mass=0.2, duration=0.3e-3,
+                       snapshot_interval=0.1e-3)
+    if args.cells:
+        options["cell"], options["cell_along"] = args.cells
+    for name, value in (("self_contact", args.self_contact or None), ("trigger", args.trigger),
+                        ("poisson", False if args.no_poisson else None),
+                        ("top_sticks", args.top_sticks or None), ("width_layers", args.width_layers)):
+        if value is not None:
+            options[name] = value
+    if args.imperfection:
+        options.update(imperfection=args.imperfection, imperfection_seed=args.imperfection_seed)
+    options["law"] = args.law
+    options.update(_timestep_options(args))
+    if args.mesh_study:
+        rows = square_tube_mesh_study(README_MESHES, case=SquareTubeImpact(**options), ranks=args.np,
+                                      out=out.with_name(out.name + "_mesh"), progress=not args.no_progress)
+        for r in rows:
+            print(r)
+        return 0
+    report = run_square_tube(SquareTubeImpact(**options), ranks=args.np, out=out,
+                             progress=not args.no_progress)
+    for key in ("nodes", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s", "wall_time_s", "folds", "fold_centres_mm", "fold_modes",
+                "fold_onsets_ms", "progressive", "half_fold_length_mm", "mean_force_N", "peak_force_N",
+                "crush_mm", "energy_residual"):
+        print(f"{key:22s} {report[key]}")
+    t = report["theory"]
+    print(f"{'references':22s} Wierzbicki-Abramowicz {t['wierzbicki_abramowicz_N']:.0f} N, Abramowicz-Jones "
+          f"{t['abramowicz_jones_N']:.0f} N, half fold length {t['half_fold_length_mm']:.2f} mm")
+    print(f"report: {out / 'report.md'}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from demshell.impact import cylinder_mesh_study, run_cylinder
     from demshell.scenes import CylinderImpact
 
-    out = args.out or Path("results") / args.case
+    out = args.out or Path("results") / args.case.replace("-", "_")
     if args.case == "aircraft":
         return _bench_aircraft(args, out)
+    if args.case == "square-tube":
+        return _bench_square_tube(args, out)
     if args.mesh_study:
         folder = out.with_name(out.name + "_mesh")
         study = cylinder_mesh_study(ranks=args.np, out=folder, progress=not args.no_progress,
@@ -297,6 +346,8 @@ def _bench(args: argparse.Namespace) -> int:
         options["top_sticks"] = True
     if args.no_poisson:
         options["poisson"] = False
+    if args.width_layers:
+        options["width_layers"] = args.width_layers
     options.update(law=args.law, imperfection=args.imperfection,
                    imperfection_mode=args.imperfection_mode,
                    imperfection_wavelength=args.imperfection_wavelength,

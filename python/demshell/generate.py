@@ -350,13 +350,15 @@ def square_tube(
     length: float,
     cell: float,
     material: Material,
+    cell_along: float | None = None,
 ) -> ShellModel:
     """Thin-walled square tube along z, b x b x t, base ring at z = 0.
 
     `width` is the outer width b (as the cylinder's outer diameter): the mid-surface is a
     square of side a = b - t centred on the z axis. Each side is cut into
     m = round(a / cell) cells (at least 2) of s = a / m, and the length into
-    round(length / cell) cells of dz. Node (k, j), k around (counter-clockwise from the
+    round(length / cell_along) cells of dz (`cell_along` defaults to `cell`: nearly
+    square cells). Node (k, j), k around (counter-clockwise from the
     corner at (a/2, -a/2), so that the first side faces +x) and j along, has index
     j 4m + k.
 
@@ -379,9 +381,11 @@ def square_tube(
     length : float
         Tube length (m).
     cell : float
-        Target cell size (m); the cells are s = (b - t) / m around and length / n along.
+        Target cell size across the faces (m): s = (b - t) / m.
     material : Material
         Tube material.
+    cell_along : float, optional
+        Target cell size along the tube (m), default `cell`: dz = length / n.
 
     Returns
     -------
@@ -400,14 +404,16 @@ def square_tube(
     thickness = _positive_finite("thickness", thickness)
     length = _positive_finite("length", length)
     cell = _positive_finite("cell", cell)
+    cell_along = cell if cell_along is None else _positive_finite("cell_along", cell_along)
     if thickness >= 0.5 * width:
         raise ValueError(f"thickness {thickness!r} must be smaller than half the width {0.5 * width!r}")
     side = width - thickness
     per_side = int(round(side / cell))
-    n_along = int(round(length / cell)) + 1
+    n_along = int(round(length / cell_along)) + 1
     if per_side < 2 or n_along < 3:
-        raise ValueError(f"cell {cell!r} is too coarse: it gives {per_side} cell(s) per side of "
-                         f"{side!r} and {n_along - 1} along {length!r}; at least 2 of each are needed")
+        raise ValueError(f"cell {cell!r} (along {cell_along!r}) is too coarse: it gives {per_side} "
+                         f"cell(s) per side of {side!r} and {n_along - 1} along {length!r}; at least 2 "
+                         "of each are needed")
     s = side / per_side
     dz = length / (n_along - 1)
     n_around = 4 * per_side

@@ -21,6 +21,7 @@ from .section import critical_timestep
 
 __all__ = ["AIRCRAFT_THERMO_COLUMNS", "AircraftCaseFiles", "AircraftCrash", "CYLINDER_TIMESTEP_FRACTION", "CylinderImpact",
            "CaseFiles", "DEFAULT_GRID", "PAPER_AIRCRAFT_TIMESTEP", "PAPER_GRID", "write_aircraft_case", "write_cylinder_case",
+           "write_impact_case",
            "THERMO_COLUMNS"]
 
 #: thermo columns of the impact decks, in order
@@ -82,6 +83,7 @@ class CylinderImpact:
     hardening_K: float = 142e6
     hardening_n: float = 0.2
     layers: int = 9
+    width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
     fracture: float | None = None
     poisson: bool = True
     self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
@@ -121,6 +123,7 @@ class CylinderImpact:
         if self.timestep is not None and not (self.timestep > 0):
             raise ValueError(f"timestep = {self.timestep!r} must be > 0 (or None for the estimate)")
         _check_timestep_rule(self)
+        _check_width_layers(self)
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
                              f"{self.sigma_y / self.material.E!r}")
@@ -182,6 +185,16 @@ def _check_timestep_rule(case) -> None:
         raise ValueError(f"reestimate_every = {every!r} must be an integer >= 0 (0: at the start only)")
 
 
+def _check_width_layers(case) -> None:
+    """``width_layers``: 1, or 3..16 Ludwik points across the width (law 'ludwik' only)."""
+    m = case.width_layers
+    if not (isinstance(m, int) and (m == 1 or 3 <= m <= 16)):
+        raise ValueError(f"width_layers = {m!r} must be 1 (in-plane bending elastic) or an integer in "
+                         "3..16 (Ludwik points across the width)")
+    if m > 1 and case.law != "ludwik":
+        raise ValueError(f"width_layers = {m} applies to law 'ludwik' only, not {case.law!r}")
+
+
 def _timestep_fix(case) -> str:
     """The deck's fix dem/shell/timestep line, or none for a fixed step."""
     if case.timestep_fraction is None:
@@ -219,8 +232,10 @@ class CaseFiles:
 
 def _law(case: CylinderImpact) -> str:
     fracture = "no" if case.fracture is None else repr(case.fracture)
+    # Ludwik fibres across the width too: in-plane bending plastic
+    across = f" width_layers {case.width_layers}" if case.width_layers > 1 else ""
     return (f"plastic {case.law} {case.sigma_y!r} {case.hardening_K!r} {case.hardening_n!r} "
-            f"layers {case.layers} fracture {fracture}")
+            f"layers {case.layers}{across} fracture {fracture}")
 
 
 def _imperfect(model, case: CylinderImpact) -> None:
@@ -254,26 +269,47 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
                      rings=None if case.grading is None else case.ring_heights)
     if case.imperfection > 0:
         _imperfect(model, case)
+    return write_impact_case(model, case, folder, name=name, top=case.length)
+
+
+def write_impact_case(model, case, folder: Path, *, name: str, top: float | None = None,
+                      extra_settings: str = "") -> CaseFiles:
+    """Write the data file and deck of a tube-like `model` (groups ``clamped`` and
+    ``impacted``) struck along -z by the case's rigid wall of mass, touching its highest
+    node's contact surface; the deck records :data:`THERMO_COLUMNS` and stops when the
+    wall does. `case` gives the material and law (``material``, ``thickness``, ``law``,
+    ``sigma_y``, ``hardening_K``, ``hardening_n``, ``layers``, ``fracture``), the options
+    (``poisson``, ``self_contact``, ``top_sticks``), the wall (``wall_mass``,
+    ``wall_speed``) and the run (``timestep``, ``duration``, ``thermo_interval``,
+    ``snapshot_interval``), as :class:`CylinderImpact` does. `top` is the height of the
+    impacted end (default the highest node's); `extra_settings` goes into the deck after
+    the bond coefficients (``bond_coeff`` lines there that name their own law keep it)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
     info = write_data(model, folder / f"{name}.data")
     dt_crit = critical_timestep(model)
     deck = folder / f"{name}.in"
     # with a fraction of LAMMPS' estimate, a first deck asks for it, the second uses it
-    steps = _cylinder_deck(case, model, info, deck, name, case.timestep or TIMESTEP_SAFETY * dt_crit)
+    top = float(model.positions[:, 2].max()) if top is None else top
+    steps = _cylinder_deck(case, model, info, deck, name, case.timestep or TIMESTEP_SAFETY * dt_crit,
+                           top=top, extra_settings=extra_settings)
     dt, dt_crit, rule = _initial_timestep(case, deck, dt_crit)
-    steps = _cylinder_deck(case, model, info, deck, name, dt)
+    steps = _cylinder_deck(case, model, info, deck, name, dt, top=top, extra_settings=extra_settings)
     return CaseFiles(folder=folder, deck=deck, data=folder / f"{name}.data", timestep=dt,
                      steps=steps, thermo_every=max(int(round(case.thermo_interval / dt)), 1),
                      critical_timestep=dt_crit, timestep_rule=rule)
 
 
-def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt: float) -> int:
-    """Write the tube's deck for a first time step `dt`; returns its step count."""
+def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt: float, *,
+                   top: float, extra_settings: str = "") -> int:
+    """Write the tube's deck for a first time step `dt`, the impacted end at height `top`;
+    returns its step count."""
     # a time step that follows the estimate may fall: room for the duration at a third
     steps = int(math.ceil(case.duration / dt)) * (3 if case.timestep_fraction else 1)
     thermo_every = max(int(round(case.thermo_interval / dt)), 1)
     dump_every = max(int(round(case.snapshot_interval / dt)), 1)
     half = 0.5 * case.thickness
-    wall_z = case.length + half       # touching the top ring's contact surface
+    wall_z = top + half               # touching the top ring's contact surface
     contact = [
         "special_bonds   lj 0 1 1 coul 1 1 1",
         "pair_style      bpm/spring",
@@ -282,6 +318,7 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
     ] if case.self_contact else []
     run = "\n".join([
         *contact,
+        *([extra_settings.rstrip("\n")] if extra_settings else []),
         "group           mobile subtract all clamped",
         f"timestep        {dt!r}",
         _timestep_fix(case).replace(" all ", " mobile ", 1),
@@ -316,7 +353,7 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
     write_deck(model, deck, data_file=f"{name}.data", bond_types=info["bond_types"],
                run_block=run)
     law = _law(case)
-    lines = [line + " " + law if line.startswith("bond_coeff") else line
+    lines = [line + " " + law if line.startswith("bond_coeff") and " plastic " not in line else line
              for line in deck.read_text().splitlines()]
     deck.write_text("\n".join(lines) + "\n")
     return steps
