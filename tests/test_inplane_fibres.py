@@ -167,6 +167,9 @@ def test_fracture_sees_the_width_fibres(tmp_path, lammps_instance):
 @pytest.mark.parametrize("law, message", [
     (f"{LAW} width_layers 2 fracture no", "width_layers M = 2 must be 1"),
     (f"{LAW} width_layers 17 fracture no", "width_layers M = 17 must be 1"),
+    (f"{LAW} width_layers 0 fracture no", "width_layers M = 0 must be 1"),
+    (f"{LAW} width_layers 3.5 fracture no", "Expected integer parameter instead of '3.5'"),
+    (f"{LAW} width_layers", "width_layers command: missing argument"),
     (f"plastic j2 {SY} {K} {N} width_layers 3 fracture no", "'width_layers' applies to 'plastic ludwik' only"),
     (f"width_layers 3", "'width_layers' applies to 'plastic ludwik' only"),
 ])
@@ -174,6 +177,20 @@ def test_bad_width_layers(tmp_path, lammps_instance, law, message):
     with pytest.raises(Exception, match=message):
         DrivenBond(lammps_instance, tmp_path, law)
 
+
+
+@pytest.mark.parametrize("scene, options, message", [
+    ("square", {"width_layers": 2}, "width_layers = 2 must be 1"),
+    ("square", {"width_layers": 17}, "width_layers = 17 must be 1"),
+    ("cylinder", {"width_layers": 3.0}, "width_layers = 3.0 must be 1"),
+    ("cylinder", {"width_layers": 3, "law": "j2"}, "width_layers = 3 applies to law 'ludwik' only, not 'j2'"),
+])
+def test_scenes_refuse_bad_width_layers(scene, options, message):
+    from demshell.impact_square import SquareTubeImpact
+    from demshell.scenes import CylinderImpact
+
+    with pytest.raises(ValueError, match=message):
+        (SquareTubeImpact if scene == "square" else CylinderImpact)(**options)
 
 # ---------------------------------------------------------------- the closed forms of a
 # rigid-plastic rectangle: a modulus 1000 E makes the yield strain 2.8e-6, so that at
