@@ -376,6 +376,7 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
         "simulated_time_s": float(thermo["time"][-1]),
         "wall_time_s": wall_time,
         "folds": folds.folds,
+        "lobes_per_face": {face: len(lobes) for face, lobes in zip(("+x", "+y", "-x", "-y"), folds.lobes)},
         "fold_centres_mm": [float(c * 1e3) for c in folds.centres],
         "fold_modes": folds.signs,
         "fold_onsets_ms": [float(t * 1e3) for t in onsets],
@@ -568,6 +569,7 @@ def _markdown(r: dict) -> str:
         f"| peak force | {r['peak_force_N']:.0f} N | |",
         f"| crush | {r['crush_mm']:.2f} mm | |",
         f"| folds (original height, faces +x +y -x -y, first seen) | {r['folds']}: {folds} | |",
+        "| lobes per face (+x, +y, -x, -y) | " + ", ".join(str(n) for n in r["lobes_per_face"].values()) + " | |",
         f"| progressive from the impacted end | {'yes' if r['progressive'] else 'no'}; "
         f"{r['folds_below_crush_zone']} fold(s) further than two half fold lengths below the crushed end | |",
         f"| half fold length | {half} | 0.99 t^(1/3) b^(2/3) = {t['half_fold_length_mm']:.2f} mm |",
