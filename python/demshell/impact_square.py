@@ -42,7 +42,7 @@ from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, _check_timeste
 #: the (across, along) cell sizes of the README's convergence table (m)
 README_MESHES = ((2e-3, 2e-3), (2e-3, 1e-3), (1e-3, 2e-3), (1e-3, 1e-3))
 
-__all__ = ["README_MESHES", "SquareFolds", "SquareTubeImpact", "face_profiles", "run_square_tube",
+__all__ = ["MEAN_FLOW_STRAIN", "README_MESHES", "SquareFolds", "SquareTubeImpact", "face_profiles", "run_square_tube",
            "square_crush_theory", "square_folds", "square_tube_mesh_study", "write_square_tube_case"]
 
 
@@ -173,6 +173,17 @@ class SquareTubeImpact:
     def proof_stress(self) -> float:
         """0.2 % proof stress of the Ludwik curve, sigma_y + K 0.002^n (Pa)."""
         return self.sigma_y + self.hardening_K * 0.002**self.hardening_n
+
+    @property
+    def mean_flow_stress(self) -> float:
+        """Energy-equivalent flow stress of the Ludwik curve up to MEAN_FLOW_STRAIN plastic
+        strain, sigma_y + K e^n / (1 + n) (Pa): the work per volume over that strain."""
+        return self.sigma_y + self.hardening_K * MEAN_FLOW_STRAIN**self.hardening_n / (1.0 + self.hardening_n)
+
+
+#: plastic strain of the energy-equivalent flow stress (a fold's hinge lines strain by
+#: t / (2 r): 0.1-0.25 at fold radii r of 2-5 wall thicknesses)
+MEAN_FLOW_STRAIN = 0.2
 
 
 @dataclass(frozen=True)
@@ -339,6 +350,7 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
     reference = model.positions      # the perfect tube: a trigger's dent counts as displacement
     theory = case.theory()
     theory_y = case.theory(case.sigma_y)
+    theory_mean = case.theory(case.mean_flow_stress)
     half_ref = theory["half_fold_length_mm"] * 1e-3
     prominence, merge = case.thickness, 0.5 * half_ref
     z0, profiles = face_profiles(frames[-1][1], reference, grid)
@@ -394,6 +406,9 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
         "flow_stress_Pa": case.proof_stress,
         "theory": theory,
         "theory_sigma_y": theory_y,
+        "mean_flow_stress_Pa": case.mean_flow_stress,
+        "theory_mean_flow_stress": theory_mean,
+        "force_over_abramowicz_jones_mean_flow_stress": mean_force / theory_mean["abramowicz_jones_N"],
         "force_over_wierzbicki_abramowicz": mean_force / low,
         "force_over_abramowicz_jones": mean_force / high,
         "within_30_percent_of_range": bool(0.7 * low <= mean_force <= 1.3 * high),
@@ -563,7 +578,10 @@ def _markdown(r: dict) -> str:
         "|---|---|---|",
         f"| mean crushing force | {r['mean_force_N']:.0f} N | Wierzbicki-Abramowicz {t['wierzbicki_abramowicz_N']:.0f} N, "
         f"Abramowicz-Jones {t['abramowicz_jones_N']:.0f} N (sigma0 = {r['flow_stress_Pa'] / 1e6:.0f} MPa, 0.2 % proof); "
-        f"{ty['wierzbicki_abramowicz_N']:.0f}-{ty['abramowicz_jones_N']:.0f} N with sigma_y |",
+        f"{ty['wierzbicki_abramowicz_N']:.0f}-{ty['abramowicz_jones_N']:.0f} N with sigma_y; "
+        f"{r['theory_mean_flow_stress']['wierzbicki_abramowicz_N']:.0f}-"
+        f"{r['theory_mean_flow_stress']['abramowicz_jones_N']:.0f} N with the energy-equivalent "
+        f"{r['mean_flow_stress_Pa'] / 1e6:.0f} MPa over 0-{MEAN_FLOW_STRAIN:.0%} plastic strain |",
         f"| within +-30 % of the range | {'yes' if r['within_30_percent_of_range'] else 'no'} "
         f"(sigma_y: {'yes' if r['within_30_percent_of_range_sigma_y'] else 'no'}) | |",
         f"| peak force | {r['peak_force_N']:.0f} N | |",
