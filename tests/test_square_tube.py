@@ -1,0 +1,94 @@
+"""The square-tube bench: its lobe finder, fold grouping, references, case checks and a
+quick end-to-end run (demshell bench square-tube --quick)."""
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from demshell.impact_square import SquareTubeImpact, square_crush_theory, square_folds
+from demshell.lobes import find_lobes
+from demshell.runner import venv_bin
+
+
+def test_lobes_are_peaks_of_enough_prominence():
+    z = np.linspace(0.0, 60e-3, 61)
+    bump = lambda centre, height: height * np.exp(-((z - centre) / 2e-3) ** 2)
+    w = bump(50e-3, 2e-3) - bump(40e-3, 1.5e-3) + bump(30e-3, 0.2e-3) + 1e-5 * np.sin(z * 3e3)
+    outward = find_lobes(z, w, prominence=0.5e-3)
+    assert [round(c * 1e3) for c, _ in outward] == [50]          # the 0.2 mm ripple is no lobe
+    signed = find_lobes(z, w, prominence=0.5e-3, signed=True)
+    assert [(round(c * 1e3), a > 0) for c, a in signed] == [(40, False), (50, True)]
+    assert signed[1][1] == pytest.approx(2e-3, abs=2e-5)       # the peak with its ripple
+
+
+def test_a_plateau_counts_once_at_its_middle():
+    z = np.arange(10.0)
+    w = np.array([0, 0, 1, 2, 2, 2, 1, 0, 0, 0.0])
+    assert find_lobes(z, w, prominence=1.0) == [(4.0, 2.0)]
+
+
+@pytest.mark.parametrize("z0, w, prominence, message", [
+    (np.zeros(3), np.zeros(4), 1.0, "z0 and w must be 1-D of one length"),
+    (np.zeros(3), np.zeros(3), 0.0, "prominence = 0.0 must be > 0"),
+])
+def test_lobe_finder_refuses_bad_input(z0, w, prominence, message):
+    with pytest.raises(ValueError, match=message):
+        find_lobes(z0, w, prominence=prominence)
+
+
+def test_lobes_of_the_four_faces_at_one_height_are_one_fold():
+    z = np.linspace(0.0, 60e-3, 121)
+    bump = lambda centre, height: height * np.exp(-((z - centre) / 2e-3) ** 2)
+    # the symmetric mode: +-x out where +-y go in, and the other way round a fold lower
+    profiles = np.array([bump(55e-3, 1e-3) - bump(45e-3, 1e-3), -bump(55.5e-3, 1e-3) + bump(45e-3, 1e-3),
+                         bump(54.5e-3, 1e-3) - bump(45e-3, 1e-3), -bump(55e-3, 1e-3) + bump(45.5e-3, 1e-3)])
+    folds = square_folds(z, profiles, prominence=0.5e-3, merge=2.5e-3)
+    assert folds.folds == 2
+    assert folds.signs == ["+-+-", "-+-+"]
+    assert folds.centres[0] == pytest.approx(55e-3, abs=0.3e-3)
+    assert folds.half_length == pytest.approx(5e-3, abs=0.3e-3)
+
+
+def test_references_are_the_closed_forms():
+    """Wierzbicki-Abramowicz 9.56 sigma0 t^(5/3) b^(1/3), Abramowicz-Jones 13.06, and the
+    half fold length 0.99 t^(1/3) b^(2/3)."""
+    t, b, s = 0.5e-3, 19.5e-3, 236e6
+    ref = square_crush_theory(width=b, thickness=t, flow_stress=s)
+    assert ref["wierzbicki_abramowicz_N"] == pytest.approx(9.56 * s * t ** (5 / 3) * b ** (1 / 3))
+    assert ref["abramowicz_jones_N"] == pytest.approx(13.06 / 9.56 * ref["wierzbicki_abramowicz_N"])
+    assert ref["half_fold_length_mm"] == pytest.approx(0.99 * t ** (1 / 3) * b ** (2 / 3) * 1e3)
+    case = SquareTubeImpact()
+    assert case.proof_stress == pytest.approx(195e6 + 142e6 * 0.002**0.2)
+    assert case.mean_flow_stress == pytest.approx(195e6 + 142e6 * 0.2**0.2 / 1.2)
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"cell": 0.0}, "cell = 0.0 must be finite and > 0"),
+    ({"cell_along": -1e-3}, "cell_along = -0.001 must be finite and > 0"),
+    ({"trigger": -1.0}, "trigger = -1.0 must be finite and >= 0"),
+    ({"law": "perfect"}, "law = 'perfect': expected 'ludwik' or 'j2'"),
+    ({"timestep": 1e-7, "timestep_fraction": 0.85}, "give timestep or timestep_fraction, not both"),
+    ({"timestep_fraction": -0.5}, "timestep_fraction = -0.5 must be finite and > 0"),
+])
+def test_square_tube_case_refuses_bad_input(options, message):
+    with pytest.raises(ValueError, match=message):
+        SquareTubeImpact(**options)
+
+
+def test_quick_bench_writes_its_report(tmp_path):
+    out = tmp_path / "square"
+    proc = subprocess.run([str(venv_bin() / "demshell"), "bench", "square-tube", "--quick", "--np", "1",
+                           "--width-layers", "3", "--timestep-fraction", "0.85", "--out", str(out),
+                           "--no-progress"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["nodes"] == 140 and report["case_parameters"]["width_layers"] == 3
+    assert "width_layers 3" in (out / "case" / "square_tube.in").read_text()
+    assert report["mean_force_N"] > 0 and abs(report["energy_residual"]) < 0.05
+    assert set(report["lobes_per_face"]) == {"+x", "+y", "-x", "-y"}
+    assert math.isfinite(report["theory"]["abramowicz_jones_N"])
+    for name in ("report.md", "force_displacement.png", "energy.png", "shapes.png", "fold_profile.png"):
+        assert (out / name).exists(), name
