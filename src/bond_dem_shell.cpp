@@ -314,7 +314,7 @@ void BondDEMShell::update_section(int i)
   s.law.width = db;
   s.law.inv_EA = 1.0 / s.EA;
   s.law.inv_EIb = 1.0 / s.EIb;
-  s.law.inv_EIi = 1.0 / s.EIi;
+  s.law.EIi = s.EIi;
   s.damping_ratio = damping[i];
 }
 

@@ -90,7 +90,7 @@ struct ElasticLaw {
     k[1] = 0.0;
     k[2] = 1.0 / (sec.inv_EIb * d0);
     k[3] = k[4] = 0.0;
-    k[5] = 1.0 / (sec.inv_EIi * d0);
+    k[5] = sec.EIi / d0;
   }
 };
 
@@ -169,7 +169,7 @@ struct LudwikLaw : ElasticLaw {
     }
     ludwik_tangent(sec, pl, d0, stretch, theta, hist, k);
     k[3] = k[4] = 0.0;
-    k[5] = 1.0 / (sec.inv_EIi * d0);
+    k[5] = sec.EIi / d0;
   }
 };
 
@@ -208,7 +208,7 @@ struct J2Law : LudwikLaw {
   {
     ludwik_tangent(sec, pl, d0, stretch, theta, hist, k, J2_STRIDE, J2_EPX);
     k[3] = k[4] = 0.0;
-    k[5] = 1.0 / (sec.inv_EIi * d0);
+    k[5] = sec.EIi / d0;
   }
 };
 

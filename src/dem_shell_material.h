@@ -137,7 +137,7 @@ struct LawSection {
   double E, nu, area, h;
   double width;              // db
   double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
-  double inv_EIi;            // 1 / (E h db^3 / 12)
+  double EIi;                // E h db^3 / 12, the in-plane spring's ki d0
   double yield_curvature;    // perfect: 2 sigma_y / (E h), theta_y = yield_curvature d0
 };
 

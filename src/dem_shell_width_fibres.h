@@ -59,7 +59,7 @@ inline Resultants ludwik_law_2d(const LawSection &sec, const Plasticity &pl, dou
   res.moment = moment;
   res.inplane = inplane;
   res.energy = 0.5 * d0 *
-      (normal * normal * sec.inv_EA + moment * moment * sec.inv_EIb + inplane * inplane * sec.inv_EIi);
+      (normal * normal * sec.inv_EA + moment * moment * sec.inv_EIb + inplane * inplane / sec.EIi);
   return res;
 }
 
