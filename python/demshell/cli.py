@@ -290,7 +290,7 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
     if args.imperfection:
         options.update(imperfection=args.imperfection, imperfection_seed=args.imperfection_seed)
     options["law"] = args.law
-    options.update(_timestep_options(args))
+    options.update(_timestep_options(args, follows_by_default=False))
     if args.mesh_study:
         rows = square_tube_mesh_study(README_MESHES, case=SquareTubeImpact(**options), ranks=args.np,
                                       out=out.with_name(out.name + "_mesh"), progress=not args.no_progress)
