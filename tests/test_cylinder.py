@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from demshell.impact import (STUDY_KEYS, count_folds, crush_theory, cylinder_report, extrapolate_mean_force,
-                             mesh_study_summary, proof_stress, read_dump_positions, study_cases, tube_folds)
+from demshell.impact import (count_folds, crush_theory, cylinder_report, proof_stress, read_dump_positions,
+                             tube_folds)
+from demshell.impact_study import STUDY_KEYS, extrapolate_mean_force, mesh_study_summary, study_cases
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder, cylinder_layout, graded_rings
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case

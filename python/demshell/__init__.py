@@ -17,7 +17,8 @@ The user API, re-exported here:
   :class:`LammpsError`;
 * :mod:`demshell.theory`: the closed-form references the verification uses.
 
-The reports (:mod:`demshell.impact`: impact benchmarks; :mod:`demshell.cost`: cost per
+The reports (:mod:`demshell.impact`, :mod:`demshell.impact_study`, :mod:`demshell.impact_aircraft`,
+:mod:`demshell.impact_square`: impact benchmarks; :mod:`demshell.cost`: cost per
 bond-step; :mod:`demshell.cost_accuracy`: error against cost; :mod:`demshell.verify`:
 verification cases) import matplotlib and are imported on their own.
 

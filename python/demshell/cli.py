@@ -248,7 +248,7 @@ def _timestep_options(args: argparse.Namespace, *, follows_by_default: bool) -> 
 
 def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
     from demshell.aircraft import spacing_for_elements
-    from demshell.impact import run_aircraft
+    from demshell.impact_aircraft import run_aircraft
     from demshell.scenes import AircraftCrash
 
     if args.mesh_study or args.self_contact or args.gershgorin_step:
@@ -311,7 +311,8 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from demshell.impact import cylinder_mesh_study, run_cylinder
+    from demshell.impact import run_cylinder
+    from demshell.impact_study import cylinder_mesh_study
     from demshell.scenes import CylinderImpact
 
     out = args.out or Path("results") / args.case.replace("-", "_")

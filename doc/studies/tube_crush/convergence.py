@@ -1,6 +1,6 @@
 """The mesh study's summary from runs already made one by one (demshell bench cylinder
 --grid N_AROUND N_ALONG --out FOLDER/N_AROUNDxN_ALONG): reads FOLDER/<mesh>/report.json
-for the meshes of demshell.impact.study_cases() that are there, writes
+for the meshes of demshell.impact_study.study_cases() that are there, writes
 FOLDER/mesh_study.{md,json,png} as demshell bench cylinder --mesh-study does.
 
     python doc/studies/tube_crush/convergence.py results/conv85
@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from demshell.impact import STUDY_SPACING, mesh_study_summary, study_cases, study_row
+from demshell.impact_study import STUDY_SPACING, mesh_study_summary, study_cases, study_row
 
 if len(sys.argv) != 2:
     sys.exit(__doc__)
