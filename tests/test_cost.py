@@ -9,7 +9,7 @@ import pytest
 
 from demshell import cost, cost_accuracy, theory, verify
 from demshell.generate import ALUMINIUM_A6063_T6, plate
-from demshell.runner import timing_breakdown
+from demshell.runner import scene_cost, timing_breakdown, timing_figures
 from demshell.section import bond_stiffness
 
 #: fields every perf.json record carries (the issue's list and the others)
@@ -89,22 +89,22 @@ Nlocal:            500 ave         500 max         500 min
 
 
 def test_ns_normalisation_against_the_timing_breakdown():
-    f = cost.timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2)
+    f = timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2)
     # Bond's average over ranks, times the ranks: core time per bond evaluation
     assert f["ns_per_bond_step"] == pytest.approx(0.2 * 2 / (1980 * 200) * 1e9, rel=1e-15)
     assert f["particle_steps_per_s"] == pytest.approx(1000 * 200 / 0.5, rel=1e-15)
     assert f["integrator_share"] == pytest.approx(0.125 / 0.5, rel=1e-15)
-    assert cost.timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2,
+    assert timing_figures(LOG, bonds=1980, particles=1000, steps=200, ranks=2,
                                run=-1) == f
     with pytest.raises(ValueError, match="200 steps on 2 procs, expected 100 steps on 2"):
-        cost.timing_figures(LOG, bonds=1980, particles=1000, steps=100, ranks=2)
+        timing_figures(LOG, bonds=1980, particles=1000, steps=100, ranks=2)
     with pytest.raises(ValueError, match="no 'Loop time'"):
-        cost.timing_figures("nothing", bonds=1, particles=1, steps=1, ranks=1)
+        timing_figures("nothing", bonds=1, particles=1, steps=1, ranks=1)
 
 
 def test_scene_cost_sums_every_run_of_the_log():
     log = "  1980 bonds\n" + LOG + "\n" + LOG
-    c = cost.scene_cost(log, particles=1000)
+    c = scene_cost(log, particles=1000)
     # two runs of 200 steps: Bond 0.4 s averaged over ranks, loop 1 s
     assert c["steps"] == 400 and c["ranks"] == 2 and c["loop_time_s"] == pytest.approx(1.0, rel=1e-15)
     assert c["ns_per_bond_step"] == pytest.approx(0.4 * 2 / (1980 * 400) * 1e9, rel=1e-15)
@@ -115,7 +115,7 @@ def test_scene_cost_sums_every_run_of_the_log():
     assert c["comm_share"] == pytest.approx(0.1, rel=1e-15)
     assert c["modify_share"] == pytest.approx(0.25, rel=1e-15)
     with pytest.raises(ValueError, match="no 'Loop time' line, timing breakdown or bond count"):
-        cost.scene_cost(LOG, particles=1000)
+        scene_cost(LOG, particles=1000)
     with pytest.raises(ValueError, match="statistic = 'median'"):
         timing_breakdown(LOG, statistic="median")
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .cost import plugin_provenance, scene_cost
-from .runner import parse_thermo, run_lammps_streaming
+from .cost import plugin_provenance
+from .runner import parse_thermo, run_lammps_streaming, scene_cost
 from .scenes import THERMO_COLUMNS, CylinderImpact, write_cylinder_case
 
 __all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_report", "fold_wavelength_reference",

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy
 
 __all__ = ["LammpsError", "TimestepEstimate", "parse_thermo", "run_lammps", "timestep_estimate",
-           "timing_breakdown", "venv_bin"]
+           "scene_cost", "timing_breakdown", "timing_figures", "venv_bin"]
 
 _ERROR_LINE = re.compile(r"^\s*ERROR\b.*$", re.MULTILINE)
 
@@ -371,6 +371,106 @@ def timing_breakdown(log_text: str, *, statistic: str = "avg") -> list[dict[str,
         if parts[column]:
             current[parts[0]] = float(parts[column])
     return tables
+
+
+_LOOP_TIME = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps", re.MULTILINE)
+
+
+def timing_figures(log_text: str, *, bonds: int, particles: int, steps: int,
+                   ranks: int, run: int = -1) -> dict[str, float]:
+    """Cost figures of a run in a LAMMPS log, the last by default (the figures of
+    :mod:`demshell.cost`; its flow decks' timed run is the last but one, ``run=-2``).
+
+    Parameters
+    ----------
+    log_text : str
+        Screen output or log of the run.
+    bonds, particles : int
+        Bonds and particles of the whole system.
+    steps : int
+        Steps of the last run.
+    ranks : int
+        MPI ranks of the run.
+    run : int, optional
+        Which run of the log (Python index over its timing tables).
+
+    Returns
+    -------
+    dict
+        ``ns_per_bond_step`` (Bond time, averaged over ranks, x ranks / (bonds x steps)),
+        ``particle_steps_per_s`` (particles x steps / loop time), ``integrator_share``
+        (Modify time / loop time), ``loop_time_s``.
+
+    Raises
+    ------
+    ValueError
+        If the log has no timing breakdown, or its last loop ran another number of steps
+        or ranks than given.
+    """
+    tables = timing_breakdown(log_text)
+    loops = _LOOP_TIME.findall(log_text)
+    if not tables or not loops:
+        raise ValueError("the log has no 'Loop time' line and timing breakdown")
+    loop, procs, loop_steps = (float(loops[run][0]), int(loops[run][1]), int(loops[run][2]))
+    if (procs, loop_steps) != (ranks, steps):
+        which = "last" if run == -1 else f"[{run}]"
+        raise ValueError(f"the {which} run was {loop_steps} steps on {procs} procs, expected "
+                         f"{steps} steps on {ranks}")
+    table = tables[run]
+    return {
+        "ns_per_bond_step": table["Bond"] * ranks / (bonds * steps) * 1e9,
+        "particle_steps_per_s": particles * steps / loop,
+        "integrator_share": table["Modify"] / loop,
+        "loop_time_s": loop,
+    }
+
+
+_BOND_COUNT = re.compile(r"^\s*(\d+) bonds\s*$", re.MULTILINE)
+
+
+def scene_cost(log_text: str, *, particles: int) -> dict[str, float]:
+    """Cost of a whole scene run (every run command of its log together), for the
+    impact reports: the same figures as :func:`timing_figures`, in the regime the scene
+    really runs in.
+
+    Returns
+    -------
+    dict
+        ``ns_per_bond_step`` (Bond time averaged over ranks x ranks / (bonds x steps),
+        bonds as ``read_data`` counted them), ``ns_per_particle_step`` (loop time x ranks
+        / (particles x steps): core time per particle-step, the whole step),
+        ``particle_steps_per_s`` (wall clock), ``bond_rank_spread`` ((largest - least
+        rank's Bond time) / average; summed over runs, exact for a one-run deck),
+        the loop-time shares ``bond_share``, ``comm_share``, ``modify_share``,
+        ``output_share``, and ``steps``, ``ranks``, ``loop_time_s``.
+
+    Raises
+    ------
+    ValueError
+        If the log has no timing breakdown or no bond count.
+    """
+    loops = _LOOP_TIME.findall(log_text)
+    tables = {k: timing_breakdown(log_text, statistic=k) for k in ("avg", "min", "max")}
+    bonds = _BOND_COUNT.findall(log_text)
+    if not loops or not tables["avg"] or not bonds:
+        raise ValueError("the log has no 'Loop time' line, timing breakdown or bond count")
+    loop = sum(float(t) for t, _, _ in loops)
+    steps = sum(int(n) for _, _, n in loops)
+    ranks = int(loops[-1][1])
+    total = {k: {name: sum(t.get(name, 0.0) for t in rows) for name in rows[0]}
+             for k, rows in tables.items()}
+    bond = total["avg"]["Bond"]
+    return {
+        "ns_per_bond_step": bond * ranks / (int(bonds[0]) * steps) * 1e9,
+        "ns_per_particle_step": loop * ranks / (particles * steps) * 1e9,
+        "particle_steps_per_s": particles * steps / loop,
+        "bond_rank_spread": (total["max"]["Bond"] - total["min"]["Bond"]) / bond if bond > 0 else 0.0,
+        **{f"{name.lower()}_share": total["avg"].get(name, 0.0) / loop
+           for name in ("Bond", "Comm", "Modify", "Output")},
+        "steps": steps,
+        "ranks": ranks,
+        "loop_time_s": loop,
+    }
 
 
 @dataclass(frozen=True)
