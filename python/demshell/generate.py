@@ -230,18 +230,9 @@ def cylinder(
     normals = np.column_stack([np.cos(phi), np.sin(phi), np.zeros(k.size)])
     areas = arc * heights[j]
 
-    index = np.arange(n_around * n_along).reshape(n_along, n_around)
-    around = np.column_stack([index.ravel(), np.roll(index, -1, axis=1).ravel()])
-    around = np.sort(around, axis=1)
+    index, around, along, cells, groups = _ring_lattice(n_around, n_along)
     around_widths = np.repeat(heights, n_around)
-    along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
     along_widths = np.full(len(along), arc)
-
-    groups = {
-        "bottom": index[0].copy(), "clamped": index[0].copy(),
-        "top": index[-1].copy(), "impacted": index[-1].copy(),
-        "all": index.ravel().copy(),
-    }
     return ShellModel(
         positions=positions,
         normals=normals,
@@ -256,8 +247,7 @@ def cylinder(
                      f"outer_diameter={_fmt(outer_diameter)} thickness={_fmt(thickness)}"
                      + ("" if rings is None else
                         f" rings graded {_fmt(shortest)}-{_fmt(float(np.diff(z).max()))}")),
-        cells=np.column_stack([index[:-1, :].ravel(), np.roll(index, -1, axis=1)[:-1, :].ravel(),
-                               np.roll(index, -1, axis=1)[1:, :].ravel(), index[1:, :].ravel()]),
+        cells=cells,
     )
 
 
@@ -434,19 +424,10 @@ def square_tube(
     wz = _edge_weights(n_along)
     areas = s * dz * wz[j]
 
-    index = np.arange(n_around * n_along).reshape(n_along, n_around)
-    around = np.sort(np.column_stack([index.ravel(), np.roll(index, -1, axis=1).ravel()]), axis=1)
+    index, around, along, cells, groups = _ring_lattice(n_around, n_along)
     around_widths = np.repeat(dz * wz, n_around)
-    along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
     along_widths = np.full(len(along), s)
-    cells = np.column_stack([index[:-1, :].ravel(), np.roll(index, -1, axis=1)[:-1, :].ravel(),
-                             np.roll(index, -1, axis=1)[1:, :].ravel(), index[1:, :].ravel()])
-    groups = {
-        "bottom": index[0].copy(), "clamped": index[0].copy(),
-        "top": index[-1].copy(), "impacted": index[-1].copy(),
-        "corners": index[:, corner].ravel().copy(),
-        "all": index.ravel().copy(),
-    }
+    groups["corners"] = index[:, corner].ravel().copy()
     return ShellModel(
         positions=positions,
         normals=normals,
@@ -461,6 +442,25 @@ def square_tube(
                      f"thickness={_fmt(thickness)} length={_fmt(length)}"),
         cells=cells,
     )
+
+
+def _ring_lattice(n_around: int, n_along: int):
+    """Connectivity of a closed tube of rings, node (k, j) = j n_around + k: the node
+    index grid (n_along x n_around), links around (each ring closed, pairs sorted) and
+    along, the quadrilateral cells, and the groups bottom = clamped (ring 0), top =
+    impacted (the last ring) and all."""
+    index = np.arange(n_around * n_along).reshape(n_along, n_around)
+    after = np.roll(index, -1, axis=1)          # each node's neighbour around its ring
+    around = np.sort(np.column_stack([index.ravel(), after.ravel()]), axis=1)
+    along = np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])
+    cells = np.column_stack([index[:-1, :].ravel(), after[:-1, :].ravel(), after[1:, :].ravel(),
+                             index[1:, :].ravel()])
+    groups = {
+        "bottom": index[0].copy(), "clamped": index[0].copy(),
+        "top": index[-1].copy(), "impacted": index[-1].copy(),
+        "all": index.ravel().copy(),
+    }
+    return index, around, along, cells, groups
 
 
 def _edge_weights(n: int) -> np.ndarray:
