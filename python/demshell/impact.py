@@ -21,7 +21,8 @@ from .cost import plugin_provenance
 from .runner import parse_thermo, run_lammps_streaming, scene_cost
 from .scenes import THERMO_COLUMNS, CylinderImpact, write_cylinder_case
 
-__all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_report", "fold_wavelength_reference",
+__all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_report", "energy_balance_lines",
+           "fold_wavelength_reference",
            "proof_stress", "read_dump_positions", "run_cylinder", "tube_folds"]
 
 
@@ -474,8 +475,23 @@ def _mesh_text(r: dict) -> str:
     return f"{r['n_around']} x {r['n_along']} = {r['elements']} elements ({rings}, {r['arc_mm']:.3f} mm around)"
 
 
+def energy_balance_lines(r: dict) -> list[str]:
+    """The report's energy-balance section (Markdown lines) of an impact report with
+    ``initial_kinetic_J``, ``energy_J`` and ``energy_residual``."""
+    return [
+        "## Energy balance",
+        "",
+        f"Initial kinetic energy {r['initial_kinetic_J']:.3f} J; at the end:",
+        "",
+        "| part | J |",
+        "|---|---|",
+        *[f"| {k} | {v:.4f} |" for k, v in r["energy_J"].items()],
+        f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
+        "",
+    ]
+
+
 def _markdown(r: dict) -> str:
-    e = r["energy_J"]
     t = r["theory"]
     progressive = ("progressive from the impacted end" if r["folds_progressive"]
                    else f"not progressive: {r['folds_not_progressive_because']}")
@@ -510,15 +526,7 @@ def _markdown(r: dict) -> str:
         f"with sigma0 = sigma_y = {r['flow_stress_Pa'] / 1e6:.0f} MPa and "
         f"M0 = (2/sqrt 3) sigma0 H^2/4 = {t['M0_N']:.2f} N.",
         "",
-        "## Energy balance",
-        "",
-        f"Initial kinetic energy {r['initial_kinetic_J']:.3f} J; at the end:",
-        "",
-        "| part | J |",
-        "|---|---|",
-        *[f"| {k} | {v:.4f} |" for k, v in e.items()],
-        f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
-        "",
+        *energy_balance_lines(r),
         "![force](force_displacement.png) ![energy](energy.png)",
         "",
         "![shapes](shapes.png) ![folds](fold_profile.png)",

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .generate import square_tube
-from .impact import _read_dumps, _step_times, _thermo_table
+from .impact import _read_dumps, _step_times, _thermo_table, energy_balance_lines
 from .lobes import find_lobes
 from .model import ALUMINIUM_A6063_T6, Material
 from .runner import run_lammps_streaming
@@ -548,7 +548,6 @@ def _bonds(grid: _Grid) -> np.ndarray:
 
 
 def _markdown(r: dict) -> str:
-    e = r["energy_J"]
     t, ty = r["theory"], r["theory_sigma_y"]
     c = r["case_parameters"]
     folds = "; ".join(f"{z:.1f} mm ({s}, from {o:.2f} ms)" for z, s, o in
@@ -594,15 +593,7 @@ def _markdown(r: dict) -> str:
         "",
         "b = the mid-surface side (outer width less the wall).",
         "",
-        "## Energy balance",
-        "",
-        f"Initial kinetic energy {r['initial_kinetic_J']:.3f} J; at the end:",
-        "",
-        "| part | J |",
-        "|---|---|",
-        *[f"| {k} | {v:.4f} |" for k, v in e.items()],
-        f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
-        "",
+        *energy_balance_lines(r),
         "![force](force_displacement.png) ![energy](energy.png)",
         "",
         "![shapes](shapes.png) ![folds](fold_profile.png) ![final](final_shape.png)",
