@@ -22,8 +22,8 @@ from .runner import parse_thermo, run_lammps_streaming, scene_cost
 from .scenes import THERMO_COLUMNS, CylinderImpact, write_cylinder_case
 
 __all__ = ["FoldCount", "count_folds", "crush_theory", "cylinder_report", "energy_balance_lines",
-           "fold_wavelength_reference",
-           "proof_stress", "read_dump_positions", "run_cylinder", "tube_folds"]
+           "fold_wavelength_reference", "proof_stress", "read_dump_positions", "run_cylinder", "tube_folds",
+           "wall_crush_balance"]
 
 
 @dataclass(frozen=True)
@@ -392,14 +392,9 @@ def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, 
     z0, radial = _ring_profile(final, case)
     fold = tube_folds(case, final, frames[:-1], files.timestep)
 
-    crush = thermo["wall_position"] - thermo["wall_position"][0]
     force = thermo["wall_force"]
-    mean_force = float(thermo["wall_work"][-1] / crush[-1]) if crush[-1] > 0 else float("nan")
     ke0 = case.kinetic_energy
-    stored = {k: float(thermo[k][-1]) for k in
-              ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",
-               "fracture_energy", "contact_energy", "contact_loss")}
-    residual = (ke0 - sum(stored.values())) / ke0
+    crush, mean_force, stored, residual = wall_crush_balance(thermo, kinetic_energy=ke0)
     theory = crush_theory(mean_radius=0.5 * (case.outer_diameter - case.thickness),
                           thickness=case.thickness, flow_stress=case.sigma_y,
                           proof_stress=proof_stress(case), outer_diameter=case.outer_diameter)
@@ -473,6 +468,30 @@ def _mesh_text(r: dict) -> str:
     lo, hi = r["ring_spacing_mm"]
     rings = f"rings {lo:.3f} mm apart" if not r["graded"] else f"rings {lo:.3f} mm apart at the top to {hi:.3f} mm at the clamp"
     return f"{r['n_around']} x {r['n_along']} = {r['elements']} elements ({rings}, {r['arc_mm']:.3f} mm around)"
+
+
+def wall_crush_balance(thermo: dict, *, kinetic_energy: float):
+    """A wall impact's crush and energy balance from its thermo table
+    (:data:`demshell.scenes.THERMO_COLUMNS`).
+
+    Returns
+    -------
+    crush : numpy.ndarray
+        The wall's travel since the first row (m), positive towards the structure.
+    mean_force : float
+        The wall's work over its final travel (N), nan before it has moved.
+    stored : dict of str to float
+        The energy parts at the end (J).
+    residual : float
+        (initial kinetic energy - their sum) / initial kinetic energy.
+    """
+    crush = thermo["wall_position"] - thermo["wall_position"][0]
+    crush = -crush if crush[-1] < 0 else crush
+    mean_force = float(thermo["wall_work"][-1] / crush[-1]) if crush[-1] > 0 else float("nan")
+    stored = {k: float(thermo[k][-1]) for k in
+              ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",
+               "fracture_energy", "contact_energy", "contact_loss")}
+    return crush, mean_force, stored, (kinetic_energy - sum(stored.values())) / kinetic_energy
 
 
 def energy_balance_lines(r: dict) -> list[str]:

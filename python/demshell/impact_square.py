@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .generate import square_tube
-from .impact import _read_dumps, _step_times, _thermo_table, energy_balance_lines
+from .impact import _read_dumps, _step_times, _thermo_table, energy_balance_lines, wall_crush_balance
 from .lobes import find_lobes
 from .model import ALUMINIUM_A6063_T6, Material
 from .runner import run_lammps_streaming
@@ -358,15 +358,8 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
     onsets = _fold_onsets(frames, reference, grid, folds, prominence=prominence, merge=merge,
                           times=_step_times(thermo, [step for step, _ in frames]))
 
-    crush = thermo["wall_position"][0] - thermo["wall_position"]
-    crush = -crush if crush[-1] < 0 else crush
-    force = thermo["wall_force"]
-    mean_force = float(thermo["wall_work"][-1] / crush[-1]) if crush[-1] > 0 else float("nan")
     ke0 = case.kinetic_energy
-    stored = {k: float(thermo[k][-1]) for k in
-              ("wall_kinetic", "kinetic", "rotational", "elastic", "plastic_work",
-               "fracture_energy", "contact_energy", "contact_loss")}
-    residual = (ke0 - sum(stored.values())) / ke0
+    crush, mean_force, stored, residual = wall_crush_balance(thermo, kinetic_energy=ke0)
     low, high = theory["wierzbicki_abramowicz_N"], theory["abramowicz_jones_N"]
     # the original length that the folds of this crush take up (Wierzbicki and Abramowicz:
     # a fold of length 2H crushes by 0.73 of it) and one fold more
@@ -397,7 +390,7 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
         "folds_below_crush_zone": int(sum(c < case.length - zone for c in folds.centres)),
         "half_fold_length_mm": folds.half_length * 1e3,
         "mean_force_N": mean_force,
-        "peak_force_N": float(force.max()),
+        "peak_force_N": float(thermo["wall_force"].max()),
         "crush_mm": float(crush[-1] * 1e3),
         "wall_stopped": bool(thermo["wall_velocity"][-1] <= 0.0),
         "initial_kinetic_J": ke0,
