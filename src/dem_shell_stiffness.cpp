@@ -218,6 +218,22 @@ void StiffnessOperator::spring_tangent(int p, double k[TANGENTS]) const
                               nullptr, k);
 }
 
+/* ---------------------------------------------------------------------- */
+
+void StiffnessOperator::scaled_increments(double **v, int a, int b, const Kinematics &kin,
+                                          const double *r, double q[6]) const
+{
+  // v holds mass-scaled increments: the particles' own are v / sqrt(m), v / sqrt(I)
+  double ua[3], wa[3], ub[3], wb[3];
+  for (int c = 0; c < 3; c++) {
+    ua[c] = v[a][c] * scale_t[a];
+    wa[c] = v[a][3 + c] * scale_r[a];
+    ub[c] = v[b][c] * scale_t[b];
+    wb[c] = v[b][3 + c] * scale_r[b];
+  }
+  increments(kin, r, ua, wa, ub, wb, q);
+}
+
 /* ----------------------------------------------------------------------
    the Poisson coupling's sums for the product with v: per atom, its links' strain and
    curvature increments times t t^T (the transverse means), exchanged; then per atom the
@@ -231,14 +247,8 @@ void StiffnessOperator::poisson_passes(double **v)
     std::fill(dual_sums[i], dual_sums[i] + 12, 0.0);
   }
   each_bond([&](int p, int a, int b, int, const Kinematics &kin, const double *r) {
-    double ua[3], wa[3], ub[3], wb[3], q[6];
-    for (int c = 0; c < 3; c++) {
-      ua[c] = v[a][c] * scale_t[a];
-      wa[c] = v[a][3 + c] * scale_r[a];
-      ub[c] = v[b][c] * scale_t[b];
-      wb[c] = v[b][3 + c] * scale_r[b];
-    }
-    increments(kin, r, ua, wa, ub, wb, q);
+    double q[6];
+    scaled_increments(v, a, b, kin, r, q);
     link_increment[3 * static_cast<size_t>(p)] = q[0];
     link_increment[3 * static_cast<size_t>(p) + 1] = q[4];
     link_increment[3 * static_cast<size_t>(p) + 2] = q[5];
@@ -288,14 +298,8 @@ void StiffnessOperator::apply(double **v, double *y)
   if (in.poisson) poisson_passes(v);
 
   each_bond([&](int p, int a, int b, int type, const Kinematics &kin, const double *r) {
-    double ua[3], wa[3], ub[3], wb[3], q[6];
-    for (int c = 0; c < 3; c++) {
-      ua[c] = v[a][c] * scale_t[a];
-      wa[c] = v[a][3 + c] * scale_r[a];
-      ub[c] = v[b][c] * scale_t[b];
-      wb[c] = v[b][3 + c] * scale_r[b];
-    }
-    increments(kin, r, ua, wa, ub, wb, q);
+    double q[6];
+    scaled_increments(v, a, b, kin, r, q);
     const Section &sec = in.sections[type];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     double k[TANGENTS];

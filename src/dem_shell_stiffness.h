@@ -90,6 +90,9 @@ class StiffnessOperator {
   std::vector<double *> strain_sums, dual_sums;    // rows of the scratch: 12 values each
 
   void spring_tangent(int p, double k[TANGENTS]) const;
+  // bond (a, b)'s deformation increments q for the mass-scaled increments v
+  void scaled_increments(double **v, int a, int b, const Kinematics &kin, const double *r,
+                         double q[6]) const;
   template <class F> void each_bond(F &&f);
   void poisson_passes(double **v);
 };
