@@ -65,6 +65,10 @@ target_compile_options(demshellplugin PRIVATE -Wall -Wextra -Wno-unused-paramete
 # errno is never read: without it the compiler may vectorise square roots (the Poisson
 # coupling's blocks of bonds)
 target_compile_options(demshellplugin PRIVATE -fno-math-errno)
+# every expression rounds as written: no fused multiply-adds of the compiler's choosing,
+# whose choice differs between a kernel's instantiations (with and without the energy and
+# virial, which output steps switch on) and between CPUs
+target_compile_options(demshellplugin PRIVATE -ffp-contract=off)
 if(DEMSHELL_NATIVE)
   target_compile_options(demshellplugin PRIVATE -march=native)
 endif()
