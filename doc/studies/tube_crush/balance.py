@@ -1,11 +1,11 @@
 """Rank balance of the tube crush on 2 ranks (README, Rank balance of the tube): the first
 STEPS steps (default 8000: 0.19 ms, one fold formed, the second forming) of the default
-tube's deck without its dumps, for four decompositions, each run twice, interleaved; the
+tube's deck without its dumps, for five decompositions, each run twice, interleaved; the
 LAMMPS timing breakdown of each into OUT/balance.json and one line per run on screen.
 Loop times of runs one after another compare only on a quiet machine; run two variants
 side by side (both see the same load) to compare their cost on a shared one.
 
-    python doc/studies/tube_crush/balance.py OUT [STEPS]
+    python doc/studies/tube_crush/balance.py OUT [STEPS [VARIANT,...]]
 """
 import json
 import re
@@ -16,6 +16,7 @@ from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
 
 SHIFT = "fix             bal all balance 500 1.02 shift z 20 1.02"
+RCB = "comm_style      tiled\nfix             bal all balance 1000 1.02 rcb weight time 1.0"
 VARIANTS = {
     "z_slabs": lambda deck: deck,                             # LAMMPS' choice for 2 ranks: 1 x 1 x 2
     "x_slabs": lambda deck: deck.replace("read_data", "processors      * 1 1\nread_data", 1),
@@ -23,10 +24,15 @@ VARIANTS = {
         "fix             integrate", SHIFT + "\nfix             integrate", 1),
     "z_shift_time": lambda deck: deck.replace(
         "fix             integrate", SHIFT + " weight time 1.0\nfix             integrate", 1),
+    # recursive bisection leaves the coordinates alone (shift moves them by an ulp)
+    "rcb_time": lambda deck: deck.replace(
+        "fix             integrate", RCB + "\nfix             integrate", 1),
 }
 
-if len(sys.argv) not in (2, 3):
+if len(sys.argv) not in (2, 3, 4):
     sys.exit(__doc__)
+if len(sys.argv) == 4:
+    VARIANTS = {name: VARIANTS[name] for name in sys.argv[3].split(",")}
 out = Path(sys.argv[1])
 steps = int(sys.argv[2]) if len(sys.argv) == 3 else 8000
 files = write_cylinder_case(CylinderImpact(), out / "case")
