@@ -7,7 +7,7 @@ import re
 import pytest
 
 from demshell.runner import run_lammps
-from demshell.scenes import CylinderImpact, write_cylinder_case
+from demshell.scenes import RANK_BALANCE, CylinderImpact, write_cylinder_case
 
 STEPS = 1500
 FINAL = ("write_dump all custom final.dump id x y z vx vy vz fx fy fz omegax omegay omegaz "
@@ -17,8 +17,8 @@ FINAL = ("write_dump all custom final.dump id x y z vx vy vz fx fy fz omegax ome
 @pytest.fixture(scope="module")
 def tube_deck(tmp_path_factory):
     """The default tube's deck (Ludwik 9 points, Poisson coupling, the wall in contact from
-    the first step), cut to STEPS steps, without its dumps."""
-    files = write_cylinder_case(CylinderImpact(), tmp_path_factory.mktemp("tube"))
+    the first step) on LAMMPS' grid, cut to STEPS steps, without its dumps."""
+    files = write_cylinder_case(CylinderImpact(rank_balance=False), tmp_path_factory.mktemp("tube"))
     deck = re.sub(r"^(dump|dump_modify|write_dump)\s.*\n", "", files.deck.read_text(), flags=re.M)
     deck = re.sub(r"^run\s+\d+", f"run             {STEPS}", deck, flags=re.M)
     return files.data, deck
@@ -57,3 +57,13 @@ def test_time_weighted_bisection_balancing_does_not_change_the_run(tmp_path, tub
                            before_run="comm_style tiled\n"
                                       "fix rebalance all balance 50 1.0 rcb weight time 1.0")
     assert balanced == reference
+
+
+def test_impact_decks_balance_their_ranks_unless_asked_not_to(tmp_path):
+    balanced = write_cylinder_case(CylinderImpact(n_around=8, n_along=6), tmp_path / "on").deck.read_text()
+    grid = write_cylinder_case(CylinderImpact(n_around=8, n_along=6, rank_balance=False),
+                               tmp_path / "off").deck.read_text()
+    for line in RANK_BALANCE:
+        assert line in balanced and line not in grid
+    with pytest.raises(ValueError, match="rank_balance = 'no'"):
+        CylinderImpact(rank_balance="no")

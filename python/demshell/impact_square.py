@@ -104,6 +104,7 @@ class SquareTubeImpact:
     fracture: float | None = None
     poisson: bool = True
     self_contact: bool = False
+    rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (scenes.RANK_BALANCE)
     law: str = "ludwik"
     top_sticks: bool = False
     trigger: float = 0.0

@@ -33,6 +33,15 @@ THERMO_COLUMNS = ("step", "time", "wall_position", "wall_velocity", "wall_force"
 #: with a ``timestep_fraction``: steps between two estimates of the critical step
 REESTIMATE_EVERY = 1000
 
+#: with ``rank_balance``: steps between two rebalancings of the impact decks' ranks
+#: (recursive bisection weighted by the measured time; the folds move along the tube)
+REBALANCE_EVERY = 1000
+#: the impact decks' rank balancing: cuts by recursive bisection that follow each rank's
+#: measured time. Shift balancing would move every atom by an ulp at each rebalancing
+#: (README, Rank balance of the tube); bisection leaves the run the same bit for bit
+RANK_BALANCE = ("comm_style      tiled",
+                f"fix             rebalance all balance {REBALANCE_EVERY} 1.02 rcb weight time 1.0")
+
 #: the paper's mesh of the tube: 39 x 68 = 2652 nearly square cells (squashes; see README)
 PAPER_GRID = (39, 68)
 #: the default mesh of :class:`CylinderImpact` (the demo): the paper's 2652 elements laid out
@@ -87,6 +96,7 @@ class CylinderImpact:
     fracture: float | None = None
     poisson: bool = True
     self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
+    rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (RANK_BALANCE)
     law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
     imperfection: float = 0.0          # radial amplitude of a seeded imperfection, in wall thicknesses
     imperfection_mode: str = "random"  # "random" (every node, uniform in [-a, a] h) or "axisymmetric"
@@ -122,6 +132,9 @@ class CylinderImpact:
             object.__setattr__(self, "n_along", rings)
         if self.timestep is not None and not (self.timestep > 0):
             raise ValueError(f"timestep = {self.timestep!r} must be > 0 (or None for the estimate)")
+        if not isinstance(self.rank_balance, bool):
+            raise ValueError(f"rank_balance = {self.rank_balance!r}: expected True (cuts that follow "
+                             "the ranks' time) or False (LAMMPS' grid)")
         _check_timestep_rule(self)
         _check_width_layers(self)
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
@@ -281,7 +294,7 @@ def write_impact_case(model, case, folder: Path, *, name: str, top: float | None
     ``sigma_y``, ``hardening_K``, ``hardening_n``, ``layers``, ``fracture``), the options
     (``poisson``, ``self_contact``, ``top_sticks``), the wall (``wall_mass``,
     ``wall_speed``) and the run (``timestep``, ``duration``, ``thermo_interval``,
-    ``snapshot_interval``), as :class:`CylinderImpact` does. `top` is the height of the
+    ``snapshot_interval``, ``rank_balance``), as :class:`CylinderImpact` does. `top` is the height of the
     impacted end (default the highest node's); `extra_settings` goes into the deck after
     the bond coefficients (``bond_coeff`` lines there that name their own law keep it)."""
     folder = Path(folder)
@@ -319,6 +332,7 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
     run = "\n".join([
         *contact,
         *([extra_settings.rstrip("\n")] if extra_settings else []),
+        *(RANK_BALANCE if case.rank_balance else ()),
         "group           mobile subtract all clamped",
         f"timestep        {dt!r}",
         _timestep_fix(case).replace(" all ", " mobile ", 1),
