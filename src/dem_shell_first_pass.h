@@ -24,6 +24,10 @@ struct BondBlock {
      xx yy zz eps, xy xz yz kappa of t t^T, its strain and its curvature */
   enum { LINK_EPS = 3, LINK_KAPPA = 7 };
   double t[3][LANES], links[LANES][8];
+  /* tangent weights: the reference chord (e1) and normal (e3) of the bond's frame as
+     carried by atom a (end 0) and by atom b (end 1), see dem_shell_tangent.h; the normal
+     is zero for a type with its own section normal */
+  double carried_e1[2][3][LANES], carried_e3[2][3][LANES];
   double R[3][3][LANES], th[3][LANES], rl[3][LANES];
   double len[LANES], arc[LANES], excess[LANES];
   double tan4[3][LANES];
@@ -62,7 +66,17 @@ struct FirstPassInputs {
   const BondEntry *bonds;
   const double *history;
   int nhistory;
+  // per bond type its own section normal (bond_coeff ... normal), zero: the atoms' normals
+  double *const *frame_normal;
 };
+
+// whether bond type `type`'s frames follow the atoms' shell normals (not its own normal):
+// only those links' reference normals make an atom's normal for the tangent weights
+inline bool follows_shell_normals(const FirstPassInputs &in, int type)
+{
+  const double *n = in.frame_normal[type];
+  return n[0] == 0.0 && n[1] == 0.0 && n[2] == 0.0;
+}
 
 class FirstPass {
  public:

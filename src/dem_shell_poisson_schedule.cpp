@@ -7,6 +7,8 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "dem_shell_tangent.h"
+#include "fix_dem_shell_poisson.h"
 #include "force.h"
 #include "lammps.h"
 
@@ -41,10 +43,15 @@ void PoissonSchedule::map(LAMMPS *lmp, const EvaluationOrder &order, FirstPass &
       if (i < natoms) links_first[i + 1]++;
   for (int i = 0; i < natoms; i++) links_first[i + 1] += links_first[i];
   links_of_atom.resize(links_first[natoms]);
+  end_of_link.resize(links_first[natoms]);
   std::vector<int> fill(links_first.begin(), links_first.end() - 1);
   for (int p = 0; p < nbonds; p++)
-    for (const int i : {bonds[p].a, bonds[p].b})
-      if (i < natoms) links_of_atom[fill[i]++] = p;
+    for (const int end : {0, 1}) {
+      const int i = end ? bonds[p].b : bonds[p].a;
+      if (i >= natoms) continue;
+      end_of_link[fill[i]] = end;
+      links_of_atom[fill[i]++] = p;
+    }
 
   early_atom.assign(nlocal, 0);
   early_atoms.clear();
@@ -180,6 +187,75 @@ __attribute__((noinline)) void PoissonSchedule::gather_links(int i, const BondBl
 }
 
 /* ----------------------------------------------------------------------
+   atom i's sums (newton_bond off: its links are all here) with the weighting in use
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::gather(int i, const BondBlock *links, double *sums) const
+{
+  if (weights == PoissonWeights::CHORD) {
+    gather_links(i, links, sums);
+    return;
+  }
+  gather_normal(i, links, sums);
+  gather_tangent(i, links, sums);
+}
+
+/* ----------------------------------------------------------------------
+   tangent weights: the sum of atom i's links' reference normals as the atom carries
+   them, in ascending evaluation position (broken links' are zero)
+------------------------------------------------------------------------- */
+
+__attribute__((noinline)) void PoissonSchedule::gather_normal(int i, const BondBlock *links,
+                                                              double *sums) const
+{
+  double normal[3] = {0.0, 0.0, 0.0};
+  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+    const BondBlock &block = slot_block(links, links_of_atom[m]);
+    const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
+    for (int c = 0; c < 3; c++) normal[c] += block.carried_e3[end][c][lane];
+  }
+  for (int c = 0; c < 3; c++) sums[PoissonSums::NORMAL + c] = normal[c];
+}
+
+/* ----------------------------------------------------------------------
+   tangent weights: atom i's sums of t t^T, eps t t^T and kappa t t^T over its links with
+   t the link's tangent-plane direction at i (dem_shell_tangent.h), from the normal sum
+   already in sums; in ascending evaluation position, written once
+------------------------------------------------------------------------- */
+
+__attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const BondBlock *links,
+                                                               double *sums) const
+{
+  using namespace PoissonSums;
+  double n[3];
+  unit_normal(sums + NORMAL, n);
+  double dirs[6] = {}, eps[6] = {}, kappa[6] = {};
+  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+    const BondBlock &block = slot_block(links, links_of_atom[m]);
+    const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
+    const double t[3] = {block.t[0][lane], block.t[1][lane], block.t[2][lane]};
+    const double c[3] = {block.carried_e1[end][0][lane], block.carried_e1[end][1][lane],
+                         block.carried_e1[end][2][lane]};
+    double u[3];
+    tangent_direction(t, c, n, u);
+    const double tt[6] = {u[0] * u[0], u[1] * u[1], u[2] * u[2],
+                          u[0] * u[1], u[0] * u[2], u[1] * u[2]};
+    const double *row = block.links[lane];
+    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
+    for (int k = 0; k < 6; k++) {
+      dirs[k] += tt[k];
+      eps[k] += link_eps * tt[k];
+      kappa[k] += link_kappa * tt[k];
+    }
+  }
+  for (int k = 0; k < 6; k++) {
+    sums[DIRS + COMPONENTS[k]] = dirs[k];
+    sums[EPS_DIRS + COMPONENTS[k]] = eps[k];
+    sums[KAPPA_DIRS + COMPONENTS[k]] = kappa[k];
+  }
+}
+
+/* ----------------------------------------------------------------------
    second pass over evaluation positions [begin, end), a chunk at a time: the transverse
    means, in a loop of their own (short iterations that overlap in the processor), then
    the bonds
@@ -189,10 +265,15 @@ void PoissonSchedule::coupled_range(const FirstPassInputs &in, const FirstPass &
                                     int begin, int end,
                                     const std::function<void(int, int)> &evaluate)
 {
+  const bool tangent = weights == PoissonWeights::TANGENT;
   for (int lo = begin; lo < end; lo += CHUNK) {
     const int hi = std::min(lo + CHUNK, end);
-    for (int first = lo / LANES * LANES; first < hi; first += LANES)
-      transverse(in, first_pass, first, lo, hi);
+    for (int first = lo / LANES * LANES; first < hi; first += LANES) {
+      if (tangent)
+        transverse_tangent(in, first_pass, first, lo, hi);
+      else
+        transverse(in, first_pass, first, lo, hi);
+    }
     evaluate(lo, hi);
   }
 }
@@ -207,7 +288,7 @@ void PoissonSchedule::coupled_range(const FirstPassInputs &in, const FirstPass &
    the atoms whose links it has passed, and the bonds whose atoms are summed.
 ------------------------------------------------------------------------- */
 
-void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
+void PoissonSchedule::run(LAMMPS *lmp, FixDEMShellPoisson *coupling, const FirstPassInputs &in,
                           FirstPass &first_pass, double **sums,
                           const std::function<void(int, int)> &evaluate)
 {
@@ -215,7 +296,17 @@ void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
   Comm *comm = lmp->comm;
   if (newton_bond) {
     first_pass.range<true>(in, 0, nbonds);
-    for (int i = 0; i < natoms; i++) gather_links(i, first_pass.ring(), sums[i]);
+    if (weights == PoissonWeights::TANGENT) {
+      // the tangent directions need each atom's whole normal: its partial sums first
+      for (int i = 0; i < natoms; i++) gather_normal(i, first_pass.ring(), sums[i]);
+      coupling->comm_mode = FixDEMShellPoisson::Comm::NORMALS;
+      comm->reverse_comm(coupling);
+      comm->forward_comm(coupling);
+      coupling->comm_mode = FixDEMShellPoisson::Comm::SUMS;
+      for (int i = 0; i < natoms; i++) gather_tangent(i, first_pass.ring(), sums[i]);
+    } else {
+      for (int i = 0; i < natoms; i++) gather_links(i, first_pass.ring(), sums[i]);
+    }
     comm->reverse_comm(coupling);
     comm->forward_comm(coupling);
     coupled_range(in, first_pass, 0, nbonds, evaluate);
@@ -225,7 +316,7 @@ void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
   const int nearly = static_cast<int>(early_links.size());
   FirstPass::blocks<true>(in, early_links.data(), nearly, early_blocks.data(), 0,
                           std::numeric_limits<int>::max());
-  for (const int i : early_atoms) gather_links(i, early_blocks.data(), sums[i]);
+  for (const int i : early_atoms) gather(i, early_blocks.data(), sums[i]);
   comm->forward_comm(coupling);
 
   int passed = 0, gathered = 0, done = 0;
@@ -234,7 +325,7 @@ void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
     first_pass.range<true>(in, passed, stop);
     passed = stop;
     while (gathered < natoms && atom_gate[gathered] < passed) {
-      if (!early_atom[gathered]) gather_links(gathered, first_pass.ring(), sum_rows[gathered]);
+      if (!early_atom[gathered]) gather(gathered, first_pass.ring(), sum_rows[gathered]);
       gathered++;
     }
     int ready = done;
@@ -245,9 +336,9 @@ void PoissonSchedule::run(LAMMPS *lmp, Fix *coupling, const FirstPassInputs &in,
 }
 
 /* ----------------------------------------------------------------------
-   mean strain and curvature of the links transverse to each bond of the block at
-   positions [first, first + LANES) (first a multiple of LANES), at its atoms a and b,
-   each link weighted by sin^2 of its angle to the bond (1 when perpendicular, 0 when
+   chord weights: mean strain and curvature of the links transverse to each bond of the
+   block at positions [first, first + LANES) (first a multiple of LANES), at its atoms a
+   and b, each link weighted by sin^2 of its 3-D angle to the bond (1 when perpendicular, 0 when
    parallel: on a grid exactly the paper's four transverse links); none when no link
    is transverse, and the bond is then uniaxial. Four bonds at once, a vector lane
    each; kept for the bonds in [lo, hi) that act
@@ -260,14 +351,15 @@ void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &fir
   /* sum_k (1 - (t.t_k)^2) x_k = (I - t t^T) : sum_k x_k t_k t_k^T, the same weights for
      both atoms, so their sums are added first: per lane, the six 4-vector blocks of
      the sums of a and b, turned into components (xx yy zz 0, xy xz yz 0) across lanes */
-  Vec4 rows[NSUM / 4][LANES];
+  constexpr int VECTORS = NORMAL / 4;    // the three tensor blocks
+  Vec4 rows[VECTORS][LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
     const double *sa = sum_rows[in.bonds[p].a], *sb = sum_rows[in.bonds[p].b];
-    for (int k = 0; k < NSUM / 4; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
+    for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
   }
-  Vec4 sums[NSUM / 4][4];
-  for (int k = 0; k < NSUM / 4; k++) transpose4(rows[k], sums[k]);
+  Vec4 sums[VECTORS][4];
+  for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
 
   const BondBlock &block = slot_block(first_pass.ring(), first & first_pass.mask());
   const Vec4 t0 = load4(block.t[0]), t1 = load4(block.t[1]), t2 = load4(block.t[2]);
@@ -293,12 +385,46 @@ void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &fir
   }
 }
 
+/* ----------------------------------------------------------------------
+   tangent weights: as transverse(), each atom's links weighted by sin^2 of their angle
+   to the bond in that atom's tangent plane, (I - u u^T) : S with u the bond's own
+   tangent-plane direction at the atom and S the atom's sums, atoms a and b apart
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstPass &first_pass,
+                                         int first, int lo, int hi)
+{
+  using namespace PoissonSums;
+  const BondBlock &block = slot_block(first_pass.ring(), first & first_pass.mask());
+  for (int l = 0; l < LANES; l++) {
+    const int p = first + l;
+    if (p < lo || p >= hi || in.bondlist[in.bonds[p].n][2] <= 0) continue;
+    const double t[3] = {block.t[0][l], block.t[1][l], block.t[2][l]};
+    double weight = 0.0, eps = 0.0, kappa = 0.0;
+    for (const int end : {0, 1}) {
+      const double *s = sum_rows[end ? in.bonds[p].b : in.bonds[p].a];
+      const double c[3] = {block.carried_e1[end][0][l], block.carried_e1[end][1][l],
+                           block.carried_e1[end][2][l]};
+      double n[3], u[3];
+      unit_normal(s + NORMAL, n);
+      tangent_direction(t, c, n, u);
+      weight += transverse_of(u, s + DIRS);
+      eps += transverse_of(u, s + EPS_DIRS);
+      kappa += transverse_of(u, s + KAPPA_DIRS);
+    }
+    const bool present = weight > 1e-6;
+    const double inv_weight = present ? 1.0 / weight : 0.0;
+    transverse_slots[p & TRANSVERSE_MASK] = {eps * inv_weight, kappa * inv_weight, present};
+  }
+}
+
 /* ---------------------------------------------------------------------- */
 
 double PoissonSchedule::memory_usage() const
 {
   double bytes = early_blocks.capacity() * sizeof(BondBlock);
   bytes += sum_ring.capacity() * sizeof(double) + sum_rows.capacity() * sizeof(double *);
+  bytes += end_of_link.capacity();
   bytes += (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +
             bond_gate.capacity() + early_atoms.capacity() + early_links.capacity()) *
       sizeof(int);

@@ -14,7 +14,7 @@
 #include <vector>
 
 namespace LAMMPS_NS {
-class Fix;
+class FixDEMShellPoisson;
 class LAMMPS;
 }    // namespace LAMMPS_NS
 
@@ -24,13 +24,20 @@ namespace DEMShell {
    kappa_k): sum t t^T, sum eps t t^T and sum kappa t t^T, each a symmetric tensor in a
    block of two 4-vectors, diagonal xx yy zz and off-diagonal xy xz yz, each with a fourth
    slot whose content is not used (whole vectors are added), so that they are added four
-   at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding) */
+   at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding). With
+   the tangent weights t_k is the link's tangent-plane direction at the atom
+   (dem_shell_tangent.h) and NORMAL holds the sum of the links' carried normals */
 namespace PoissonSums {
-  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
-  // the six tensor components of a block, which are communicated (3 x 6 values)
-  enum { NCOMM = 18 };
+  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NORMAL = 24,
+         NSUM = 28 };
+  // the six tensor components of a block, which are communicated (3 x 6 values), and the
+  // normal's three
+  enum { NCOMM = 18, NCOMM_NORMAL = 3 };
   constexpr int COMPONENTS[6] = {0, 1, 2, 4, 5, 6};
 }    // namespace PoissonSums
+
+// how the coupling weights an atom's links (fix dem/shell/poisson weights)
+enum class PoissonWeights { TANGENT, CHORD };
 
 class PoissonSchedule {
  public:
@@ -40,17 +47,19 @@ class PoissonSchedule {
   // every bond's first pass, the atoms' sums, the ghost atoms' sums (by `coupling`'s
   // communication) and the transverse means, then evaluate(lo, hi) of every bond, whose
   // means are at transverse_means()[position & TRANSVERSE_MASK]
-  void run(LAMMPS_NS::LAMMPS *, LAMMPS_NS::Fix *coupling, const FirstPassInputs &, FirstPass &,
-           double **sums, const std::function<void(int, int)> &evaluate);
+  void run(LAMMPS_NS::LAMMPS *, LAMMPS_NS::FixDEMShellPoisson *coupling, const FirstPassInputs &,
+           FirstPass &, double **sums, const std::function<void(int, int)> &evaluate);
   static constexpr int TRANSVERSE_MASK = CHUNK - 1;
   const Transverse *transverse_means() const { return transverse_slots; }
   double memory_usage() const;
+  PoissonWeights weights = PoissonWeights::TANGENT;
 
  private:
   bool newton_bond = false;
   int nlocal = 0, nbonds = 0;
   // each summing atom's links, ascending in evaluation position: positions, then slots
   std::vector<int> links_first, links_of_atom;
+  std::vector<char> end_of_link;    // per entry of links_of_atom: the atom is a (0) or b (1)
   // atoms bonded to a ghost atom (their sums are exchanged first) and their links
   std::vector<char> early_atom;
   std::vector<int> early_atoms, early_links;
@@ -65,8 +74,12 @@ class PoissonSchedule {
   Transverse transverse_slots[CHUNK];
 
   void size_rings(const EvaluationOrder &, FirstPass &);
+  void gather(int i, const BondBlock *links, double *sums) const;
   void gather_links(int i, const BondBlock *links, double *sums) const;
+  void gather_normal(int i, const BondBlock *links, double *sums) const;
+  void gather_tangent(int i, const BondBlock *links, double *sums) const;
   void transverse(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
+  void transverse_tangent(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
   void coupled_range(const FirstPassInputs &, const FirstPass &, int begin, int end,
                      const std::function<void(int, int)> &evaluate);
 };

@@ -12,6 +12,7 @@
 #include "modify.h"
 
 #include <algorithm>
+#include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace DEMShell::PoissonSums;
@@ -19,15 +20,28 @@ using namespace DEMShell::PoissonSums;
 /* ---------------------------------------------------------------------- */
 
 FixDEMShellPoisson::FixDEMShellPoisson(LAMMPS *_lmp, int narg, char **arg) :
-    Fix(_lmp, narg, arg), sums(nullptr), nmax_zeroed(0)
+    Fix(_lmp, narg, arg), sums(nullptr), weights(DEMShell::PoissonWeights::TANGENT),
+    comm_mode(Comm::SUMS), nmax_zeroed(0)
 {
-  if (narg > 3)
-    error->all(FLERR, "Illegal fix dem/shell/poisson command: unexpected argument '{}' (the "
-                      "fix takes no keywords)", arg[3]);
   if (igroup != 0)
     error->all(FLERR, "fix dem/shell/poisson couples every dem/shell bond: use group 'all', "
                       "not '{}'", arg[1]);
-  comm_forward = NCOMM;
+  for (int iarg = 3; iarg < narg; iarg += 2) {
+    if (strcmp(arg[iarg], "weights") != 0)
+      error->all(FLERR, "Illegal fix dem/shell/poisson command: unexpected argument '{}' (the "
+                        "fix's only keyword is 'weights')", arg[iarg]);
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "fix dem/shell/poisson weights: missing value ('tangent' or 'chord')");
+    if (strcmp(arg[iarg + 1], "tangent") == 0)
+      weights = DEMShell::PoissonWeights::TANGENT;
+    else if (strcmp(arg[iarg + 1], "chord") == 0)
+      weights = DEMShell::PoissonWeights::CHORD;
+    else
+      error->all(FLERR, "fix dem/shell/poisson weights must be 'tangent' or 'chord', not '{}'",
+                 arg[iarg + 1]);
+  }
+  schedule.weights = weights;
+  comm_forward = NCOMM + NCOMM_NORMAL;
   comm_reverse = NCOMM;
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -77,9 +91,14 @@ int FixDEMShellPoisson::pack_forward_comm(int n, int *list, double *buf, int /*p
                                           int * /*pbc*/)
 {
   int m = 0;
-  for (int i = 0; i < n; i++)
-    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
-      for (const int k : COMPONENTS) buf[m++] = sums[list[i]][block + k];
+  for (int i = 0; i < n; i++) {
+    const double *s = sums[list[i]];
+    if (comm_mode == Comm::SUMS)
+      for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+        for (const int k : COMPONENTS) buf[m++] = s[block + k];
+    if (comm_mode == Comm::NORMALS || weights == DEMShell::PoissonWeights::TANGENT)
+      for (int k = 0; k < NCOMM_NORMAL; k++) buf[m++] = s[NORMAL + k];
+  }
   return m;
 }
 
@@ -88,19 +107,31 @@ int FixDEMShellPoisson::pack_forward_comm(int n, int *list, double *buf, int /*p
 void FixDEMShellPoisson::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
-  for (int i = first; i < first + n; i++)
-    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
-      for (const int k : COMPONENTS) sums[i][block + k] = buf[m++];
+  for (int i = first; i < first + n; i++) {
+    double *s = sums[i];
+    if (comm_mode == Comm::SUMS)
+      for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+        for (const int k : COMPONENTS) s[block + k] = buf[m++];
+    if (comm_mode == Comm::NORMALS || weights == DEMShell::PoissonWeights::TANGENT)
+      for (int k = 0; k < NCOMM_NORMAL; k++) s[NORMAL + k] = buf[m++];
+  }
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   reverse: the ghosts' partial sums, or (first round) their partial normals
+------------------------------------------------------------------------- */
 
 int FixDEMShellPoisson::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
-  for (int i = first; i < first + n; i++)
-    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
-      for (const int k : COMPONENTS) buf[m++] = sums[i][block + k];
+  for (int i = first; i < first + n; i++) {
+    const double *s = sums[i];
+    if (comm_mode == Comm::SUMS)
+      for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+        for (const int k : COMPONENTS) buf[m++] = s[block + k];
+    else
+      for (int k = 0; k < NCOMM_NORMAL; k++) buf[m++] = s[NORMAL + k];
+  }
   return m;
 }
 
@@ -109,9 +140,14 @@ int FixDEMShellPoisson::pack_reverse_comm(int n, int first, double *buf)
 void FixDEMShellPoisson::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
-  for (int i = 0; i < n; i++)
-    for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
-      for (const int k : COMPONENTS) sums[list[i]][block + k] += buf[m++];
+  for (int i = 0; i < n; i++) {
+    double *s = sums[list[i]];
+    if (comm_mode == Comm::SUMS)
+      for (const int block : {DIRS, EPS_DIRS, KAPPA_DIRS})
+        for (const int k : COMPONENTS) s[block + k] += buf[m++];
+    else
+      for (int k = 0; k < NCOMM_NORMAL; k++) s[NORMAL + k] += buf[m++];
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -34,6 +34,11 @@ class FixDEMShellPoisson : public Fix {
 
   double **sums;    // per atom, PoissonSums::NSUM values (see DEMShell::PoissonSums)
   DEMShell::PoissonSchedule schedule;
+  DEMShell::PoissonWeights weights;    // keyword weights (default tangent)
+  // what the communication carries: the sums (with the tangent weights forward also the
+  // normals), or the normals alone (their first round with newton_bond on)
+  enum class Comm { SUMS, NORMALS };
+  Comm comm_mode;
 
  private:
   int nmax_zeroed;    // rows of sums zeroed so far

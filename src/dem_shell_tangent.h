@@ -1,0 +1,73 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   demshell: bonded-DEM thin shells for LAMMPS.
+   Tangent-plane directions of the Poisson coupling (fix dem/shell/poisson weights
+   tangent). On a curved surface two chords of the same row meet at an angle (2 pi / n
+   on a ring of n), so with 3-D chord directions each counts as transverse to the other;
+   measured in the tangent plane of their shared atom they are opposite.
+
+   At atom i, link k's direction is turned by the rotation that takes the chord's
+   reference direction into the atom's tangent plane: c_k = F_k e1 (the reference chord
+   carried by atom i's frame F_k = q_i p_k of the bond) turned about n x c_k onto the
+   plane normal to n, where n is the atom's normal, the mean of its links' reference
+   normals F_k e3 carried by the atom (links of a type with its own section normal, webs
+   and stiffeners, do not count; with none left the chords are used). Both c_k and n turn
+   with the atom (the bond history's p_k are constant), so the rotation
+   is a constant of the reference geometry carried by the atom: what the deformation turns
+   a link out of the plane still counts as with chord directions, and on a flat reference
+   (c_k normal to n) the directions are the chords' to rounding.
+------------------------------------------------------------------------- */
+
+#ifndef DEMSHELL_TANGENT_H
+#define DEMSHELL_TANGENT_H
+
+#include "dem_shell_math.h"
+
+#include <cmath>
+
+namespace DEMShell {
+
+// a link whose reference chord leaves the tangent plane by more than 60 degrees (a web at
+// a junction) keeps its chord direction: |n . c| at and above this
+constexpr double TANGENT_TILT_LIMIT = 0.8660254037844386;
+
+// unit n of a sum of normals, zero for a zero sum (an atom without acting links)
+inline void unit_normal(const double *sum, double *n)
+{
+  const double len = std::sqrt(dot3(sum, sum));
+  const double inv = len > 0.0 ? 1.0 / len : 0.0;
+  for (int c = 0; c < 3; c++) n[c] = sum[c] * inv;
+}
+
+/* t turned by the rotation in the plane of c and n that takes the unit c onto the plane
+   normal to the unit n (through the angle asin(n . c)); t itself when n is zero or c too
+   steep. With s = n . c, g = sqrt(1 - s^2), u = (c - s n)/g: the rotation maps
+   (t.u) u + (t.n) n to ((t.u) g + (t.n) s) u + ((t.n) g - (t.u) s) n */
+inline void tangent_direction(const double *t, const double *c, const double *n, double *out)
+{
+  const double s = dot3(n, c);
+  if (!(std::fabs(s) < TANGENT_TILT_LIMIT)) {
+    for (int k = 0; k < 3; k++) out[k] = t[k];
+    return;
+  }
+  const double g = std::sqrt(1.0 - s * s);
+  const double g_minus_1 = -s * s / (1.0 + g);    // g - 1 without cancellation
+  const double inv_g = 1.0 / g;
+  const double u[3] = {(c[0] - s * n[0]) * inv_g, (c[1] - s * n[1]) * inv_g,
+                       (c[2] - s * n[2]) * inv_g};
+  const double tu = dot3(t, u), tn = dot3(t, n);
+  const double along_u = g_minus_1 * tu + s * tn, along_n = g_minus_1 * tn - s * tu;
+  for (int k = 0; k < 3; k++) out[k] = t[k] + along_u * u[k] + along_n * n[k];
+}
+
+// (I - t t^T) : S for a symmetric S stored xx yy zz . xy xz yz (a sums block): the sum
+// of the links' x_k weighted by 1 - (t . t_k)^2
+inline double transverse_of(const double *t, const double *s)
+{
+  return (s[0] + s[1] + s[2]) -
+      (t[0] * t[0] * s[0] + t[1] * t[1] * s[1] + t[2] * t[2] * s[2] +
+       2.0 * (t[0] * t[1] * s[4] + t[0] * t[2] * s[5] + t[1] * t[2] * s[6]));
+}
+
+}    // namespace DEMShell
+
+#endif
