@@ -57,7 +57,9 @@ const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupb
   gershgorin_dt = gershgorin_timestep(lmp, order, history->data(), history->history_size(),
                                       section, poisson_fix != nullptr);
   StiffnessInputs in{first_pass_inputs(), order.size(), section, plasticity,
-                     poisson_fix != nullptr, atom->mask, groupbit,
+                     poisson_fix != nullptr,
+                     poisson_fix && poisson_fix->weights == PoissonWeights::TANGENT, atom->mask,
+                     groupbit,
                      poisson_fix ? poisson_fix->sums : nullptr};
   std::vector<ContactBlock> blocks = contact_blocks(groupbit, estimate);
   StiffnessOperator stiffness(lmp, in, first_pass, std::move(blocks));

@@ -8,6 +8,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "dem_shell_laws.h"
+#include "dem_shell_tangent.h"
 #include "lammps.h"
 #include "memory.h"
 
@@ -101,6 +102,22 @@ inline double transverse(const double *t, const double *sa, const double *sb)
        2.0 * (t[0] * t[1] * s[3] + t[0] * t[2] * s[4] + t[1] * t[2] * s[5]));
 }
 
+// (I - t t^T) : s, one atom's sums s weighted as the tangent weights do
+inline double transverse_one(const double *t, const double *s)
+{
+  return (s[0] + s[1] + s[2]) -
+      (t[0] * t[0] * s[0] + t[1] * t[1] * s[1] + t[2] * t[2] * s[2] +
+       2.0 * (t[0] * t[1] * s[3] + t[0] * t[2] * s[4] + t[1] * t[2] * s[5]));
+}
+
+// column c of the frame of quaternion q
+inline void frame_column(const double *q, int c, double *out)
+{
+  double R[3][3];
+  quat_to_mat(q, R);
+  for (int k = 0; k < 3; k++) out[k] = R[k][c];
+}
+
 // the Poisson coupling's threshold: a link without transverse links is uniaxial
 constexpr double PRESENT = 1e-6;
 
@@ -150,16 +167,17 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
       strain_sums[i] = in.scratch[i];
       dual_sums[i] = in.scratch[i] + 12;
     }
-    for (int i = 0; i < nlocal; i++) std::fill(strain_sums[i], strain_sums[i] + 6, 0.0);
     double **x = in.bonds.x;
+    if (in.tangent) tangent_directions();
+    for (int i = 0; i < nlocal; i++) std::fill(strain_sums[i], strain_sums[i] + 6, 0.0);
     for (int p = 0; p < in.nbonds; p++) {
       const auto &[n, a, b] = in.bonds.bonds[p];
       if (bondlist[n][2] <= 0) continue;
       const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
       const double len = norm3(r);
       const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
-      if (a < nlocal) add_dyad(strain_sums[a], 1.0, t);
-      if (b < nlocal) add_dyad(strain_sums[b], 1.0, t);
+      if (a < nlocal) add_dyad(strain_sums[a], 1.0, direction(p, 0, t));
+      if (b < nlocal) add_dyad(strain_sums[b], 1.0, direction(p, 1, t));
     }
     lmp->comm->forward_comm_array(6, strain_sums.data());
     weight.assign(in.nbonds, 0.0);
@@ -170,10 +188,69 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
       const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
       const double len = norm3(r);
       const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
-      const double w = transverse(t, strain_sums[a], strain_sums[b]);
+      const double w = weighted(p, t, strain_sums, 0);
       weight[p] = w > PRESENT ? w : 0.0;
     }
   }
+}
+
+/* ----------------------------------------------------------------------
+   tangent weights: every link's tangent-plane direction at its two atoms, as the
+   coupling computes them (dem_shell_tangent.h), from the atoms' normals (the sums of
+   their links' carried reference normals, ghosts' from their owners)
+------------------------------------------------------------------------- */
+
+void StiffnessOperator::tangent_directions()
+{
+  double **x = in.bonds.x, **quat = in.bonds.quat;
+  int **bondlist = in.bonds.bondlist;
+  // the frame bond p's atom at `end` carries: q pa or q pb
+  auto carried = [&](int p, int end, double *fq) {
+    const auto &[n, a, b] = in.bonds.bonds[p];
+    const double *ref = in.bonds.history + static_cast<size_t>(p) * in.bonds.nhistory;
+    qmul(quat[end ? b : a], ref + (end ? REF_PB : REF_PA), fq);
+  };
+  for (int i = 0; i < nlocal; i++) std::fill(strain_sums[i], strain_sums[i] + 3, 0.0);
+  for (int p = 0; p < in.nbonds; p++) {
+    const auto &[n, a, b] = in.bonds.bonds[p];
+    const int type = bondlist[n][2];
+    if (type <= 0 || !follows_shell_normals(in.bonds, type)) continue;
+    for (const int end : {0, 1}) {
+      const int i = end ? b : a;
+      if (i >= nlocal) continue;
+      double fq[4], e3[3];
+      carried(p, end, fq);
+      frame_column(fq, 2, e3);
+      for (int c = 0; c < 3; c++) strain_sums[i][c] += e3[c];
+    }
+  }
+  lmp->comm->forward_comm_array(3, strain_sums.data());
+  link_dirs.assign(6 * static_cast<size_t>(in.nbonds), 0.0);
+  for (int p = 0; p < in.nbonds; p++) {
+    const auto &[n, a, b] = in.bonds.bonds[p];
+    if (bondlist[n][2] <= 0) continue;
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    const double len = norm3(r);
+    const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
+    for (const int end : {0, 1}) {
+      double fq[4], e1[3], normal[3];
+      carried(p, end, fq);
+      frame_column(fq, 0, e1);
+      unit_normal(strain_sums[end ? b : a], normal);
+      tangent_direction(t, e1, normal, &link_dirs[6 * static_cast<size_t>(p) + 3 * end]);
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double StiffnessOperator::weighted(int p, const double *t, const std::vector<double *> &sums,
+                                   int offset) const
+{
+  const auto &[n, a, b] = in.bonds.bonds[p];
+  if (!in.tangent) return transverse(t, sums[a] + offset, sums[b] + offset);
+  return transverse_one(direction(p, 0, t), sums[a] + offset) +
+      transverse_one(direction(p, 1, t), sums[b] + offset);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -254,10 +331,11 @@ void StiffnessOperator::poisson_passes(double **v)
     link_increment[3 * static_cast<size_t>(p) + 2] = q[5];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     const double t[3] = {r[0] / kin.len, r[1] / kin.len, r[2] / kin.len};
-    for (const int i : {a, b}) {
+    for (const int end : {0, 1}) {
+      const int i = end ? b : a;
       if (i >= nlocal) continue;
-      add_dyad(strain_sums[i], q[0] / d0, t);
-      add_dyad(strain_sums[i] + 6, q[4] / d0, t);
+      add_dyad(strain_sums[i], q[0] / d0, direction(p, end, t));
+      add_dyad(strain_sums[i] + 6, q[4] / d0, direction(p, end, t));
     }
   });
   lmp->comm->forward_comm_array(12, strain_sums.data());
@@ -281,10 +359,11 @@ void StiffnessOperator::poisson_passes(double **v)
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     const double len = norm3(r);
     const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
-    for (const int i : {a, b}) {
+    for (const int end : {0, 1}) {
+      const int i = end ? b : a;
       if (i >= nlocal) continue;
-      add_dyad(dual_sums[i], zeta[0], t);
-      add_dyad(dual_sums[i] + 6, zeta[1], t);
+      add_dyad(dual_sums[i], zeta[0], direction(p, end, t));
+      add_dyad(dual_sums[i] + 6, zeta[1], direction(p, end, t));
     }
   }
   lmp->comm->forward_comm_array(12, dual_sums.data());
@@ -318,15 +397,15 @@ void StiffnessOperator::apply(double **v, double *y)
       if (weight[p] > 0.0) {
         own = sec.plane_stress;
         const double scale = sec.nu * d0 / weight[p];
-        pq[0] = own * (q[0] + scale * transverse(t, strain_sums[a], strain_sums[b]));
-        pq[1] = own * (q[4] + scale * transverse(t, strain_sums[a] + 6, strain_sums[b] + 6));
+        pq[0] = own * (q[0] + scale * weighted(p, t, strain_sums, 0));
+        pq[1] = own * (q[4] + scale * weighted(p, t, strain_sums, 6));
       }
       // the in-plane rotation is not coupled (P is the identity on it)
       const double dpq[3] = {k[0] * pq[0] + k[1] * pq[1] + k[3] * q[5],
                              k[1] * pq[0] + k[2] * pq[1] + k[4] * q[5],
                              k[3] * pq[0] + k[4] * pq[1] + k[5] * q[5]};
-      const double ptdq[2] = {own * g[0] + transverse(t, dual_sums[a], dual_sums[b]) / d0,
-                              own * g[4] + transverse(t, dual_sums[a] + 6, dual_sums[b] + 6) / d0};
+      const double ptdq[2] = {own * g[0] + weighted(p, t, dual_sums, 0) / d0,
+                              own * g[4] + weighted(p, t, dual_sums, 6) / d0};
       g[0] = 0.5 * (dpq[0] + ptdq[0]);
       g[4] = 0.5 * (dpq[1] + ptdq[1]);
       g[5] = 0.5 * (dpq[2] + g[5]);

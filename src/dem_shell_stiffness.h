@@ -49,6 +49,7 @@ struct StiffnessInputs {
   const Section *sections;         // per bond type
   const Plasticity *plasticity;    // per bond type
   bool poisson;                    // fix dem/shell/poisson is defined
+  bool tangent;                    // with its tangent weights (else chord)
   const int *mask;                 // atoms of the group `groupbit` move, the others are held
   int groupbit;
   // with the Poisson coupling: per-atom scratch of at least 24 values (nmax rows) the
@@ -87,6 +88,8 @@ class StiffnessOperator {
   // curvature and in-plane rotation increments of the product, and per atom (nmax rows)
   // the sums over its links of (eps, kappa) t t^T and of the transposed terms
   std::vector<double> weight, link_increment;
+  // tangent weights: each link's tangent-plane direction at atom a and at atom b
+  std::vector<double> link_dirs;
   std::vector<double *> strain_sums, dual_sums;    // rows of the scratch: 12 values each
 
   void spring_tangent(int p, double k[TANGENTS]) const;
@@ -94,7 +97,16 @@ class StiffnessOperator {
   void scaled_increments(double **v, int a, int b, const Kinematics &kin, const double *r,
                          double q[6]) const;
   template <class F> void each_bond(F &&f);
+  // the direction bond p is weighted with at its end (0: a, 1: b); t its chord direction
+  const double *direction(int p, int end, const double *t) const
+  {
+    return in.tangent ? &link_dirs[6 * static_cast<size_t>(p) + 3 * end] : t;
+  }
+  // sum over the links of a and b of their sums' values (offset in the rows) weighted
+  // by sin^2 of their angle to bond p
+  double weighted(int p, const double *t, const std::vector<double *> &sums, int offset) const;
   void poisson_passes(double **v);
+  void tangent_directions();
 };
 
 }    // namespace DEMShell

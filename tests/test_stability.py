@@ -257,13 +257,24 @@ STATES = {
     "bent": ("", False, "bend", [], (0.99, 1.002)),
     # the contact's bound 2 k t t^T on both atoms lies above its exact block
     "pair contact": ("", False, None, PAIR_CONTACT, (1.0, 1.02)),
+    # a curved reference (a tube of 8 around, 3 rings), both weightings of the coupling
+    "tube, Poisson coupling, tangent weights": ("", "tangent", "tube", [], (1.0, 1.002)),
+    "tube, Poisson coupling, chord weights": ("", "chord", "tube", [], (1.0, 1.002)),
 }
+
+
+def _estimate_model(deform):
+    if deform != "tube":
+        return small_plate(nx=6, ny=5)
+    from demshell.generate import ALUMINIUM_A6063_T6, cylinder
+    return cylinder(n_around=8, n_along=3, length=2e-3, outer_diameter=6.5e-3,
+                    thickness=0.5e-3, material=ALUMINIUM_A6063_T6)
 
 
 @pytest.mark.parametrize("state", sorted(STATES))
 def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lammps_instance, state):
     law, poisson, deform, commands, (low, high) = STATES[state]
-    model = small_plate(nx=6, ny=5)
+    model = _estimate_model(deform)
     deck = make_case(tmp_path, model, run_block="")
     lmp = lammps_instance()
     text = re.sub(r"^(bond_coeff .*)$", r"\1" + law, deck.read_text(), flags=re.M)
@@ -271,7 +282,9 @@ def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lamm
         text = text.replace("boundary        s s s", "boundary        f f f")
     lmp.commands_string(warn_above(text))
     lmp.commands_list(commands + ["fix integrate all nve/bpm/sphere",
-                                  "fix poisson all dem/shell/poisson" if poisson else "",
+                                  "fix poisson all dem/shell/poisson"
+                                  + (f" weights {poisson}" if isinstance(poisson, str) else "")
+                                  if poisson else "",
                                   "fix dt all dem/shell/timestep 1.0", "run 0 post no"])
     n = lmp.get_natoms()
     x, q = lmp.numpy.extract_atom("x"), lmp.numpy.extract_atom("quat")
@@ -282,7 +295,7 @@ def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lamm
             x[i, 0], x[i, 2] = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
             q[i] = quat_mul(axis_angle_quat([0.0, -1.0, 0.0], angle), q[i].copy())
         lmp.command("run 0 post no")
-    elif deform:
+    elif deform and deform != "tube":
         x[:n, 0] *= deform                 # past yield in compression along x ...
         lmp.command("run 0 post no")
         x[:n, 0] *= 1.002                  # ... then unloaded a little: elastic again
