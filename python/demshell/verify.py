@@ -112,6 +112,12 @@ def _cantilever_model(*, nx, ny, length, width, thickness, material):
 POISSON_FIX = "fix             poisson all dem/shell/poisson\n"
 
 
+def poisson_fix(weights: str | None = None) -> str:
+    """The fix dem/shell/poisson line, with ``weights tangent|chord`` when given (default:
+    the fix's own, tangent)."""
+    return POISSON_FIX if weights is None else POISSON_FIX[:-1] + f" weights {weights}\n"
+
+
 def _common_setup(dt: float, groups_integrated: str = "mobile", *, poisson: bool = False) -> str:
     return (POISSON_FIX if poisson else "") + "\n".join([
         "group           mobile subtract all clamped" if groups_integrated == "mobile" else "",

@@ -34,7 +34,7 @@ from .lammps_input import write_data, write_deck
 from .model import Material, ShellModel
 from .runner import run_lammps
 from .section import critical_timestep
-from .verify import POISSON_FIX, TIMESTEP_SAFETY, Comparison
+from .verify import TIMESTEP_SAFETY, Comparison, poisson_fix
 
 __all__ = [
     "SCORDELIS_LO",
@@ -164,7 +164,7 @@ def _static_records(stdout: str) -> tuple[np.ndarray, np.ndarray, bool]:
 def _run_static(model: ShellModel, workdir: Path, *, name: str, loads: str, omega: float,
                 figure: str, group: str = "all", constraints: str = "", poisson: bool,
                 tol: float, max_periods: float, spring_scale: dict | None, ranks: int,
-                final=()) -> tuple[float, dict]:
+                final=(), weights: str | None = None) -> tuple[float, dict]:
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     info = write_data(model, workdir / f"{name}.data")
@@ -174,7 +174,7 @@ def _run_static(model: ShellModel, workdir: Path, *, name: str, loads: str, omeg
         header, stiffer = spring_overrides(model, info["bond_types"], spring_scale)
     dt = TIMESTEP_SAFETY * critical_timestep(model) / math.sqrt(stiffer)
     # constraints after the loads: setforce must see (and zero) the applied forces
-    run = ((POISSON_FIX if poisson else "") + loads + constraints
+    run = ((poisson_fix(weights) if poisson else "") + loads + constraints
            + _solve_block(dt=dt, omega=omega, node_mass=float(model.masses.max()),
                           diameter=model.diameter, group=group, figure=figure, tol=tol,
                           max_periods=max_periods, final=final))
@@ -239,7 +239,8 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
 
 def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
                        load_scale: float = 1e-3, tol: float = 1e-7, max_periods: float = 60.0,
-                       spring_scale: dict | None = None, ranks: int = 1) -> Comparison:
+                       spring_scale: dict | None = None, ranks: int = 1,
+                       weights: str | None = None) -> Comparison:
     """Pinched hemisphere with an 18 degree hole: radial displacement under a load.
 
     The full hemisphere (no symmetry conditions), `n` cells along the 72 degree meridian
@@ -248,7 +249,8 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     all edges free (the loads balance; rigid motions are not excited). Measured: the mean of
     the outward displacement of the x-axis pair and the inward one of the y-axis pair,
     each half the change of the distance between the pair (free of rigid translation);
-    both are in ``details``. Reference 0.094 (nu = 0.3, with the Poisson fix by default).
+    both are in ``details``. Reference 0.094 (nu = 0.3, with the Poisson fix by default;
+    ``weights``: its ``weights`` keyword, default the fix's, tangent).
     """
     c = HEMISPHERE
     model = hemisphere(n_meridian=n, radius=c["radius"], hole_deg=c["hole_deg"],
@@ -276,7 +278,7 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     w, details = _run_static(model, workdir, name=f"hemisphere_{n}", loads=loads, omega=omega,
                              figure="0.5*(v_uout+v_uin)", poisson=poisson, tol=tol,
                              max_periods=max_periods, spring_scale=spring_scale, ranks=ranks,
-                             final=("uout", "uin"))
+                             final=("uout", "uin"), weights=weights)
     details.update(load_scale=load_scale, cells=f"{n}x{4 * n}")
     coupled = "with" if poisson else "without"
     return Comparison(name=f"pinched hemisphere, radial displacement under a load ({n} cells "
@@ -334,13 +336,14 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
                   radius: float = 10.0, thickness: float = 0.1, E: float = 1.0e7,
                   nu: float = 0.3, poisson: bool = True, tol: float = 1e-8,
                   max_periods: float = 60.0, spring_scale: dict | None = None,
-                  ranks: int = 1) -> Comparison:
+                  ranks: int = 1, weights: str | None = None) -> Comparison:
     """Open-ended tube under internal pressure: radial displacement of the middle ring.
 
     A `cylinder` with `n` nodes around and `n_along` rings (default: nearly square
     cells over a length 2 R), pressure p as the radial nodal force p A_i, free ends. Theory
     (membrane, open ends, either with or without the Poisson coupling): w = p R^2 / (E h).
-    p gives w = 1e-5 R.
+    p gives w = 1e-5 R. ``weights``: the Poisson fix's ``weights`` keyword (default the
+    fix's, tangent).
     """
     n_around = n
     if n_along is None:
@@ -371,7 +374,8 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
     omega = 0.5 * math.sqrt(E / _RHO) / radius
     w, details = _run_static(model, workdir, name=f"tube_{n_around}{'_poisson' if poisson else ''}",
                              loads=loads, omega=omega, figure=figure, poisson=poisson, tol=tol,
-                             max_periods=max_periods, spring_scale=spring_scale, ranks=ranks)
+                             max_periods=max_periods, spring_scale=spring_scale, ranks=ranks,
+                             weights=weights)
     details.update(pressure=p, cells=f"{n_around}x{n_along - 1}")
     coupled = "with" if poisson else "without"
     return Comparison(name=f"tube under internal pressure, radial displacement ({n_around} "
