@@ -121,29 +121,39 @@ def test_ring_is_the_polygonal_frame(tmp_path, n, figure):
 
 # --- tube under internal pressure: membrane ----------------------------------------------
 
-def tube_prediction(n: int, nu: float, poisson: bool) -> float:
+def tube_prediction(n: int, nu: float, poisson: bool, weights: str | None = None) -> float:
     """w / (p R^2 / E h) of the lattice tube: arc/chord (the load on the arc's tributary
-    area, the stretch of the chord) and, with the Poisson fix, 1/f with f the hoop
-    stiffness the fix gives when it counts the neighbouring chord of a curved row as
-    transverse with weight s = sin^2(2 pi / n) (see README, Curved shells)."""
+    area, the stretch of the chord) and, with the Poisson fix, 1/f with f its hoop
+    stiffness factor (see README, Curved shells).
+
+    Tangent weights (the default): the two chords of a row are opposite in the atom's
+    tangent plane, so a hoop link's transverse links are exactly the axial ones and an
+    axial link's the hoop ones, the flat grid's rule: the open ends' sigma_x = 0 gives
+    eps_x = -nu eps_theta and sigma_theta = E/(1-nu^2) (1 - nu^2) eps_theta = E eps_theta,
+    f = 1, the value without the fix. Chord weights: the neighbouring chord of the row
+    counts as transverse with weight s = sin^2(2 pi / n), f = [1 + nu (s - 2 nu)/(2 + s)]
+    / (1 - nu^2)."""
     a = 2 * math.pi / n
     ratio = a / (2 * math.sin(a / 2))
-    if not poisson:
+    if not poisson or weights in (None, "tangent"):
         return ratio
     s = math.sin(a) ** 2
     f = (1 + nu * (s - 2 * nu) / (2 + s)) / (1 - nu**2)
     return ratio / f
 
 
-@pytest.mark.parametrize("n,poisson", [(16, False), (16, True), (32, False), (32, True)])
-def test_tube_pressure(tmp_path, n, poisson, figure):
-    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson)
+@pytest.mark.parametrize("n,poisson,weights", [
+    (16, False, None), (16, True, None), (16, True, "chord"),
+    (32, False, None), (32, True, None), (32, True, "chord")])
+def test_tube_pressure(tmp_path, n, poisson, weights, figure):
+    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson, weights=weights)
     print(c, c.details["last_change"])
-    figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}")
+    figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}"
+           + (f" weights {weights}" if weights else ""))
     assert c.details["converged"] and c.details["last_change"] < 1e-6
     # the lattice's value, to 0.05 % (end rings)
-    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson) - 1) < 5e-4
-    if n >= 32:
+    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson, weights) - 1) < 5e-4
+    if weights != "chord" or n >= 32:
         assert abs(c.rel_error) < 0.01           # the issue's 1 % target
 
 

@@ -91,6 +91,22 @@ def test_coupled_runs_do_not_depend_on_rank_count(tmp_path):
         assert np.abs(runs[r]["c_epot"] - runs[1]["c_epot"]).max() < 1e-12 * scale
 
 
+def test_weightings_agree_on_a_flat_plate(tmp_path):
+    """On a flat reference every link lies in its atoms' tangent planes: the tangent and
+    the chord weights give the same dynamics to rounding (the plate waves out of its
+    plane, so links leave the plane as it deforms: both weightings count that)."""
+    model = small_plate(nx=24, ny=16)
+    rows = {}
+    for weights in ("tangent", "chord"):
+        block = coupled_dynamics(model, 1000).replace(
+            verify.POISSON_FIX, verify.poisson_fix(weights))
+        deck = make_case(tmp_path / weights, model, run_block=block)
+        rows[weights] = parse_thermo(run_lammps(deck, cwd=deck.parent).stdout)[-1]
+    for key in ("c_epot", "v_z1", "v_x1"):
+        a, b = rows["tangent"][key], rows["chord"][key]
+        assert np.abs(a - b).max() < 1e-10 * np.abs(b).max(), key
+
+
 @pytest.mark.mpi
 def test_newton_bond_on_uses_reverse_communication(tmp_path):
     model = small_plate(nx=24, ny=16)
@@ -101,6 +117,38 @@ def test_newton_bond_on_uses_reverse_communication(tmp_path):
     b = parse_thermo(run_lammps(on, np=2, cwd=on.parent).stdout)[-1]
     for key in ("v_z1", "v_x1"):
         assert np.abs(a[key] - b[key]).max() < 1e-9 * np.abs(a[key]).max()
+
+
+def _small_tube():
+    from demshell.generate import ALUMINIUM_A6063_T6, cylinder
+    return cylinder(n_around=16, n_along=16, length=15e-3, outer_diameter=5.6e-3,
+                    thickness=0.5e-3, material=ALUMINIUM_A6063_T6)
+
+
+@pytest.mark.mpi
+def test_tangent_weights_on_a_tube_do_not_depend_on_ranks_or_newton_bond(tmp_path):
+    """A curved shell, where the tangent weights need every atom's whole normal (with
+    newton_bond on, its partial sums are exchanged first): the same bit for bit on 1, 2
+    and 4 ranks, and with newton_bond on as with it off to 1e-9."""
+    model = _small_tube()
+    deck = make_case(tmp_path, model, run_block=coupled_dynamics(model, 600))
+    runs = {r: parse_thermo(run_lammps(deck, np=r, cwd=tmp_path).stdout)[-1] for r in (1, 2, 4)}
+    for r in (2, 4):
+        np.testing.assert_array_equal(runs[r]["v_z1"], runs[1]["v_z1"])
+        np.testing.assert_array_equal(runs[r]["v_x1"], runs[1]["v_x1"])
+    on = make_case(tmp_path / "on", model, run_block=coupled_dynamics(model, 600))
+    on.write_text(on.read_text().replace("newton          on off", "newton          on on"))
+    b = parse_thermo(run_lammps(on, np=2, cwd=on.parent).stdout)[-1]
+    for key in ("v_z1", "v_x1"):
+        assert np.abs(runs[1][key] - b[key]).max() < 1e-9 * np.abs(runs[1][key]).max()
+    # and the weighting matters here: the chord weights give another motion
+    chord = make_case(tmp_path / "chord", model, run_block=coupled_dynamics(model, 600).replace(
+        verify.POISSON_FIX, verify.poisson_fix("chord")))
+    c = parse_thermo(run_lammps(chord, cwd=chord.parent).stdout)[-1]
+    moved = np.ptp(runs[1]["v_z1"])
+    print("tangent against chord:", np.abs(runs[1]["v_z1"] - c["v_z1"]).max() / moved,
+          np.abs(runs[1]["c_epot"] - c["c_epot"]).max() / np.abs(c["c_epot"]).max())
+    assert np.abs(runs[1]["v_z1"] - c["v_z1"]).max() > 1e-3 * moved
 
 
 def test_restart_with_the_fix_continues_exactly(tmp_path):
@@ -124,6 +172,10 @@ def test_restart_with_the_fix_continues_exactly(tmp_path):
 @pytest.mark.parametrize("line,message", [
     ("fix poisson all dem/shell/poisson strong", "unexpected argument 'strong'"),
     ("fix poisson clamped dem/shell/poisson", "use group 'all', not 'clamped'"),
+    ("fix poisson all dem/shell/poisson weights 3d",
+     "fix dem/shell/poisson weights must be 'tangent' or 'chord', not '3d'"),
+    ("fix poisson all dem/shell/poisson weights", "weights: missing value ('tangent' or 'chord')"),
+    ("fix poisson all dem/shell/poisson weights chord strong", "unexpected argument 'strong'"),
     ("fix poisson all dem/shell/poisson\nfix poisson2 all dem/shell/poisson",
      "Only one fix dem/shell/poisson may be defined"),
     ("bond_style zero\nbond_coeff *\nfix poisson all dem/shell/poisson",
