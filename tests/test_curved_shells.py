@@ -204,28 +204,32 @@ def test_scordelis_lo_fine(tmp_path, figure):
 
 # --- pinched hemisphere -------------------------------------------------------------------
 
-#: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points)
-HEMISPHERE_MEASURED = {4: -0.91983, 8: -0.23057}
+#: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points),
+#: with its tangent weights (the default) and with `weights chord` (the values before the
+#: tangent weights: 0.28 and 0.51 % less displacement)
+HEMISPHERE_MEASURED = {(4, None): -0.91960, (8, None): -0.22666,
+                       (4, "chord"): -0.91983, (8, "chord"): -0.23057}
 
 
-def _hemisphere_checked(workdir, n):
-    c = vc.pinched_hemisphere(workdir=workdir, n=n)
+def _hemisphere_checked(workdir, n, weights=None):
+    c = vc.pinched_hemisphere(workdir=workdir, n=n, weights=weights)
     print(c, c.details)
     assert c.details["converged"] and c.details["last_change"] < 1e-6
     assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4   # symmetric response
-    assert abs(c.rel_error - HEMISPHERE_MEASURED[n]) < 0.005      # regression band
+    assert abs(c.rel_error - HEMISPHERE_MEASURED[n, weights]) < 0.005      # regression band
     return c
 
 
-def test_pinched_hemisphere_coarse(tmp_path):
+@pytest.mark.parametrize("weights", [None, "chord"])
+def test_pinched_hemisphere_coarse(tmp_path, weights):
     """4 cells along the meridian: far too stiff (regression band; the case's set-up)."""
-    _hemisphere_checked(tmp_path, 4)
+    _hemisphere_checked(tmp_path, 4, weights)
 
 
 @pytest.mark.stress
 def test_pinched_hemisphere_converges(tmp_path, figure):
     """8 cells: the error falls fast with refinement (regression band)."""
-    e4 = HEMISPHERE_MEASURED[4]
+    e4 = HEMISPHERE_MEASURED[4, None]
     e8 = _hemisphere_checked(tmp_path, 8).rel_error
     assert e4 < e8 < 0.0
     figure(100 * e8, "%", "pinched hemisphere 8 cells along the meridian")
@@ -266,8 +270,9 @@ def test_spring_overrides_reject_bad_knobs():
 @pytest.mark.stress
 def test_pinched_hemisphere_target(tmp_path, figure):
     """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
-    with the Poisson fix. Measured -3.345 % (0.0908559, last change 2.5e-9 at tol 1e-7; the
-    run is long: 11 quarter periods of about 10^5 steps on 1088 nodes)."""
+    with the Poisson fix. Measured -3.345 % with its former chord weights (0.0908559, last
+    change 2.5e-9 at tol 1e-7; the run is long: 11 quarter periods of about 10^5 steps on
+    1088 nodes); with the tangent weights (the default) not run yet."""
     c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
     print(c, c.details)
     figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
