@@ -163,6 +163,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--tube", type=float, nargs=2, metavar=("OUTER_DIAMETER", "THICKNESS"),
                        help="cylinder: another tube section (m); length stays 100 mm")
     bench.add_argument("--no-poisson", action="store_true", help="cylinder: without fix dem/shell/poisson")
+    bench.add_argument("--poisson-weights", choices=["tangent", "chord"],
+                       help="cylinder: fix dem/shell/poisson's weights (default tangent; chord: "
+                            "the former weighting)")
     bench.add_argument("--cells", type=float, nargs=2, metavar=("ACROSS", "ALONG"),
                        help="square-tube: cell sizes across the faces and along the tube (m)")
     bench.add_argument("--width-layers", type=int, metavar="M",
@@ -347,6 +350,8 @@ def _bench(args: argparse.Namespace) -> int:
         options["top_sticks"] = True
     if args.no_poisson:
         options["poisson"] = False
+    if args.poisson_weights:
+        options["poisson_weights"] = args.poisson_weights
     if args.width_layers:
         options["width_layers"] = args.width_layers
     options.update(law=args.law, imperfection=args.imperfection,

@@ -86,6 +86,7 @@ class CylinderImpact:
     width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
     fracture: float | None = None
     poisson: bool = True
+    poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
     self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
     law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
     imperfection: float = 0.0          # radial amplitude of a seeded imperfection, in wall thicknesses
@@ -323,7 +324,8 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
         f"timestep        {dt!r}",
         _timestep_fix(case).replace(" all ", " mobile ", 1),
         "fix             integrate mobile nve/dem/shell",
-        "fix             poisson all dem/shell/poisson" if case.poisson else "",
+        ("fix             poisson all dem/shell/poisson"
+         + (f" weights {case.poisson_weights}" if case.poisson_weights else "")) if case.poisson else "",
         # a rough wall: the impacted ring keeps its x and y (it starts at rest)
         "fix             stick impacted setforce 0.0 0.0 NULL" if case.top_sticks else "",
         f"fix             wall all dem/shell/wall 0 0 {wall_z!r} 0 0 -1 mass {case.wall_mass!r} "
