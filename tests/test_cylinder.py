@@ -288,7 +288,11 @@ def test_a_short_tube_folds_progressively_from_the_impacted_end(tmp_path):
     run_lammps(files.deck, cwd=files.folder, log=files.folder / "log.lammps")
     frames = [(int(p.name.split(".")[1]), read_dump_positions(p))
               for p in sorted(tmp_path.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))]
-    fold = tube_folds(case, read_dump_positions(tmp_path / "final.dump"), frames, files.timestep)
+    # the last shape is a frame too: with the Poisson fix's tangent weights the second
+    # fold stands out between the last snapshot (0.175 ms) and the end (0.199 ms)
+    final = read_dump_positions(tmp_path / "final.dump")
+    last_step = int((tmp_path / "final.dump").read_text().split("\n", 2)[1])
+    fold = tube_folds(case, final, frames + [(last_step, final)], files.timestep)
     assert fold.folds == 2 and fold.progressive, fold
     assert 2.5e-3 < fold.depths[0] < 5e-3 and 5e-3 < fold.wavelength < 8e-3
     assert np.all(fold.amplitudes > 1.5 * case.thickness)
