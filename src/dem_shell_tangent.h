@@ -30,42 +30,50 @@ namespace DEMShell {
 // a junction) keeps its chord direction: |n . c| at and above this
 constexpr double TANGENT_TILT_LIMIT = 0.8660254037844386;
 
-// unit n of a sum of normals, zero for a zero sum (an atom without acting links)
-inline void unit_normal(const double *sum, double *n)
+// |s| < limit ? s : 0, and x > 0 ? 1/x : 0, of one value or lane by lane
+inline double below_or_zero(double s, double limit)
 {
-  const double len = std::sqrt(dot3(sum, sum));
-  const double inv = len > 0.0 ? 1.0 / len : 0.0;
-  for (int c = 0; c < 3; c++) n[c] = sum[c] * inv;
+  return std::fabs(s) < limit ? s : 0.0;
+}
+DEMSHELL_INLINE Vec4 below_or_zero(const Vec4 &s, double limit)
+{
+  return select4(abs4(s) < limit, s, Vec4{});
+}
+inline double inverse_or_zero(double x)
+{
+  return x > 0.0 ? 1.0 / x : 0.0;
+}
+DEMSHELL_INLINE Vec4 inverse_or_zero(const Vec4 &x)
+{
+  const Mask4 positive = x > 0.0;
+  return select4(positive, 1.0 / select4(positive, x, splat4(1.0)), Vec4{});
+}
+
+// unit n of a sum of normals, zero for a zero sum (an atom without acting links); of one
+// atom (T = double) or of a lane each (Vec4)
+template <class T> inline void unit_normal(const T *sum, T *n)
+{
+  const T inv = inverse_or_zero(root(dot3(sum, sum)));
+  const T unit[3] = {sum[0] * inv, sum[1] * inv, sum[2] * inv};    // n may be sum
+  for (int c = 0; c < 3; c++) n[c] = unit[c];
 }
 
 /* t turned by the rotation in the plane of c and n that takes the unit c onto the plane
    normal to the unit n (through the angle asin(n . c)); t itself when n is zero or c too
-   steep. With s = n . c, g = sqrt(1 - s^2), u = (c - s n)/g: the rotation maps
-   (t.u) u + (t.n) n to ((t.u) g + (t.n) s) u + ((t.n) g - (t.u) s) n */
-inline void tangent_direction(const double *t, const double *c, const double *n, double *out)
+   steep (s = 0 then, and the rotation is the identity exactly). With s = n . c,
+   g = sqrt(1 - s^2), u = (c - s n)/g: the rotation maps (t.u) u + (t.n) n to
+   ((t.u) g + (t.n) s) u + ((t.n) g - (t.u) s) n */
+template <class T> inline void tangent_direction(const T *t, const T *c, const T *n, T *out)
 {
-  const double s = dot3(n, c);
-  if (!(std::fabs(s) < TANGENT_TILT_LIMIT)) {
-    for (int k = 0; k < 3; k++) out[k] = t[k];
-    return;
-  }
-  const double g = std::sqrt(1.0 - s * s);
-  const double g_minus_1 = -s * s / (1.0 + g);    // g - 1 without cancellation
-  const double inv_g = 1.0 / g;
-  const double u[3] = {(c[0] - s * n[0]) * inv_g, (c[1] - s * n[1]) * inv_g,
-                       (c[2] - s * n[2]) * inv_g};
-  const double tu = dot3(t, u), tn = dot3(t, n);
-  const double along_u = g_minus_1 * tu + s * tn, along_n = g_minus_1 * tn - s * tu;
+  const T s = below_or_zero(dot3(n, c), TANGENT_TILT_LIMIT);
+  const T g = root(1.0 - s * s);
+  const T g_minus_1 = -s * s / (1.0 + g);    // g - 1 without cancellation
+  const T inv_g = 1.0 / g;
+  const T u[3] = {(c[0] - s * n[0]) * inv_g, (c[1] - s * n[1]) * inv_g,
+                  (c[2] - s * n[2]) * inv_g};
+  const T tu = dot3(t, u), tn = dot3(t, n);
+  const T along_u = g_minus_1 * tu + s * tn, along_n = g_minus_1 * tn - s * tu;
   for (int k = 0; k < 3; k++) out[k] = t[k] + along_u * u[k] + along_n * n[k];
-}
-
-// (I - t t^T) : S for a symmetric S stored xx yy zz . xy xz yz (a sums block): the sum
-// of the links' x_k weighted by 1 - (t . t_k)^2
-inline double transverse_of(const double *t, const double *s)
-{
-  return (s[0] + s[1] + s[2]) -
-      (t[0] * t[0] * s[0] + t[1] * t[1] * s[1] + t[2] * t[2] * s[2] +
-       2.0 * (t[0] * t[1] * s[4] + t[0] * t[2] * s[5] + t[1] * t[2] * s[6]));
 }
 
 }    // namespace DEMShell
