@@ -218,48 +218,40 @@ __attribute__((noinline)) void PoissonSchedule::gather_normal(int i, const BondB
 }
 
 /* ----------------------------------------------------------------------
-   tangent weights: atom i's sums of u u^T, eps u u^T and kappa u u^T over its links with
-   u the link's tangent-plane direction at i (dem_shell_tangent.h), from the normal sum
-   already in sums, which becomes the unit normal; four links at once (a lane each, spare lanes zero), the lanes added
-   in a fixed order at the end, so that the sums depend only on the atom's links in
-   ascending evaluation position; written once
+   tangent weights: atom i's sums of t t^T, eps t t^T and kappa t t^T over its links with
+   t the link's tangent-plane direction at i (dem_shell_tangent.h), from the normal sum
+   already in sums; in ascending evaluation position, written once
 ------------------------------------------------------------------------- */
 
 __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const BondBlock *links,
                                                                double *sums) const
 {
   using namespace PoissonSums;
-  // the atom's unit normal replaces the sum: the bonds' means read it (and ghosts get it)
-  unit_normal(sums + NORMAL, sums + NORMAL);
-  const Vec4 n[3] = {splat4(sums[NORMAL]), splat4(sums[NORMAL + 1]), splat4(sums[NORMAL + 2])};
-  Vec4 dirs[6] = {}, eps[6] = {}, kappa[6] = {};
-  for (int m = links_first[i]; m < links_first[i + 1]; m += LANES) {
-    Vec4 t[3] = {}, c[3] = {}, link_eps = {}, link_kappa = {};
-    for (int l = 0; l < LANES && m + l < links_first[i + 1]; l++) {
-      const BondBlock &block = slot_block(links, links_of_atom[m + l]);
-      const int lane = slot_lane(links_of_atom[m + l]), end = end_of_link[m + l];
-      for (int k = 0; k < 3; k++) {
-        t[k][l] = block.t[k][lane];
-        c[k][l] = block.carried_e1[end][k][lane];
-      }
-      link_eps[l] = block.links[lane][BondBlock::LINK_EPS];
-      link_kappa[l] = block.links[lane][BondBlock::LINK_KAPPA];
-    }
-    Vec4 u[3];
+  double n[3];
+  unit_normal(sums + NORMAL, n);
+  double dirs[6] = {}, eps[6] = {}, kappa[6] = {};
+  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
+    const BondBlock &block = slot_block(links, links_of_atom[m]);
+    const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
+    const double t[3] = {block.t[0][lane], block.t[1][lane], block.t[2][lane]};
+    const double c[3] = {block.carried_e1[end][0][lane], block.carried_e1[end][1][lane],
+                         block.carried_e1[end][2][lane]};
+    double u[3];
     tangent_direction(t, c, n, u);
-    const Vec4 uu[6] = {u[0] * u[0], u[1] * u[1], u[2] * u[2],
-                        u[0] * u[1], u[0] * u[2], u[1] * u[2]};
+    const double tt[6] = {u[0] * u[0], u[1] * u[1], u[2] * u[2],
+                          u[0] * u[1], u[0] * u[2], u[1] * u[2]};
+    const double *row = block.links[lane];
+    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
     for (int k = 0; k < 6; k++) {
-      dirs[k] += uu[k];
-      eps[k] += link_eps * uu[k];
-      kappa[k] += link_kappa * uu[k];
+      dirs[k] += tt[k];
+      eps[k] += link_eps * tt[k];
+      kappa[k] += link_kappa * tt[k];
     }
   }
-  auto lanes = [](const Vec4 &v) { return (v[0] + v[1]) + (v[2] + v[3]); };
   for (int k = 0; k < 6; k++) {
-    sums[DIRS + COMPONENTS[k]] = lanes(dirs[k]);
-    sums[EPS_DIRS + COMPONENTS[k]] = lanes(eps[k]);
-    sums[KAPPA_DIRS + COMPONENTS[k]] = lanes(kappa[k]);
+    sums[DIRS + COMPONENTS[k]] = dirs[k];
+    sums[EPS_DIRS + COMPONENTS[k]] = eps[k];
+    sums[KAPPA_DIRS + COMPONENTS[k]] = kappa[k];
   }
 }
 
@@ -420,9 +412,8 @@ void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstP
     for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
     const Vec4 c[3] = {load4(block.carried_e1[end][0]), load4(block.carried_e1[end][1]),
                        load4(block.carried_e1[end][2])};
-    // the atom's unit normal (gather_tangent)
-    const Vec4 *n = sums[NORMAL / 4];
-    Vec4 u[3];
+    Vec4 n[3], u[3];
+    unit_normal(sums[NORMAL / 4], n);
     tangent_direction(t, c, n, u);
     // (I - u u^T) : S of the atom's sums S
     auto weighted = [&](int quantity) {

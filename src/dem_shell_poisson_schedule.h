@@ -26,8 +26,7 @@ namespace DEMShell {
    slot whose content is not used (whole vectors are added), so that they are added four
    at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding). With
    the tangent weights t_k is the link's tangent-plane direction at the atom
-   (dem_shell_tangent.h) and NORMAL holds the sum of the links' carried normals, then
-   (once the atom's sums are made) its unit normal */
+   (dem_shell_tangent.h) and NORMAL holds the sum of the links' carried normals */
 namespace PoissonSums {
   enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NORMAL = 24,
          NSUM = 28 };

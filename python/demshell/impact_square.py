@@ -103,6 +103,7 @@ class SquareTubeImpact:
     width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
     fracture: float | None = None
     poisson: bool = True
+    poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
     self_contact: bool = False
     law: str = "ludwik"
     top_sticks: bool = False
