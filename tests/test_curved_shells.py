@@ -121,29 +121,39 @@ def test_ring_is_the_polygonal_frame(tmp_path, n, figure):
 
 # --- tube under internal pressure: membrane ----------------------------------------------
 
-def tube_prediction(n: int, nu: float, poisson: bool) -> float:
+def tube_prediction(n: int, nu: float, poisson: bool, weights: str | None = None) -> float:
     """w / (p R^2 / E h) of the lattice tube: arc/chord (the load on the arc's tributary
-    area, the stretch of the chord) and, with the Poisson fix, 1/f with f the hoop
-    stiffness the fix gives when it counts the neighbouring chord of a curved row as
-    transverse with weight s = sin^2(2 pi / n) (see README, Curved shells)."""
+    area, the stretch of the chord) and, with the Poisson fix, 1/f with f its hoop
+    stiffness factor (see README, Curved shells).
+
+    Tangent weights (the default): the two chords of a row are opposite in the atom's
+    tangent plane, so a hoop link's transverse links are exactly the axial ones and an
+    axial link's the hoop ones, the flat grid's rule: the open ends' sigma_x = 0 gives
+    eps_x = -nu eps_theta and sigma_theta = E/(1-nu^2) (1 - nu^2) eps_theta = E eps_theta,
+    f = 1, the value without the fix. Chord weights: the neighbouring chord of the row
+    counts as transverse with weight s = sin^2(2 pi / n), f = [1 + nu (s - 2 nu)/(2 + s)]
+    / (1 - nu^2)."""
     a = 2 * math.pi / n
     ratio = a / (2 * math.sin(a / 2))
-    if not poisson:
+    if not poisson or weights in (None, "tangent"):
         return ratio
     s = math.sin(a) ** 2
     f = (1 + nu * (s - 2 * nu) / (2 + s)) / (1 - nu**2)
     return ratio / f
 
 
-@pytest.mark.parametrize("n,poisson", [(16, False), (16, True), (32, False), (32, True)])
-def test_tube_pressure(tmp_path, n, poisson, figure):
-    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson)
+@pytest.mark.parametrize("n,poisson,weights", [
+    (16, False, None), (16, True, None), (16, True, "chord"),
+    (32, False, None), (32, True, None), (32, True, "chord")])
+def test_tube_pressure(tmp_path, n, poisson, weights, figure):
+    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson, weights=weights)
     print(c, c.details["last_change"])
-    figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}")
+    figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}"
+           + (f" weights {weights}" if weights else ""))
     assert c.details["converged"] and c.details["last_change"] < 1e-6
     # the lattice's value, to 0.05 % (end rings)
-    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson) - 1) < 5e-4
-    if n >= 32:
+    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson, weights) - 1) < 5e-4
+    if weights != "chord" or n >= 32:
         assert abs(c.rel_error) < 0.01           # the issue's 1 % target
 
 
@@ -194,28 +204,32 @@ def test_scordelis_lo_fine(tmp_path, figure):
 
 # --- pinched hemisphere -------------------------------------------------------------------
 
-#: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points)
-HEMISPHERE_MEASURED = {4: -0.91983, 8: -0.23057}
+#: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points),
+#: with its tangent weights (the default) and with `weights chord` (the values before the
+#: tangent weights: 0.28 and 0.51 % less displacement)
+HEMISPHERE_MEASURED = {(4, None): -0.91960, (8, None): -0.22666,
+                       (4, "chord"): -0.91983, (8, "chord"): -0.23057}
 
 
-def _hemisphere_checked(workdir, n):
-    c = vc.pinched_hemisphere(workdir=workdir, n=n)
+def _hemisphere_checked(workdir, n, weights=None):
+    c = vc.pinched_hemisphere(workdir=workdir, n=n, weights=weights)
     print(c, c.details)
     assert c.details["converged"] and c.details["last_change"] < 1e-6
     assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4   # symmetric response
-    assert abs(c.rel_error - HEMISPHERE_MEASURED[n]) < 0.005      # regression band
+    assert abs(c.rel_error - HEMISPHERE_MEASURED[n, weights]) < 0.005      # regression band
     return c
 
 
-def test_pinched_hemisphere_coarse(tmp_path):
+@pytest.mark.parametrize("weights", [None, "chord"])
+def test_pinched_hemisphere_coarse(tmp_path, weights):
     """4 cells along the meridian: far too stiff (regression band; the case's set-up)."""
-    _hemisphere_checked(tmp_path, 4)
+    _hemisphere_checked(tmp_path, 4, weights)
 
 
 @pytest.mark.stress
 def test_pinched_hemisphere_converges(tmp_path, figure):
     """8 cells: the error falls fast with refinement (regression band)."""
-    e4 = HEMISPHERE_MEASURED[4]
+    e4 = HEMISPHERE_MEASURED[4, None]
     e8 = _hemisphere_checked(tmp_path, 8).rel_error
     assert e4 < e8 < 0.0
     figure(100 * e8, "%", "pinched hemisphere 8 cells along the meridian")
@@ -256,8 +270,9 @@ def test_spring_overrides_reject_bad_knobs():
 @pytest.mark.stress
 def test_pinched_hemisphere_target(tmp_path, figure):
     """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
-    with the Poisson fix. Measured -3.345 % (0.0908559, last change 2.5e-9 at tol 1e-7; the
-    run is long: 11 quarter periods of about 10^5 steps on 1088 nodes)."""
+    with the Poisson fix. Measured -3.345 % with its former chord weights (0.0908559, last
+    change 2.5e-9 at tol 1e-7; the run is long: 11 quarter periods of about 10^5 steps on
+    1088 nodes); with the tangent weights (the default) not run yet."""
     c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
     print(c, c.details)
     figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
