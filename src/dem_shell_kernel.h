@@ -185,34 +185,37 @@ struct Transverse {
   bool present;
 };
 
-/* Forces and torques of one bond on particles a and b (a = lower tag) from its
-   kinematics. r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the
-   energy. Law is the material law of the normal and bending springs (an entry of
-   dem_shell_laws.h; a plastic one updates its history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
-   couples the normal and bending springs to the transverse links (plane stress,
-   sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
-   fibre strain reaches the fracture strain, or that is overturned, sets broken (if its
-   type may break), exerts nothing and returns the energy it takes away. Without ENERGY
-   an elastic bond that does not break returns 0 (its energy is not needed). */
-template <class Law, bool DAMP, bool STATE, bool POISSON, bool ENERGY = true>
-DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
-                            const Kinematics &kin, const double *r, const Transverse *tr,
-                            const Motion *ma, const Motion *mb, double *fb, double *ta,
-                            double *tb, BondState *state, bool &broken)
+// A bond's strain measures for the law of its normal and bending springs (bond_strains).
+struct SpringStrains {
+  double d0, inv_d0, stretch;    // reference length, its inverse, |r| - d0
+  double u, theta;               // the springs' stretch and bending rotation
+  bool inplane_law;              // the law's fibres take the in-plane bending too
+};
+
+/* The first part of bond_response: the strain measures of the normal and bending
+   springs, the largest fibre strain (plastic laws) and the fracture test. Returns true
+   when the bond breaks: then fb, ta, tb are zero and `taken` is the energy it takes
+   away. Split from the rest (bond_forces) so that the laws of several bonds can be
+   evaluated together between the two (dem_shell_ludwik_lanes.h). */
+template <class Law, bool POISSON>
+DEMSHELL_INLINE bool bond_strains(const Section &sec, const Plasticity &pl, double *ref,
+                                  const Kinematics &kin, const Transverse *tr,
+                                  SpringStrains &s, double *fb, double *ta, double *tb,
+                                  double &taken)
 {
   const double d0 = ref[REF_D0];
   const double inv_d0 = 1.0 / d0;
-  const double(&R)[3][3] = kin.R;
   const double *th = kin.th;
   const double rl2 = kin.rl[1], rl3 = kin.rl[2];
-  const double len = kin.len;
-  const double stretch = len - d0;
+  const double stretch = kin.len - d0;
+  s.d0 = d0;
+  s.inv_d0 = inv_d0;
+  s.stretch = stretch;
 
-  const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
-  const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
   // the law's fibres take the in-plane bending too (plastic ludwik width_layers M > 1)
   bool inplane_law = false;
   if constexpr (Law::inplane_fibres) inplane_law = pl.nwidth > 1;
+  s.inplane_law = inplane_law;
 
   // the most stretched fibre: plastic laws record the largest reached, fracture tests it
   if (Law::plastic || pl.eps_f > 0.0) {
@@ -220,14 +223,16 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
                           (inplane_law ? std::fabs(th[2]) * 0.5 * sec.law.width : 0.0)) * inv_d0;
     if (Law::plastic && fibre > ref[H_MAXSTRAIN]) ref[H_MAXSTRAIN] = fibre;
     if (pl.eps_f > 0.0 && (fibre >= pl.eps_f || kin.overturned)) {
-      broken = true;
+      const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
+      const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
       // what the bond takes with it: its shear, twist and in-plane bending energy, and
       // the work done on its normal and bending springs (their energy when elastic)
       const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
                                    (inplane_law ? 0.0 : ki * th[2] * th[2]));
-      return others + (!Law::plastic ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
-                                     : ref[H_WORK]);
+      taken = others + (!Law::plastic ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
+                                      : ref[H_WORK]);
+      return true;
     }
   }
 
@@ -238,6 +243,44 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     u = sec.plane_stress * (stretch + sec.nu * tr->eps * d0);
     theta = sec.plane_stress * (th[1] + sec.nu * tr->kappa * d0);
   }
+  s.u = u;
+  s.theta = theta;
+  return false;
+}
+
+// A plastic law's resultants of one bond from its strain measures (updates its state).
+template <class Law, bool POISSON>
+DEMSHELL_INLINE Resultants law_resultants(const Section &sec, const Plasticity &pl, double *ref,
+                                          const Kinematics &kin, const Transverse *tr,
+                                          const SpringStrains &s)
+{
+  if constexpr (Law::inplane_fibres) {
+    if (s.inplane_law)
+      return Law::respond_inplane(sec.law, pl, s.d0, s.inv_d0, s.u, s.theta, kin.th[2], ref);
+  }
+  return Law::respond(sec.law, pl, s.d0, s.inv_d0, sec.EIb * s.inv_d0, s.u, s.theta,
+                      POISSON ? tr : nullptr, ref);
+}
+
+/* The rest of bond_response: from the strain measures and (plastic laws) the law's
+   resultants `res`, the forces and torques, the work and last state of a plastic law;
+   returns the energy (see bond_response). */
+template <class Law, bool DAMP, bool STATE, bool ENERGY>
+DEMSHELL_INLINE double bond_forces(const Section &sec, const Plasticity &pl, double *ref,
+                                   const Kinematics &kin, const double *r,
+                                   const SpringStrains &s, const Resultants &res,
+                                   const Motion *ma, const Motion *mb, double *fb, double *ta,
+                                   double *tb, BondState *state)
+{
+  const double inv_d0 = s.inv_d0;
+  const double(&R)[3][3] = kin.R;
+  const double *th = kin.th;
+  const double rl2 = kin.rl[1], rl3 = kin.rl[2];
+  const double len = kin.len;
+  const double stretch = s.stretch, u = s.u, theta = s.theta;
+  const bool inplane_law = s.inplane_law;
+  const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
+  const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
 
   // resultants in the mid frame: force on b along e1 (normal) and e2, e3 (shear)
   double fn, m2, energy, m3 = ki * th[2];
@@ -247,12 +290,6 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     // 1/2 (force x stretch + moment x rotation) sums to the plate's strain energy
     energy = ENERGY ? 0.5 * (kn * u * stretch + kb * theta * th[1]) : 0.0;
   } else {
-    Resultants res;
-    if constexpr (Law::inplane_fibres) {
-      if (inplane_law) res = Law::respond_inplane(sec.law, pl, d0, inv_d0, u, theta, th[2], ref);
-    }
-    if (!inplane_law)
-      res = Law::respond(sec.law, pl, d0, inv_d0, kb, u, theta, POISSON ? tr : nullptr, ref);
     fn = -res.normal;
     m2 = res.moment;
     energy = res.energy;
@@ -364,6 +401,33 @@ DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, d
     state->fn = -fn;
   }
   return energy;
+}
+
+/* Forces and torques of one bond on particles a and b (a = lower tag) from its
+   kinematics. r = xb - xa. Writes fb (force on b; a gets -fb), ta, tb; returns the
+   energy. Law is the material law of the normal and bending springs (an entry of
+   dem_shell_laws.h; a plastic one updates its history in ref); DAMP adds the dashpots; STATE fills *state; POISSON
+   couples the normal and bending springs to the transverse links (plane stress,
+   sigma_x = E/(1-nu^2) (eps_x + nu eps_y), m_x = D (kappa_x + nu kappa_y)). A bond whose
+   fibre strain reaches the fracture strain, or that is overturned, sets broken (if its
+   type may break), exerts nothing and returns the energy it takes away. Without ENERGY
+   an elastic bond that does not break returns 0 (its energy is not needed). */
+template <class Law, bool DAMP, bool STATE, bool POISSON, bool ENERGY = true>
+DEMSHELL_INLINE double bond_response(const Section &sec, const Plasticity &pl, double *ref,
+                            const Kinematics &kin, const double *r, const Transverse *tr,
+                            const Motion *ma, const Motion *mb, double *fb, double *ta,
+                            double *tb, BondState *state, bool &broken)
+{
+  SpringStrains s;
+  double taken;
+  if (bond_strains<Law, POISSON>(sec, pl, ref, kin, tr, s, fb, ta, tb, taken)) {
+    broken = true;
+    return taken;
+  }
+  Resultants res{};
+  if constexpr (Law::plastic) res = law_resultants<Law, POISSON>(sec, pl, ref, kin, tr, s);
+  return bond_forces<Law, DAMP, STATE, ENERGY>(sec, pl, ref, kin, r, s, res, ma, mb, fb, ta,
+                                               tb, state);
 }
 
 // Kinematics and response of one bond without Poisson coupling.
