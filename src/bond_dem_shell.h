@@ -115,6 +115,9 @@ class BondDEMShell : public Bond {
   template <class Law, bool DAMP> void eval_flags(int, int, int, const DEMShell::Transverse *);
   template <class Law, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
   void eval(int, int, const DEMShell::Transverse *);
+  template <class Law, bool DAMP, int EVFLAG, bool POISSON, class Motions, class Overturned,
+            class Apply>
+  void eval_lanes(int, int, const DEMShell::Transverse *, Motions &, Overturned &, Apply &);
 };
 
 }    // namespace LAMMPS_NS

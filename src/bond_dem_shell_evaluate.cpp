@@ -20,6 +20,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 using namespace LAMMPS_NS;
@@ -184,9 +186,23 @@ void BondDEMShell::eval_flags(int flags, int begin, int end, const Transverse *m
   }
 }
 
+namespace {
+// DEMSHELL_LANE_BLOCKS=0 in the environment: eval_lanes takes every bond's law bond by bond
+// (ludwik_law), which ludwik_lanes must reproduce bit for bit (tests/test_ludwik_lanes.py)
+bool lane_blocks_enabled()
+{
+  static const bool enabled = [] {
+    const char *value = std::getenv("DEMSHELL_LANE_BLOCKS");
+    return !(value && std::string(value) == "0");
+  }();
+  return enabled;
+}
+}    // namespace
+
 /* ----------------------------------------------------------------------
    second pass: the material law and the forces of the bonds at positions [begin, end),
-   bond by bond, from their first-pass kinematics
+   bond by bond, from their first-pass kinematics; a law with lane_blocks takes up to
+   four bonds' laws at once (eval_lanes)
 ------------------------------------------------------------------------- */
 
 template <class Law, bool DAMP, int EVFLAG, int NEWTON_BOND, bool POISSON>
@@ -202,36 +218,16 @@ void BondDEMShell::eval(int begin, int end, const Transverse *means)
   const int ring_mask = first_pass.mask();
   double *const rows = history->data();
   const size_t nhistory = history->history_size();
-  double fb[3], ta[3], tb[3];
-  Motion ma{}, mb{};
   /* NaN guard: every input and intermediate of a bond enters the first space component
      of its force and of both torques (the mid frame's matrix mixes all components), and
      x * 0 is 0 for finite x, NaN otherwise: one add per bond, no branch */
   double poison = 0.0;
 
-  for (int position = begin; position < end; position++) {
-    const auto &[n, a, b] = order.bonds[position];
-    const int type = bondlist[n][2];
-    if (type <= 0) continue;
-    double *ref = rows + position * nhistory;
-
-    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    Kinematics kin;
-    slot_block(ring, position & ring_mask).kinematics(slot_lane(position & ring_mask), kin);
-    const Transverse *tr = POISSON ? &means[position & PoissonSchedule::TRANSVERSE_MASK] : nullptr;
-    if (DAMP) {
-      ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
-      mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
-    }
-    bool broken = false;
-    const double ebond = bond_response<Law, DAMP, false, POISSON, EVFLAG != 0>(
-        section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
-        broken);
-    if (broken) {
-      // counted once over the ranks
-      fracture.break_bond(order.bonds[position], a < nlocal ? ebond : 0.0);
-      continue;
-    }
+  auto motions = [&](int a, int b, Motion &ma, Motion &mb) {
+    ma = {v[a], omega[a], rmass[a], sphere_inertia(rmass[a], radius[a])};
+    mb = {v[b], omega[b], rmass[b], sphere_inertia(rmass[b], radius[b])};
+  };
+  auto check_overturned = [&](const Kinematics &kin, int a, int b, int type) {
     if (kin.overturned)
       error->one(FLERR,
                  "bond_style dem/shell: the bond between atoms {} and {} has turned by more "
@@ -239,7 +235,10 @@ void BondDEMShell::eval(int begin, int end, const Transverse *means)
                  "represent; give its type {} a fracture strain, so that such bonds break, or "
                  "refine the mesh",
                  tag[a], tag[b], norm3(kin.th), update->ntimestep, type);
-
+  };
+  // the bond's force and torques to its atoms, and its tallies
+  auto apply = [&](int a, int b, const double *r, double ebond, const double *fb,
+                   const double *ta, const double *tb) {
     if (NEWTON_BOND || a < nlocal) {
       for (int k = 0; k < 3; k++) {
         f[a][k] -= fb[k];
@@ -255,8 +254,150 @@ void BondDEMShell::eval(int begin, int end, const Transverse *means)
     poison += (fb[0] + ta[0] + tb[0]) * 0.0;
     if (EVFLAG)
       ev_tally_xyz(a, b, nlocal, NEWTON_BOND, ebond, -fb[0], -fb[1], -fb[2], -r[0], -r[1], -r[2]);
+  };
+
+  if constexpr (Law::lane_blocks) {
+    eval_lanes<Law, DAMP, EVFLAG, POISSON>(begin, end, means, motions, check_overturned, apply);
+  } else {
+    double fb[3], ta[3], tb[3];
+    Motion ma{}, mb{};
+    for (int position = begin; position < end; position++) {
+      const auto &[n, a, b] = order.bonds[position];
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
+      double *ref = rows + position * nhistory;
+
+      const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+      Kinematics kin;
+      slot_block(ring, position & ring_mask).kinematics(slot_lane(position & ring_mask), kin);
+      const Transverse *tr =
+          POISSON ? &means[position & PoissonSchedule::TRANSVERSE_MASK] : nullptr;
+      if (DAMP) motions(a, b, ma, mb);
+      bool broken = false;
+      const double ebond = bond_response<Law, DAMP, false, POISSON, EVFLAG != 0>(
+          section[type], plasticity[type], ref, kin, r, tr, &ma, &mb, fb, ta, tb, nullptr,
+          broken);
+      if (broken) {
+        // counted once over the ranks
+        fracture.break_bond(order.bonds[position], a < nlocal ? ebond : 0.0);
+        continue;
+      }
+      check_overturned(kin, a, b, type);
+      apply(a, b, r, ebond, fb, ta, tb);
+    }
   }
   if (nan_guard && poison != 0.0) nonfinite_seen = true;
+}
+
+/* ----------------------------------------------------------------------
+   the bonds at positions [begin, end) four at a time: each bond's strains (and breaks)
+   in order, then the laws of the bonds whose types match the block's first
+   (ludwik_lanes_match) at once, the others' bond by bond, then each bond's forces in
+   order. Every bond gets the arithmetic of bond_response (see dem_shell_ludwik_lanes.h),
+   and the atoms their forces in the same order.
+------------------------------------------------------------------------- */
+
+template <class Law, bool DAMP, int EVFLAG, bool POISSON, class Motions, class Overturned,
+          class Apply>
+void BondDEMShell::eval_lanes(int begin, int end, const Transverse *means, Motions &motions,
+                              Overturned &check_overturned, Apply &apply)
+{
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  int **bondlist = neighbor->bondlist;
+  const BondBlock *ring = first_pass.ring();
+  const int ring_mask = first_pass.mask();
+  double *const rows = history->data();
+  const size_t nhistory = history->history_size();
+  const bool vector_law = lane_blocks_enabled();
+  // idle lanes' fibre states (never yield: zero strain, virgin)
+  alignas(32) double scratch[2 * MAX_LAYERS] = {};
+
+  // what the force phase needs of each bond (its kinematics it reads from the ring again)
+  struct Lane {
+    SpringStrains strains;
+    Resultants res;
+    double r[3];
+    double *ref;
+    int position, a, b, type;
+  };
+  Lane lane[LANES];
+  double fb[3], ta[3], tb[3];
+  Motion ma{}, mb{};
+
+  for (int block = begin; block < end; block += LANES) {
+    const int count = std::min(LANES, end - block);
+    int nacting = 0;
+    LudwikLanes in;
+    in.stretch = in.theta = splat4(0.0);
+    in.inv_d0 = splat4(1.0);
+    in.active = Mask4{0, 0, 0, 0};
+    for (int l = 0; l < LANES; l++) in.layer[l] = scratch;
+    int leader = -1;    // the lane whose type the block's lanes match
+
+    for (int l = 0; l < count; l++) {
+      const int position = block + l;
+      const auto &[n, a, b] = order.bonds[position];
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
+      Lane &it = lane[nacting];
+      it.ref = rows + position * nhistory;
+      it.position = position;
+      it.a = a;
+      it.b = b;
+      it.type = type;
+      for (int c = 0; c < 3; c++) it.r[c] = x[b][c] - x[a][c];
+      Kinematics kin;
+      slot_block(ring, position & ring_mask).kinematics(slot_lane(position & ring_mask), kin);
+      const Transverse *tr =
+          POISSON ? &means[position & PoissonSchedule::TRANSVERSE_MASK] : nullptr;
+      const Section &sec = section[type];
+      const Plasticity &pl = plasticity[type];
+      double taken;
+      if (bond_strains<Law, POISSON>(sec, pl, it.ref, kin, tr, it.strains, fb, ta, tb, taken)) {
+        // counted once over the ranks
+        fracture.break_bond(order.bonds[position], a < nlocal ? taken : 0.0);
+        continue;
+      }
+      check_overturned(kin, a, b, type);
+      const bool joins = vector_law && ludwik_lanes_apply(pl) &&
+          (leader < 0 ||
+           ludwik_lanes_match(section[lane[leader].type].law, plasticity[lane[leader].type],
+                              sec.law, pl));
+      if (joins) {
+        if (leader < 0) leader = nacting;
+        in.stretch[nacting] = it.strains.u;
+        in.theta[nacting] = it.strains.theta;
+        in.inv_d0[nacting] = it.strains.inv_d0;
+        in.layer[nacting] = it.ref + H_LAYERS;
+        in.active[nacting] = -1;
+      } else {
+        it.res = law_resultants<Law, POISSON>(sec, pl, it.ref, kin, tr, it.strains);
+      }
+      nacting++;
+    }
+
+    if (leader >= 0) {
+      const int type = lane[leader].type;
+      Vec4 normal, moment;
+      ludwik_lanes(section[type].law, plasticity[type], in, normal, moment);
+      for (int l = 0; l < nacting; l++)
+        if (in.active[l])
+          lane[l].res = ludwik_section_resultants(section[lane[l].type].law, lane[l].strains.d0,
+                                                  normal[l], moment[l]);
+    }
+
+    for (int l = 0; l < nacting; l++) {
+      const Lane &it = lane[l];
+      Kinematics kin;
+      slot_block(ring, it.position & ring_mask).kinematics(slot_lane(it.position & ring_mask), kin);
+      if (DAMP) motions(it.a, it.b, ma, mb);
+      const double ebond = bond_forces<Law, DAMP, false, EVFLAG != 0>(
+          section[it.type], plasticity[it.type], it.ref, kin, it.r, it.strains, it.res, &ma,
+          &mb, fb, ta, tb, nullptr);
+      apply(it.a, it.b, it.r, ebond, fb, ta, tb);
+    }
+  }
 }
 
 /* ----------------------------------------------------------------------

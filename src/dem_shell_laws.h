@@ -12,6 +12,7 @@
 #define DEMSHELL_LAWS_H
 
 #include "dem_shell_kernel.h"
+#include "dem_shell_ludwik_lanes.h"
 #include "dem_shell_width_fibres.h"
 
 #include <string>
@@ -64,6 +65,9 @@ struct ElasticLaw {
   static constexpr bool state_tangent = false;
   // the law may take the in-plane bending too (respond_inplane, when pl.nwidth > 1)
   static constexpr bool inplane_fibres = false;
+  // the evaluation may take up to four bonds' laws at once (ludwik_lanes, for the types
+  // where ludwik_lanes_apply holds)
+  static constexpr bool lane_blocks = false;
   // its keywords besides 'plastic NAME ...', separated by spaces
   static constexpr const char *keywords = "";
   static void parse(CoeffReader &, double, Plasticity &) {}
@@ -126,6 +130,7 @@ struct LudwikLaw : ElasticLaw {
   static constexpr bool plastic = true;
   static constexpr bool state_tangent = true;
   static constexpr bool inplane_fibres = true;
+  static constexpr bool lane_blocks = true;
   static constexpr const char *keywords = "layers width_layers";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
@@ -179,6 +184,7 @@ struct J2Law : LudwikLaw {
   static constexpr const char *name = "j2";
   static constexpr bool plane_stress_springs = false;
   static constexpr bool inplane_fibres = false;
+  static constexpr bool lane_blocks = false;
   static constexpr const char *keywords = "layers";
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
   static void parse(CoeffReader &in, double E, Plasticity &pl);

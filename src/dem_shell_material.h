@@ -255,9 +255,10 @@ inline double ludwik_return_general(double E, const Plasticity &pl, double eps_t
    fibres that do not yield (and the lanes that are no fibre, valid = 0) keep their
    state and get the trial stress; the others iterate until each has converged, and
    then keep their iterate (so that each lane's result depends on its own inputs only).
-   Updates eps_p and flow, writes the true stresses. */
+   Updates eps_p and flow, writes the true stresses; returns whether any fibre yielded
+   (if none did, eps_p and flow are as they were). */
 template <int M, int W>
-DEMSHELL_INLINE void ludwik_return_groups(double E, const Plasticity &pl, const Vec4 *eps_true,
+DEMSHELL_INLINE bool ludwik_return_groups(double E, const Plasticity &pl, const Vec4 *eps_true,
                                           Vec4 *eps_p, Vec4 *flow, const Mask4 *valid,
                                           Vec4 *sigma)
 {
@@ -278,7 +279,7 @@ DEMSHELL_INLINE void ludwik_return_groups(double E, const Plasticity &pl, const 
   if (!any4(any_yield)) {
     DEMSHELL_UNROLL
     for (int w = 0; w < W; w++) sigma[w] = trial[w];
-    return;
+    return false;
   }
   Vec4 d[W];
   if (!(pl.K > 0.0)) {
@@ -376,6 +377,7 @@ DEMSHELL_INLINE void ludwik_return_groups(double E, const Plasticity &pl, const 
     sigma[w] = E * (eps_true[w] - eps_p[w]);
     flow[w] = blend4(yield[w], abs4(sigma[w]), flow[w]);
   }
+  return true;
 }
 
 /* Nominal fibre strain below which a fibre counts as crushed: it keeps the state and
@@ -427,12 +429,14 @@ DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, 
     eps_true[w] = log1p4(eps[w]);
     stretched[w] = one / (one + eps[w]);    // off the return's path
   }
-  ludwik_return_groups<M, W>(sec.E, pl, eps_true, eps_p, flow, valid, sigma);
+  // when no fibre yields, the states stay as they are: nothing to write back
+  const bool yielded = ludwik_return_groups<M, W>(sec.E, pl, eps_true, eps_p, flow, valid, sigma);
   DEMSHELL_UNROLL
   for (int w = 0; w < W; w++) {
     const Vec4 nominal = sigma[w] * stretched[w];
     normal4 += weight[w] * nominal;
     moment4 += weight[w] * nominal * z[w];
+    if (!yielded) continue;
     double *state = layer + 2 * (k + LANES * w);
     if (count[w] == LANES) {
       store4(state, DEMSHELL_SHUFFLE2(eps_p[w], flow[w], 0, 4, 1, 5));
@@ -444,6 +448,18 @@ DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, 
       }
     }
   }
+}
+
+// the layered section's resultants from its fibre sums sum_k w_k sigma_k / (1 + eps_k)
+// and the same times z_k
+DEMSHELL_INLINE Resultants ludwik_section_resultants(const LawSection &sec, double d0,
+                                                     double normal, double moment)
+{
+  Resultants res;
+  res.normal = normal * sec.area;
+  res.moment = moment * sec.area;
+  res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
+  return res;
 }
 
 /* Resultants of the layered section: with 1/n = M an integer the fibres four at a time,
@@ -480,11 +496,7 @@ DEMSHELL_INLINE Resultants ludwik_law_power(const LawSection &sec, const Plastic
     normal = (normal4[0] + normal4[1]) + (normal4[2] + normal4[3]);
     moment = (moment4[0] + moment4[1]) + (moment4[2] + moment4[3]);
   }
-  Resultants res;
-  res.normal = normal * sec.area;
-  res.moment = moment * sec.area;
-  res.energy = 0.5 * d0 * (res.normal * res.normal * sec.inv_EA + res.moment * res.moment * sec.inv_EIb);
-  return res;
+  return ludwik_section_resultants(sec, d0, normal, moment);
 }
 
 inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
