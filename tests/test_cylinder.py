@@ -8,7 +8,7 @@ import pytest
 
 from demshell.impact import (count_folds, crush_theory, cylinder_report, proof_stress, read_dump_positions,
                              tube_folds)
-from demshell.impact_study import STUDY_KEYS, extrapolate_mean_force, mesh_study_summary, study_cases
+from demshell.impact_study import STUDY_KEYS, STUDY_SETS, extrapolate_mean_force, mesh_study_summary, study_cases
 from demshell.generate import ALUMINIUM_A6063_T6, cylinder, cylinder_layout, graded_rings
 from demshell.runner import run_lammps
 from demshell.scenes import CylinderImpact, write_cylinder_case
@@ -209,41 +209,60 @@ def test_extrapolation_of_the_mean_force():
     assert r["method"] == "band" and r["value_N"] == pytest.approx(5350.0) and r["uncertainty_N"] == pytest.approx(310.0)
 
 
-def test_the_mesh_study_extrapolates_over_its_ring_series_only(tmp_path):
-    """The study's meshes: the ring series 17 x 156 ... 300, 105 x 203 and the paper's mesh;
-    the summary extrapolates over the series (17 around), not over 105 x 203 at the
-    spacing of 17 x 203, and refuses rows of no known role."""
+def test_the_mesh_study_extrapolates_over_its_near_square_series(tmp_path):
+    """The study's meshes: near-square 80 x 156, 105 x 203, 136 x 300 (the series it
+    extrapolates over), the 17-around ring series 156 ... 300, the graded 136 x 165 and the
+    paper's mesh; the quick set leaves out the two largest runs and 17 x 300. The summary
+    extrapolates each series over its own count around, compares the graded mesh with the
+    uniform mesh of its fine spacing, and refuses rows of no known role."""
     cases = study_cases()
     assert sorted((role, c.mesh_name) for role, c in cases) == [
-        ("paper", "39x68"), ("spacing", "17x203"), ("spacing", "17x250"), ("spacing", "17x300"),
-        ("uniform", "105x203"), ("uniform", "17x156")]
+        ("graded", "136x165-graded-334-1000-zone30-r1.1"), ("paper", "39x68"),
+        ("spacing", "17x156"), ("spacing", "17x203"), ("spacing", "17x250"), ("spacing", "17x300"),
+        ("uniform", "105x203"), ("uniform", "136x300"), ("uniform", "80x156")]
+    assert cases[-1][1].mesh_name == "136x300"                     # the largest run last
+    graded = [c for role, c in cases if role == "graded"][0]
+    assert graded.ring_heights[-1] - graded.ring_heights[-91] == pytest.approx(90 * 100e-3 / 299)
+    assert sorted(c.mesh_name for _, c in study_cases(**STUDY_SETS["quick"])) == [
+        "105x203", "17x156", "17x203", "17x250", "39x68", "80x156"]
 
-    def row(role, n_around, n_along, force, folds=3):
-        dz = 100.0 / (n_along - 1)
+    def row(role, n_around, n_along, force, folds=3, spacing=None, steps=1000):
+        dz = 100.0 / (n_along - 1) if spacing is None else spacing
         values = {"mesh": f"{n_around}x{n_along}", "role": role, "elements": n_around * n_along,
-                  "n_around": n_around, "n_along": n_along, "graded": False, "ring_spacing_mm": [dz, dz],
+                  "n_around": n_around, "n_along": n_along, "graded": spacing is not None,
+                  "ring_spacing_mm": [dz, 1.0 if spacing else dz],
                   "arc_mm": math.pi * 16.4 / n_around, "folds": folds, "fold_depths_mm": [4.0] * folds,
                   "fold_first_seen_ms": [0.1] * folds, "folds_progressive": folds >= 3,
                   "folds_not_progressive_because": "", "fold_wavelength_mm": 6.5, "mean_force_N": force,
                   "peak_force_N": 2 * force, "crush_mm": 20.0, "energy_residual": 0.012, "wall_time_s": 100.0,
-                  "ranks": 2, "timestep_s": 1e-8, "steps": 1000, "plugin": "test", "guillow_N": 4477.0,
+                  "load_average": [1.0, 2.0], "ranks": 2, "timestep_s": 1e-8, "steps": steps,
+                  "element_steps": n_around * n_along * steps, "plugin": "test", "guillow_N": 4477.0,
                   "alexander_N": 2196.0, "abramowicz_jones_N": 2444.0}
         assert set(values) == set(STUDY_KEYS)
         return values
 
     law = lambda n: 4000.0 + 600.0 * (100.0 / (n - 1)) ** 2       # F(d_z) = 4000 + 600 d_z^2
-    rows = [row("uniform", 17, 156, law(156)), *(row("spacing", 17, n, law(n)) for n in (203, 250, 300)),
-            row("uniform", 105, 203, 3000.0), row("paper", 39, 68, 8800.0, folds=0)]
-    study = mesh_study_summary(rows, out=tmp_path, series_around=17)
+    rows = [*(row("spacing", 17, n, law(n) + 300.0) for n in (156, 203, 250, 300)),
+            *(row("uniform", a, n, law(n)) for a, n in ((80, 156), (105, 203), (136, 300))),
+            row("graded", 136, 165, law(300) + 10.0, spacing=100.0 / 299, steps=1100),
+            row("paper", 39, 68, 8800.0, folds=0)]
+    study = mesh_study_summary(rows, out=tmp_path)
+    assert study["series"] == "uniform"
     assert study["converged"]["method"] == "richardson"
-    assert study["converged"]["used"] == ["17x203", "17x250", "17x300"]
+    assert study["converged"]["used"] == ["80x156", "105x203", "136x300"]
     assert study["converged"]["order"] == pytest.approx(2.0, abs=1e-6)
     assert study["converged"]["value_N"] == pytest.approx(4000.0, abs=1e-3)
+    assert study["extrapolations"]["spacing"]["used"] == ["17x203", "17x250", "17x300"]
+    assert study["extrapolations"]["spacing"]["value_N"] == pytest.approx(4300.0, abs=1e-3)
+    assert study["checks"]["two_finest"]["meshes"] == ["105x203", "136x300"]
+    (g,) = study["graded"]
+    assert g["reference"] == "136x300" and g["mean_force_difference"] == pytest.approx(10.0 / law(300))
+    assert g["element_steps_ratio"] == pytest.approx(165 * 1100 / (300 * 1000))
     assert {p.name for p in tmp_path.iterdir()} == {"mesh_study.json", "mesh_study.md", "mesh_study.png"}
+    # without three folding near-square meshes the ring series is the converged one
+    assert mesh_study_summary([r for r in rows if r["mesh"] != "80x156"], out=tmp_path)["series"] == "spacing"
     with pytest.raises(ValueError, match="roles"):
         mesh_study_summary([dict(rows[0], role="coarse")], out=tmp_path)
-
-
 
 
 @pytest.mark.mpi

@@ -135,10 +135,12 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--reestimate-every", type=int, metavar="N",
                        help="with a step that follows the estimate: estimate again every N steps "
                             "(default 1000; 0: at the start only)")
-    bench.add_argument("--mesh-study", action="store_true",
-                       help="cylinder: the convergence study (17 x 156, 203, 250 and 300 rings, 105 x 203, "
-                            "the paper's 39 x 68), table in OUT_mesh/mesh_study.md; "
-                            "square-tube: the meshes of the README's convergence table")
+    bench.add_argument("--mesh-study", nargs="?", const="full", choices=("full", "quick"),
+                       help="cylinder: the convergence study, table in OUT_mesh/mesh_study.md: full "
+                            "(the default; near-square 80 x 156, 105 x 203, 136 x 300, 17 around x 156, "
+                            "203, 250, 300 rings, the graded 136 x 165, the paper's 39 x 68; about 4.2e9 "
+                            "element-steps) or quick (without 136 x 300, the graded mesh and 17 x 300: a "
+                            "third of that); square-tube: the meshes of the README's convergence table")
     bench.add_argument("--reuse", action="store_true",
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
@@ -312,7 +314,7 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from demshell.impact import run_cylinder
-    from demshell.impact_study import cylinder_mesh_study
+    from demshell.impact_study import STUDY_SETS, cylinder_mesh_study
     from demshell.scenes import CylinderImpact
 
     out = args.out or Path("results") / args.case.replace("-", "_")
@@ -322,9 +324,10 @@ def _bench(args: argparse.Namespace) -> int:
         return _bench_square_tube(args, out)
     if args.mesh_study:
         folder = out.with_name(out.name + "_mesh")
-        study = cylinder_mesh_study(ranks=args.np, out=folder, progress=not args.no_progress,
-                                    reuse=args.reuse,
-                                    **_timestep_options(args, follows_by_default=True))
+        extra = {"width_layers": args.width_layers} if args.width_layers else {}
+        study = cylinder_mesh_study(**STUDY_SETS[args.mesh_study], ranks=args.np, out=folder,
+                                    progress=not args.no_progress, reuse=args.reuse,
+                                    **_timestep_options(args, follows_by_default=True), **extra)
         print((folder / "mesh_study.md").read_text())
         print(f"report: {folder / 'mesh_study.md'}")
         return 0 if study["rows"] else 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -354,21 +355,25 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     files = write_cylinder_case(case, out / "case")
     if old is None:
         plugin = plugin_provenance()
+        load = [os.getloadavg()[0]]
         start = time.perf_counter()
         # the run ends when the wall stops, well before the duration bound: show its speed
         run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
                              progress=progress, log=files.folder / "log.lammps",
                              status=(THERMO_COLUMNS.index("wall_velocity"), "wall {:.1f} m/s"))
         wall_time = time.perf_counter() - start
+        load.append(os.getloadavg()[0])
         # what the analysis cannot recompute, written before it (see reuse)
         (out / "run.json").write_text(json.dumps({"wall_time_s": wall_time, "ranks": ranks, "plugin": plugin,
-                                                  "mesh": case.mesh_name}, indent=2) + "\n")
+                                                  "mesh": case.mesh_name, "load_average": load},
+                                                 indent=2) + "\n")
     else:
         wall_time, ranks = old["wall_time_s"], old["ranks"]
         plugin = old.get("plugin", "not recorded")
+        load = old.get("load_average")
     log = (files.folder / "log.lammps").read_text()
     return cylinder_report(case, files, log, wall_time=wall_time, ranks=ranks, out=out, plugin=plugin,
-                           reused=old is not None)
+                           reused=old is not None, load_average=load)
 
 
 def _cost_text(c: dict) -> str:
@@ -381,9 +386,12 @@ def _cost_text(c: dict) -> str:
 
 
 def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, ranks: int,
-                    out: Path, plugin: str = "not recorded", reused: bool = False) -> dict:
+                    out: Path, plugin: str = "not recorded", reused: bool = False,
+                    load_average: list[float] | None = None) -> dict:
     """Analyse a finished tube run (its case folder `files.folder`, log text `log`) and
-    write ``report.json``, ``report.md`` and the plots into `out` (made if missing)."""
+    write ``report.json``, ``report.md`` and the plots into `out` (made if missing).
+    `load_average`: the machine's 1-minute load average when the run started and ended
+    (None: not recorded), kept beside the wall time it qualifies."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     thermo = _thermo_table(log)
@@ -418,6 +426,8 @@ def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, 
         "mean_timestep_s": float(thermo["time"][-1] / thermo["step"][-1]) if thermo["step"][-1] else files.timestep,
         "simulated_time_s": float(thermo["time"][-1]),
         "wall_time_s": wall_time,
+        "load_average": None if load_average is None else [float(x) for x in load_average],
+        "element_steps": case.n_around * case.n_along * int(thermo["step"][-1]),
         "cost": scene_cost(log, particles=case.n_around * case.n_along),
         "folds": fold.folds,
         "fold_wavelength_mm": fold.wavelength * 1e3,
@@ -510,6 +520,11 @@ def energy_balance_lines(r: dict) -> list[str]:
     ]
 
 
+def _load_text(load) -> str:
+    """The machine's load average at a run's start and end, as the wall time's qualifier."""
+    return "" if not load else f" (1-minute load average {load[0]:.1f} at the start, {load[-1]:.1f} at the end)"
+
+
 def _markdown(r: dict) -> str:
     t = r["theory"]
     progressive = ("progressive from the impacted end" if r["folds_progressive"]
@@ -521,8 +536,8 @@ def _markdown(r: dict) -> str:
         f"A6063-T6 tube, {_mesh_text(r)}, 55 g wall at 60 m/s; {r['ranks']} MPI ranks, "
         f"time step {r['timestep_s']:.3g} s ({r['timestep_rule']}; estimated critical "
         f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s), "
-        f"{r['steps']} steps, {r['simulated_time_s'] * 1e3:.3f} ms simulated in "
-        f"{r['wall_time_s']:.1f} s.",
+        f"{r['steps']} steps ({r['element_steps']:.3g} element-steps), {r['simulated_time_s'] * 1e3:.3f} ms "
+        f"simulated in {r['wall_time_s']:.1f} s{_load_text(r.get('load_average'))}.",
         "",
         _cost_text(r["cost"]),
         "",

@@ -12,37 +12,63 @@ from pathlib import Path
 from .impact import run_cylinder
 from .scenes import CylinderImpact
 
-__all__ = ["CONVERGED_TOLERANCE", "STUDY_BUDGETS", "STUDY_KEYS", "STUDY_SPACING", "cylinder_mesh_study",
-           "extrapolate_mean_force", "mesh_study_summary", "study_cases", "study_row"]
+__all__ = ["CONVERGED_TOLERANCE", "STUDY_GRADED", "STUDY_GRIDS", "STUDY_KEYS", "STUDY_SETS", "STUDY_SPACING",
+           "cylinder_mesh_study", "extrapolate_mean_force", "graded_comparison", "mesh_study_summary",
+           "study_cases", "study_row"]
 
 
-#: element budgets of the study's uniform meshes (:func:`demshell.generate.cylinder_layout`):
-#: the paper's 2652 (17 x 156, the default mesh) and eight times it (105 x 203)
-STUDY_BUDGETS = (2652, 21216)
-#: the study's ring-spacing series: nodes around, and rings of uniform meshes at that count
-#: (d_z = 0.495, 0.402 and 0.334 mm; with the 2652 budget's 17 x 156, 0.645 mm): the
-#: series the mean force is extrapolated over
-STUDY_SPACING = (17, (203, 250, 300))
+#: the study's uniform meshes of near-square cells (arc / d_z = 1.00, 0.99, 1.13) at the
+#: ring counts of the 17-around series (d_z = 0.645, 0.495, 0.334 mm): 12 480, 21 315 and
+#: 40 800 elements; the series the converged mean force is extrapolated over (role
+#: ``uniform``)
+STUDY_GRIDS = ((80, 156), (105, 203), (136, 300))
+#: the ring-spacing series at 17 nodes around (cells 4.7-9 times longer around than along,
+#: small stable steps): nodes around, and its ring counts (d_z = 0.645, 0.495, 0.402 and
+#: 0.334 mm); 17 x 156 is the default mesh, the paper's 2652 elements (role ``spacing``)
+STUDY_SPACING = (17, (156, 203, 250, 300))
+#: the graded mesh: 136 around, 136 x 300's rings (100/299 mm) over the top 30 mm, where
+#: the folds form, growing by 1.1 per ring to 1 mm towards the clamp: 136 x 165 = 22 440
+#: elements (role ``graded``; pairs of nodes around and (fine, zone, coarse, ratio))
+STUDY_GRADED = ((136, (100e-3 / 299, 30e-3, 1.0e-3, 1.1)),)
+#: ``demshell bench cylinder --mesh-study [full|quick]``: ``full`` is the study the README's
+#: table rests on (9 runs up to 40 800 elements); ``quick`` leaves out its two largest runs
+#: (136 x 300, the graded 136 x 165) and 17 x 300, about a third of its element-steps
+STUDY_SETS = {
+    "full": {"grids": STUDY_GRIDS, "spacing": STUDY_SPACING, "graded": STUDY_GRADED, "paper": True},
+    "quick": {"grids": STUDY_GRIDS[:2], "spacing": (17, STUDY_SPACING[1][:3]), "graded": (), "paper": True},
+}
 #: mean forces within this fraction of each other on the two finest uniform meshes: converged
 CONVERGED_TOLERANCE = 0.10
 
 
-def study_cases(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=(), paper: bool = True,
+def study_cases(*, grids=STUDY_GRIDS, spacing=STUDY_SPACING, graded=STUDY_GRADED, paper: bool = True,
                 **options) -> list[tuple[str, CylinderImpact]]:
-    """The meshes of :func:`cylinder_mesh_study` as (role, case), role ``uniform`` (the
-    layout rule's meshes for the element budgets), ``spacing`` (uniform, a fixed count
-    around and more rings), ``paper`` (the paper's 39 x 68) or ``graded`` (`graded`: pairs
-    of nodes around and (fine, zone, coarse, ratio), :func:`demshell.generate.graded_rings`;
-    none by default); cheapest first (elements over the estimated critical step), so that
-    the largest run last. `options` go to every case."""
-    from .generate import cylinder, cylinder_layout
+    """The meshes of :func:`cylinder_mesh_study` as (role, case), cheapest first.
+
+    Parameters
+    ----------
+    grids : sequence of (int, int)
+        Nodes around and rings of the near-square uniform meshes (role ``uniform``).
+    spacing : (int, sequence of int) or None
+        Nodes around and the ring counts of the ring-spacing series (role ``spacing``).
+    graded : sequence of (int, (float, float, float, float))
+        Nodes around and (fine, zone, coarse, ratio) of graded meshes
+        (:func:`demshell.generate.graded_rings`; role ``graded``).
+    paper : bool
+        Include the paper's 39 x 68 (role ``paper``).
+    **options
+        Passed to every :class:`~demshell.scenes.CylinderImpact`.
+
+    Returns
+    -------
+    list of (str, CylinderImpact)
+        Sorted by elements over the estimated critical step, so that the largest run is last.
+    """
+    from .generate import cylinder
     from .scenes import PAPER_GRID
     from .section import critical_timestep
 
-    cases = []
-    for budget in budgets:
-        n_around, n_along = cylinder_layout(budget)
-        cases.append(("uniform", CylinderImpact(n_around=n_around, n_along=n_along, **options)))
+    cases = [("uniform", CylinderImpact(n_around=a, n_along=n, **options)) for a, n in grids]
     if spacing:
         n_around, rings = spacing
         cases += [("spacing", CylinderImpact(n_around=n_around, n_along=n, **options)) for n in rings]
@@ -123,16 +149,21 @@ def _observed_order(d1, d2, d3, f1, f2, f3) -> float | None:
     return 0.5 * (lo + hi)
 
 
-def _study_checks(rows: list[dict], converged: dict) -> dict:
-    """The issue's requirements, measured: two finest uniform meshes, folds, Guillow band,
-    paper count, energy residual, and the demo mesh (the fewest elements within 15 % of
-    the converged force with at least 3 progressive folds)."""
-    uniform = sorted((r for r in rows if r["role"] == "uniform"), key=lambda r: r["elements"])
+def _finest(rows: list[dict]) -> list[dict]:
+    """The folding rows of a series, coarsest first (by ring spacing, then fewest elements)."""
+    return sorted((r for r in rows if r["folds"] >= 1), key=lambda r: (-r["ring_spacing_mm"][0], r["elements"]))
+
+
+def _study_checks(rows: list[dict], series: list[dict], converged: dict) -> dict:
+    """The issue's requirements, measured: the series' two finest meshes, their folds, the
+    Guillow band, the paper count, the energy residual, and the demo mesh (the fewest
+    elements within 15 % of the converged force with at least 3 progressive folds)."""
+    folding = _finest(series)
     value = converged["value_N"]
     guillow = rows[0]["guillow_N"]
     checks = {}
-    if len(uniform) >= 2:
-        a, b = uniform[-2], uniform[-1]
+    if len(folding) >= 2:
+        a, b = folding[-2], folding[-1]
         checks["two_finest"] = {
             "meshes": [a["mesh"], b["mesh"]],
             "mean_force_difference": abs(a["mean_force_N"] - b["mean_force_N"]) / b["mean_force_N"],
@@ -140,7 +171,8 @@ def _study_checks(rows: list[dict], converged: dict) -> dict:
         }
         checks["two_finest"]["passes"] = bool(checks["two_finest"]["mean_force_difference"] <= CONVERGED_TOLERANCE
                                               and checks["two_finest"]["fold_difference"] <= 1)
-        checks["finest_folds"] = {"mesh": b["mesh"], "folds": b["folds"], "progressive": b["folds_progressive"],
+        checks["finest_folds"] = {"mesh": b["mesh"], "elements": b["elements"], "folds": b["folds"],
+                                  "progressive": b["folds_progressive"],
                                   "passes": bool(b["folds"] >= 3 and b["folds_progressive"])}
     checks["guillow"] = {"guillow_N": guillow, "ratio": value / guillow,
                          "passes": bool(0.8 <= value / guillow <= 1.5)}
@@ -162,47 +194,117 @@ def _study_checks(rows: list[dict], converged: dict) -> dict:
     return checks
 
 
+def _element_steps(r: dict) -> int:
+    return int(r.get("element_steps") or r["elements"] * r["steps"])
+
+
+def graded_comparison(rows: list[dict], *, converged: dict | None = None) -> list[dict]:
+    """Each graded mesh against the uniform mesh of its fine spacing and count around.
+
+    The reference is the uniform row (role ``uniform`` or ``spacing``) with the graded
+    mesh's nodes around whose ring spacing is the graded mesh's finest to 0.5 %. Returns,
+    per graded mesh that has one: both meshes, their mean forces' difference (fraction of
+    the reference), folds, crushes, and the ratios of elements, steps, element-steps and
+    wall times (graded over uniform); with `converged`, whether the graded mean force lies
+    within the converged band (value +- uncertainty)."""
+    uniform = [r for r in rows if r["role"] in ("uniform", "spacing")]
+    out = []
+    for g in (r for r in rows if r["role"] == "graded"):
+        fine = g["ring_spacing_mm"][0]
+        ref = [u for u in uniform if u["n_around"] == g["n_around"]
+               and abs(u["ring_spacing_mm"][0] - fine) <= 5e-3 * fine]
+        if not ref:
+            continue
+        u = ref[0]
+        c = {"mesh": g["mesh"], "reference": u["mesh"],
+             "mean_force_N": [g["mean_force_N"], u["mean_force_N"]],
+             "mean_force_difference": g["mean_force_N"] / u["mean_force_N"] - 1.0,
+             "folds": [g["folds"], u["folds"]], "progressive": [g["folds_progressive"], u["folds_progressive"]],
+             "crush_mm": [g["crush_mm"], u["crush_mm"]],
+             "elements_ratio": g["elements"] / u["elements"], "steps_ratio": g["steps"] / u["steps"],
+             "element_steps_ratio": _element_steps(g) / _element_steps(u),
+             "wall_time_ratio": g["wall_time_s"] / u["wall_time_s"]}
+        if converged is not None:
+            c["within_converged"] = bool(abs(g["mean_force_N"] - converged["value_N"]) <= converged["uncertainty_N"])
+        out.append(c)
+    return out
+
+
 STUDY_KEYS = ("mesh", "role", "elements", "n_around", "n_along", "graded", "ring_spacing_mm", "arc_mm",
               "folds", "fold_depths_mm", "fold_first_seen_ms", "folds_progressive",
               "folds_not_progressive_because", "fold_wavelength_mm", "mean_force_N", "peak_force_N",
-              "crush_mm", "energy_residual", "wall_time_s", "ranks", "timestep_s", "steps", "plugin",
-              "guillow_N", "alexander_N", "abramowicz_jones_N")
+              "crush_mm", "energy_residual", "wall_time_s", "load_average", "ranks", "timestep_s", "steps",
+              "element_steps", "plugin", "guillow_N", "alexander_N", "abramowicz_jones_N")
 
 
 def _spacing_text(r: dict) -> str:
     lo, hi = r["ring_spacing_mm"]
-    return f"{lo:.3f}" if not r["graded"] else f"{lo:.3f}–{hi:.2f}"
+    radius = r["arc_mm"] * r["n_around"] / (2.0 * math.pi)
+    return (f"{lo:.3f} ({lo / radius:.3f} R)" if not r["graded"] else
+            f"{lo:.3f}–{hi:.2f} ({lo / radius:.3f}–{hi / radius:.3f} R)")
 
 
-def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
+def _load(r: dict) -> str:
+    load = r.get("load_average")
+    return "–" if not load else f"{load[0]:.1f}–{load[-1]:.1f}"
+
+
+def _method_text(c: dict) -> str:
+    if c["method"] == "richardson":
+        return f"Richardson in the ring spacing over {', '.join(c['used'])}: observed order {c['order']:.2f}"
+    if c["method"] == "finest":
+        return (f"the finest mesh, {c['used'][1]}, with the two-mesh grid convergence index of "
+                f"{' and '.join(c['used'])} at an assumed first order (Richardson refused: "
+                f"{c['richardson_refused']})")
+    return (f"the middle of the band of the folding meshes ({', '.join(c['meshes'])}; Richardson refused: "
+            f"{c.get('richardson_refused', 'fewer than three folding meshes')})")
+
+
+_SERIES_TEXT = {"uniform": "near-square uniform meshes", "spacing": "17-around ring series"}
+
+
+def _study_markdown(study: dict) -> str:
+    rows, converged, checks = study["rows"], study["converged"], study["checks"]
+
     def line(r):
         depths = ", ".join(f"{d:.1f}" for d in r["fold_depths_mm"]) or "–"
         prog = "yes" if r["folds_progressive"] else "no"
+        wave = "–" if not math.isfinite(r["fold_wavelength_mm"]) else format(r["fold_wavelength_mm"], ".2f")
         return (f"| {r['mesh']} ({r['role']}) | {r['elements']} | {_spacing_text(r)} | {r['arc_mm']:.2f} "
-                f"| {r['folds']} ({prog}) | {depths} | "
-                f"{'–' if not math.isfinite(r['fold_wavelength_mm']) else format(r['fold_wavelength_mm'], '.2f')} "
+                f"| {r['folds']} ({prog}) | {depths} | {wave} "
                 f"| {r['mean_force_N']:.0f} | {r['peak_force_N']:.0f} | {r['crush_mm']:.2f} "
-                f"| {r['energy_residual']:+.2%} | {r['wall_time_s']:.0f} | {r['ranks']} |")
+                f"| {r['energy_residual']:+.2%} | {r['steps']} | {_element_steps(r):.3g} "
+                f"| {r['wall_time_s']:.0f} | {_load(r)} | {r['ranks']} |")
 
     g = rows[0]
-    method = (f"Richardson in the ring spacing over {', '.join(converged['used'])}: observed order "
-              f"{converged['order']:.2f}" if converged["method"] == "richardson" else
-              f"the finest mesh, {converged['used'][1]}, with the two-mesh grid convergence index of "
-              f"{' and '.join(converged['used'])} at an assumed first order (Richardson refused: "
-              f"{converged['richardson_refused']})" if converged["method"] == "finest" else
-              f"the middle of the band of the folding uniform meshes ({', '.join(converged['meshes'])}; "
-              f"Richardson refused: {converged.get('richardson_refused', 'fewer than three folding meshes')})")
     lines = [
         "# Tube crush: mesh convergence",
         "",
         "| mesh | elements | d_z (mm) | arc (mm) | folds (progressive) | fold crests from the top (mm) "
-        "| wavelength (mm) | mean force (N) | peak force (N) | crush (mm) | energy residual | wall time (s) | ranks |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| wavelength (mm) | mean force (N) | peak force (N) | crush (mm) | energy residual | steps "
+        "| element-steps | wall time (s) | load average | ranks |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         *[line(r) for r in rows],
         "",
-        f"Converged mean force: **{converged['value_N']:.0f} ± {converged['uncertainty_N']:.0f} N** "
-        f"({method}); folding uniform meshes span {converged['band_N'][0]:.0f}–{converged['band_N'][1]:.0f} N.",
+        f"Converged mean force ({_SERIES_TEXT[study['series']]}): "
+        f"**{converged['value_N']:.0f} ± {converged['uncertainty_N']:.0f} N** ({_method_text(converged)}); "
+        f"its folding meshes span {converged['band_N'][0]:.0f}–{converged['band_N'][1]:.0f} N.",
         "",
+    ]
+    for role, other in study["extrapolations"].items():
+        if role != study["series"]:
+            lines += [f"The {_SERIES_TEXT[role]} alone: {other['value_N']:.0f} ± {other['uncertainty_N']:.0f} N "
+                      f"({_method_text(other)}).", ""]
+    for c in study["graded"]:
+        lines += [f"Graded {c['mesh']} against uniform {c['reference']} (its fine spacing and count around): "
+                  f"mean force {c['mean_force_N'][0]:.0f} against {c['mean_force_N'][1]:.0f} N "
+                  f"({c['mean_force_difference']:+.1%}), folds {c['folds'][0]} against {c['folds'][1]}, crush "
+                  f"{c['crush_mm'][0]:.2f} against {c['crush_mm'][1]:.2f} mm; elements x{c['elements_ratio']:.2f}, "
+                  f"steps x{c['steps_ratio']:.2f}, element-steps x{c['element_steps_ratio']:.2f}, wall time "
+                  f"x{c['wall_time_ratio']:.2f}"
+                  + (f"; within the converged band: {'yes' if c['within_converged'] else '**no**'}."
+                     if "within_converged" in c else "."), ""]
+    lines += [
         f"References: Guillow {g['guillow_N']:.0f} N (sigma_0.2, outer diameter); Alexander "
         f"{g['alexander_N']:.0f} N, Abramowicz-Jones {g['abramowicz_jones_N']:.0f} N (sigma_y); paper and "
         "experiment 3 folds; Alexander's wavelength 2 x 1.35 sqrt(R h) = "
@@ -214,11 +316,11 @@ def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
     c = checks
     if "two_finest" in c:
         t = c["two_finest"]
-        lines.append(f"* two finest uniform meshes ({' and '.join(t['meshes'])}): mean forces "
+        lines.append(f"* two finest meshes of the series ({' and '.join(t['meshes'])}): mean forces "
                      f"{t['mean_force_difference']:.1%} apart, folds differ by {t['fold_difference']} "
                      f"(within 10 % and 1: {'yes' if t['passes'] else '**no**'})")
         f = c["finest_folds"]
-        lines.append(f"* finest mesh {f['mesh']}: {f['folds']} folds, "
+        lines.append(f"* finest mesh {f['mesh']} ({f['elements']} elements): {f['folds']} folds, "
                      f"{'progressive from the impacted end' if f['progressive'] else 'not progressive'} "
                      f"(>= 3 progressive: {'yes' if f['passes'] else '**no**'})")
     t = c["guillow"]
@@ -239,40 +341,76 @@ def _study_markdown(rows: list[dict], converged: dict, checks: dict) -> str:
     return "\n".join(lines)
 
 
-def cylinder_mesh_study(*, budgets=STUDY_BUDGETS, spacing=STUDY_SPACING, graded=(),
+def cylinder_mesh_study(*, grids=STUDY_GRIDS, spacing=STUDY_SPACING, graded=STUDY_GRADED,
                         paper: bool = True, ranks: int = 2,
                         out: Path = Path("results/cylinder_mesh"), progress: bool = True,
                         reuse: bool = False, **options) -> dict:
-    """The tube at the study's meshes (:func:`study_cases`): uniform meshes for element
-    budgets and for growing ring counts, the paper's 39 x 68 (and graded meshes if given).
-    Each run's report goes to ``out/<mesh>/``; the summary (:func:`mesh_study_summary`)
-    to `out`. With `reuse`, finished runs whose deck and data file are unchanged are
-    analysed again instead of run again. Returns the rows, the extrapolation and the checks."""
+    """The tube at the study's meshes (:func:`study_cases`), one run after another.
+
+    Parameters
+    ----------
+    grids, spacing, graded, paper
+        The meshes (:func:`study_cases`; :data:`STUDY_SETS` holds the full and the quick set).
+    ranks : int
+        MPI ranks of each run.
+    out : Path
+        Each run's report goes to ``out/<mesh>/``, the summary (:func:`mesh_study_summary`) to `out`.
+    progress : bool
+        Show each run's progress bar.
+    reuse : bool
+        Analyse again, instead of running again, finished runs whose deck and data file are unchanged.
+    **options
+        Passed to every :class:`~demshell.scenes.CylinderImpact`.
+
+    Returns
+    -------
+    dict
+        :func:`mesh_study_summary`'s: the rows, the extrapolations, the checks and the graded comparison.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for role, case in study_cases(budgets=budgets, spacing=spacing, graded=graded, paper=paper, **options):
+    for role, case in study_cases(grids=grids, spacing=spacing, graded=graded, paper=paper, **options):
         print(f"{role} {case.mesh_name}: {case.elements} elements", flush=True)
         report = run_cylinder(case, ranks=ranks, out=out / case.mesh_name, progress=progress, reuse=reuse)
         print(f"  {report['folds']} folds ({'progressive' if report['folds_progressive'] else 'not progressive'}), "
               f"{report['mean_force_N']:.0f} N, residual {report['energy_residual']:+.2%}, "
               f"{report['wall_time_s']:.0f} s{' (reanalysed)' if report['reanalysed'] else ''}", flush=True)
         rows.append(study_row(role, report))
-    return mesh_study_summary(rows, out=out, series_around=spacing[0] if spacing else None)
+    return mesh_study_summary(rows, out=out)
 
 
 def study_row(role: str, report: dict) -> dict:
-    """One row of the mesh study from a run's report (:func:`run_cylinder`)."""
-    return {"role": role, **{k: report[k] for k in STUDY_KEYS if k != "role"}}
+    """One row of the mesh study from a run's report (:func:`run_cylinder`); an older report
+    without a load average or element-steps gets None and elements x steps."""
+    row = {"role": role, **{k: report.get(k) for k in STUDY_KEYS if k != "role"}}
+    if row["element_steps"] is None:
+        row["element_steps"] = report["elements"] * report["steps"]
+    return row
 
 
-def mesh_study_summary(rows: list[dict], *, out: Path, series_around: int | None = None) -> dict:
-    """Extrapolate, check and write the mesh study of `rows` (:func:`study_row`):
-    ``mesh_study.json``, ``mesh_study.md`` (table, extrapolated force, the checks) and
-    ``mesh_study.png`` into `out`. The mean force is extrapolated over the uniform meshes
-    with `series_around` nodes around (the ring-spacing series; all uniform meshes if None),
-    so that the ring spacing is the one parameter that changes. Returns the rows, the
-    extrapolation and the checks."""
+def mesh_study_summary(rows: list[dict], *, out: Path, series: str | None = None) -> dict:
+    """Extrapolate, check and write the mesh study of `rows` (:func:`study_row`).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The runs, roles ``uniform`` (near-square meshes), ``spacing`` (17-around ring
+        series), ``paper`` or ``graded``.
+    out : Path
+        Folder for ``mesh_study.json``, ``mesh_study.md`` (table, extrapolated force, graded
+        comparison, checks) and ``mesh_study.png``.
+    series : {"uniform", "spacing"}, optional
+        The series whose extrapolation (:func:`extrapolate_mean_force`, over one count
+        around, so that the ring spacing is the one parameter that changes) is the
+        converged force and whose two finest meshes are checked; default ``uniform`` when
+        it has at least three folding meshes, else ``spacing``. Both series are extrapolated.
+
+    Returns
+    -------
+    dict
+        ``rows``, ``series``, ``converged``, ``extrapolations`` (per series), ``checks``, ``graded``.
+    """
     out = Path(out)
     order = ("uniform", "spacing", "paper", "graded")
     unknown = sorted({r["role"] for r in rows} - set(order))
@@ -280,14 +418,19 @@ def mesh_study_summary(rows: list[dict], *, out: Path, series_around: int | None
         raise ValueError(f"mesh study rows: roles {unknown} are not among {order}" if unknown
                          else "mesh study: no rows")
     rows = sorted(rows, key=lambda r: (order.index(r["role"]), r["elements"]))
-    series = [r for r in rows if r["role"] in ("uniform", "spacing")
-              and (series_around is None or r["n_around"] == series_around)]
-    converged = extrapolate_mean_force(series)
-    checks = _study_checks(rows, converged)
-    study = {"rows": rows, "converged": converged, "checks": checks}
+    by_role = {role: [r for r in rows if r["role"] == role] for role in ("uniform", "spacing")}
+    extrapolations = {role: extrapolate_mean_force(sel) for role, sel in by_role.items() if _finest(sel)}
+    if series is None:
+        series = "uniform" if len(_finest(by_role["uniform"])) >= 3 else "spacing"
+    if series not in extrapolations:
+        raise ValueError(f"mesh study: no folding meshes in the series {series!r}")
+    converged = extrapolations[series]
+    checks = _study_checks(rows, by_role[series], converged)
+    study = {"rows": rows, "series": series, "converged": converged, "extrapolations": extrapolations,
+             "checks": checks, "graded": graded_comparison(rows, converged=converged)}
     out.mkdir(parents=True, exist_ok=True)
     (out / "mesh_study.json").write_text(json.dumps(study, indent=2, default=float) + "\n")
-    (out / "mesh_study.md").write_text(_study_markdown(rows, converged, checks))
+    (out / "mesh_study.md").write_text(_study_markdown(study))
     _study_plot(out / "mesh_study.png", rows, converged)
     return study
 
@@ -300,12 +443,11 @@ def _study_plot(path: Path, rows: list[dict], converged: dict) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for role, style in (("uniform", "o-"), ("spacing", "D-"), ("paper", "s"), ("graded", "^")):
-        sel = sorted((r for r in rows if r["role"] == role), key=lambda r: r["elements"])
+        sel = sorted((r for r in rows if r["role"] == role), key=lambda r: -r["ring_spacing_mm"][0])
         if not sel:
             continue
-        axes[0].plot([r["elements"] for r in sel], [r["mean_force_N"] for r in sel], style, label=role)
-        axes[1].plot([r["ring_spacing_mm"][0] for r in sel], [r["mean_force_N"] for r in sel],
-                     style if role != "uniform" else "o", label=role)
+        axes[0].plot([_element_steps(r) for r in sel], [r["mean_force_N"] for r in sel], style, label=role)
+        axes[1].plot([r["ring_spacing_mm"][0] for r in sel], [r["mean_force_N"] for r in sel], style, label=role)
     for ax in axes:
         ax.axhspan(converged["value_N"] - converged["uncertainty_N"], converged["value_N"] + converged["uncertainty_N"],
                    color="0.85", label="converged")
@@ -313,7 +455,7 @@ def _study_plot(path: Path, rows: list[dict], converged: dict) -> None:
         ax.set_ylabel("mean crushing force (N)")
         ax.grid(alpha=0.3)
     axes[0].set_xscale("log")
-    axes[0].set_xlabel("elements")
+    axes[0].set_xlabel("element-steps (cost)")
     axes[1].set_xlabel("ring spacing at the impacted end d_z (mm)")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
