@@ -210,12 +210,21 @@ def fold_wavelength_reference(case: CylinderImpact) -> float:
     return 2.0 * 1.35 * math.sqrt(0.5 * (case.outer_diameter - case.thickness) * case.thickness)
 
 
-def tube_folds(case: CylinderImpact, final: np.ndarray, frames=(), timestep: float = 0.0) -> FoldCount:
+def tube_folds(case: CylinderImpact, final: np.ndarray, frames=(), timestep: float = 0.0, *,
+               thermo: dict | None = None) -> FoldCount:
     """The folds of a finished tube run (:func:`count_folds` at a prominence of one wall
     thickness and Alexander's wavelength): final positions `final`, and the shape dumps
-    `frames` as (step, positions) for when each fold appeared."""
+    `frames` as (step, positions) for when each fold appeared.
+
+    A dump's time is its step times `timestep` (a fixed step), or with `thermo` (the run's
+    thermo table) interpolated from its steps and times (:func:`_step_times`): a step that
+    follows the estimate of the critical step changes during the run, and step x initial
+    step would misdate the later dumps."""
     z0, radial = _ring_profile(final, case)
-    history = [(step * timestep, _ring_profile(pos, case)[1]) for step, pos in frames if step >= 0]
+    shots = [(step, pos) for step, pos in frames if step >= 0]
+    times = ([step * timestep for step, _ in shots] if thermo is None
+             else _step_times(thermo, [step for step, _ in shots]))
+    history = [(float(t), _ring_profile(pos, case)[1]) for t, (_, pos) in zip(times, shots)]
     return count_folds(z0, radial, prominence=case.thickness, wavelength=fold_wavelength_reference(case),
                        top=case.length, frames=history)
 
@@ -398,7 +407,7 @@ def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, 
     frames = _read_dumps(files.folder)
     final = frames[-1][1]
     z0, radial = _ring_profile(final, case)
-    fold = tube_folds(case, final, frames[:-1], files.timestep)
+    fold = tube_folds(case, final, frames[:-1], files.timestep, thermo=thermo)
 
     force = thermo["wall_force"]
     ke0 = case.kinetic_energy
