@@ -138,7 +138,7 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--mesh-study", nargs="?", const="full", choices=("full", "quick"),
                        help="cylinder: the convergence study, table in OUT_mesh/mesh_study.md: full "
                             "(the default; near-square 80 x 156, 105 x 203, 136 x 300, 17 around x 156, "
-                            "203, 250, 300 rings, the graded 136 x 165, the paper's 39 x 68; about 4.2e9 "
+                            "203, 250, 300 rings, the graded 136 x 165, the paper's 39 x 68; 4.4e9 "
                             "element-steps) or quick (without 136 x 300, the graded mesh and 17 x 300: a "
                             "third of that); square-tube: the meshes of the README's convergence table")
     bench.add_argument("--reuse", action="store_true",

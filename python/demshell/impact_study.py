@@ -292,7 +292,7 @@ def _study_markdown(study: dict) -> str:
         "",
     ]
     for role, other in study["extrapolations"].items():
-        if role != study["series"]:
+        if role != study["series"] and len(other["meshes"]) >= 2:
             lines += [f"The {_SERIES_TEXT[role]} alone: {other['value_N']:.0f} ± {other['uncertainty_N']:.0f} N "
                       f"({_method_text(other)}).", ""]
     for c in study["graded"]:
