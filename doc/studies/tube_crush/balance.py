@@ -34,7 +34,7 @@ if len(sys.argv) not in (2, 3, 4):
 if len(sys.argv) == 4:
     VARIANTS = {name: VARIANTS[name] for name in sys.argv[3].split(",")}
 out = Path(sys.argv[1])
-steps = int(sys.argv[2]) if len(sys.argv) == 3 else 8000
+steps = int(sys.argv[2]) if len(sys.argv) >= 3 else 8000
 files = write_cylinder_case(CylinderImpact(rank_balance=False), out / "case")
 deck = files.deck.read_text()
 if "processors" in deck or "read_data" not in deck:
