@@ -157,7 +157,34 @@ void BondDEMShell::attach_history()
   if (!history)
     history = dynamic_cast<FixDEMShellHistory *>(
         modify->add_fix(fmt::format("{} all DEMSHELL_HISTORY_SYNC", HISTORY_ID)));
-  history->attach(&fracture);
+  history->attach(&fracture, [this] { return dissipated_work_total(); });
+}
+
+/* ----------------------------------------------------------------------
+   the work the intact bonds' plastic laws have dissipated, as of their last evaluation,
+   summed over the ranks: each bond once (newton_bond off keeps it at both of its atoms)
+------------------------------------------------------------------------- */
+
+double BondDEMShell::dissipated_work_total()
+{
+  history->write_back();
+  const double share = force->newton_bond ? 1.0 : 0.5;
+  double local = 0.0;
+  for (int i = 0; i < atom->nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      const int type = atom->bond_type[i][m];
+      if (type <= 0) continue;
+      const double *ref = history->slot(i, m);
+      if (ref[REF_D0] == 0.0) continue;    // not evaluated yet
+      const Plasticity &pl = plasticity[type];
+      with_law(pl.law, [&](auto law) {
+        using Law = decltype(law);
+        if constexpr (Law::plastic) local += share * dissipated_work<Law>(section[type].law, pl, ref);
+      });
+    }
+  double total = 0.0;
+  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+  return total;
 }
 
 /* ----------------------------------------------------------------------
@@ -488,11 +515,14 @@ double BondDEMShell::single(int type, double /*rsq*/, int i, int j, double &ffor
     ebond = bond_kernel<Law, false, true>(section[type], pl, state.data(), r, atom->quat[a],
                                           atom->quat[b], nullptr, nullptr, fb, ta, tb, &st,
                                           broken);
-    if (Law::plastic && !broken) {
-      // dissipated: what the springs took less what they store
-      svector[10] = state[H_WORK] - st.recoverable;
-      svector[11] = state[H_MAXSTRAIN];
-      svector[12] = Law::plastic_strain(pl, state.data());
+    if constexpr (Law::plastic) {
+      if (!broken) {
+        // the state of the step's own evaluation, which saw the Poisson fix's transverse
+        // strains (this one does not)
+        svector[10] = dissipated_work<Law>(section[type].law, pl, ref);
+        svector[11] = ref[H_MAXSTRAIN];
+        svector[12] = Law::plastic_strain(pl, ref);
+      }
     }
   });
   if (broken) return 0.0;

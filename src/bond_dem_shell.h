@@ -103,6 +103,7 @@ class BondDEMShell : public Bond {
   void update_section(int);
   std::string coeff_text(int) const;
   void attach_history();
+  double dissipated_work_total();
   void map_bonds();
   void capture_reference(int, int, int, double *);
   void estimate_r0_max();

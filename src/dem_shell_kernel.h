@@ -40,6 +40,22 @@ struct Section {
 // Per-bond reference stored in the history: d0, then pa and pb (4 each).
 enum { REF_D0 = 0, REF_PA = 1, REF_PB = 5, NREF = 9 };
 
+// The work a plastic bond has dissipated, read from its history after an evaluation: the
+// work done on its law's springs less the elastic energy they store at the resultants
+// that evaluation recorded (its Resultants::energy)
+template <class Law>
+double dissipated_work(const LawSection &sec, const Plasticity &pl, const double *hist)
+{
+  static_assert(Law::plastic, "only a plastic law dissipates work");
+  const double normal = hist[H_LAST_N], moment = hist[H_LAST_M];
+  double twice_stored = normal * normal * sec.inv_EA + moment * moment * sec.inv_EIb;
+  if (Law::inplane_fibres && pl.nwidth > 1) {
+    const double inplane = hist[inplane_slot(pl) + IN_LAST_M];
+    twice_stored += inplane * inplane / sec.EIi;
+  }
+  return hist[H_WORK] - 0.5 * hist[REF_D0] * twice_stored;
+}
+
 // What a particle contributes to the dashpots.
 struct Motion {
   const double *v, *omega;
@@ -61,7 +77,6 @@ struct BondState {
   double rot[3];       // twist, out-of-plane bending, in-plane bending (rad)
   double fn;           // normal force, positive in tension
   double moment[3];    // twist and bending moments in the mid frame
-  double recoverable;  // plastic modes: elastic energy of the normal and bending springs
 };
 
 // Rigid bond frame from the current geometry; returns false when it is degenerate.
@@ -307,7 +322,6 @@ DEMSHELL_INLINE double bond_forces(const Section &sec, const Plasticity &pl, dou
     ref[H_LAST_M] = res.moment;
     ref[H_LAST_U] = stretch;
     ref[H_LAST_THETA] = th[1];
-    if (STATE) state->recoverable = res.energy;
   }
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0];

@@ -32,8 +32,11 @@ FixDEMShellHistory::FixDEMShellHistory(LAMMPS *_lmp, int narg, char **arg) :
   if (narg != 3)
     error->all(FLERR, "fix DEMSHELL_HISTORY_SYNC is internal to bond_style dem/shell");
   scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 2;
   global_freq = 1;
   extscalar = 1;
+  extvector = 1;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -53,6 +56,17 @@ int FixDEMShellHistory::setmask()
 double FixDEMShellHistory::compute_scalar()
 {
   return fracture ? fracture->energy() : 0.0;
+}
+
+/* ----------------------------------------------------------------------
+   1: the energy the broken bonds took away (the scalar); 2: the work the intact bonds'
+   plastic laws have dissipated, as of their last evaluation
+------------------------------------------------------------------------- */
+
+double FixDEMShellHistory::compute_vector(int n)
+{
+  if (n == 0) return compute_scalar();
+  return dissipated_work ? dissipated_work() : 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -82,6 +96,13 @@ bool FixDEMShellHistory::stale() const
   // the mapping holds pointers into per-atom arrays, which move when they grow
   return neighbor->ncalls != mapped_ncalls || atom->nmax != mapped_nmax ||
       atom->darray[store_index] != mapped_array || neighbor->nbondlist != mapped_nbondlist;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double *FixDEMShellHistory::slot(int i, int m)
+{
+  return &atom->darray[store_index][i][m * slot_size()];
 }
 
 /* ---------------------------------------------------------------------- */

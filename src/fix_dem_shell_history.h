@@ -7,8 +7,9 @@
    the bond style's evaluation order, and writes them back to the slots whenever these
    are about to be used: before atoms migrate (which includes every step that writes a
    restart file) and at the end of a run; broken bonds then leave the atoms' lists (the
-   fracture ledger, dem_shell_fracture.h). Its scalar, f_DEMSHELL_HISTORY_SYNC, is the
-   energy the broken bonds took away (cumulative), for energy balances.
+   fracture ledger, dem_shell_fracture.h). For energy balances its scalar,
+   f_DEMSHELL_HISTORY_SYNC, is the energy the broken bonds took away (cumulative); its
+   vector is that energy and the work the intact bonds' plastic laws have dissipated.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
@@ -23,6 +24,7 @@ FixStyle(DEMSHELL_HISTORY_SYNC,FixDEMShellHistory);
 #include "dem_shell_order.h"
 #include "fix.h"
 
+#include <functional>
 #include <vector>
 
 namespace DEMShell {
@@ -40,14 +42,20 @@ class FixDEMShellHistory : public Fix {
   void min_pre_exchange() override;
   void post_run() override;
   double compute_scalar() override;
+  double compute_vector(int) override;
   double memory_usage() override;
 
   // `nhistory` values per bond: the per-atom slots are made the first time, and cannot
   // change size after it
   void configure(int nhistory);
   int history_size() const { return nhistory; }
-  // the ledger whose broken bonds leave the atoms' lists before atoms migrate
-  void attach(DEMShell::Fracture *ledger) { fracture = ledger; }
+  // the ledger whose broken bonds leave the atoms' lists before atoms migrate, and the
+  // bond style's sum of the dissipated work (collective)
+  void attach(DEMShell::Fracture *ledger, std::function<double()> dissipated)
+  {
+    fracture = ledger;
+    dissipated_work = std::move(dissipated);
+  }
 
   // whether map() must be called: neighbor lists rebuilt, or per-atom arrays moved
   bool stale() const;
@@ -62,6 +70,8 @@ class FixDEMShellHistory : public Fix {
   // write back and forget the mapping (atoms may change between runs)
   void release();
 
+  // local atom i's slot of bond m of its list
+  double *slot(int i, int m);
   // local atom i's slot of its bond with `partner`, nullptr if none
   double *find_slot(int i, tagint partner);
   // bond m leaves local atom i's list: the last bond takes its place, with its slot
@@ -71,6 +81,7 @@ class FixDEMShellHistory : public Fix {
   int nhistory;
   int store_index;
   DEMShell::Fracture *fracture;
+  std::function<double()> dissipated_work;
   /* rows in evaluation order, and the per-atom slots each is read from and written back
      to (the second when both atoms are local: newton_bond off keeps a bond at both) */
   std::vector<double> rows;

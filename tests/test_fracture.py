@@ -254,7 +254,7 @@ def test_tube_struck_at_300_m_per_s_crushes_without_nan(tmp_path, figure):
     t = parse_thermo(run_lammps(files.deck, np=2, cwd=tmp_path).stdout)[-1]
     assert t["Step"][-1] == files.steps                 # ran to the end
     assert np.all(t["Atoms"] == case.elements)
-    for key in ("f_wall[1]", "f_wall[3]", "c_plastic"):
+    for key in ("f_wall[1]", "f_wall[3]", "f_DEMSHELL_HISTORY_SYNC[2]"):
         assert np.all(np.isfinite(t[key]))
     # the wall's position along its normal (pointing down, into the tube) grows as it moves
     crush = t["f_wall[1]"][-1] - t["f_wall[1]"][0]

@@ -372,7 +372,7 @@ def tube_decks(folder, steps: int, *, restart_at: int | None = None):
     outputs = ["compute         bs all bond/local b11 b13",
                "compute         work all reduce sum c_bs[1] inputs local",
                "compute         strain all reduce max c_bs[2] inputs local",
-               "thermo_style    custom step f_wall[3] c_work c_strain",
+               "thermo_style    custom step f_wall[3] c_work c_strain f_DEMSHELL_HISTORY_SYNC[2]",
                "thermo_modify   format float %.17g norm no",
                "thermo          100"]
     final = "write_dump      all custom final.dump id x y z vx vy vz modify sort id format float %.17g"
@@ -409,6 +409,9 @@ def test_crushing_tube_is_the_same_on_one_and_two_ranks(tmp_path):
     assert serial_rows["c_strain"][-1] > 0.01
     assert np.array_equal(serial, parallel)
     np.testing.assert_allclose(parallel_rows["c_work"], serial_rows["c_work"], rtol=1e-12)
+    # the history fix's sum of the same, counted once over the ranks
+    for rows in (serial_rows, parallel_rows):
+        np.testing.assert_allclose(rows["f_DEMSHELL_HISTORY_SYNC[2]"], rows["c_work"], rtol=1e-12)
 
 
 def test_restart_continues_the_crush_exactly(tmp_path):

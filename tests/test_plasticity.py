@@ -22,7 +22,7 @@ THETA_Y = 2 * SY * D0 / (E * H)
 class DrivenBond:
     """One dem/shell bond along x whose far end is placed and rotated at will."""
 
-    def __init__(self, lmp_factory, workdir, law: str):
+    def __init__(self, lmp_factory, workdir, law: str, *, newton_bond: str = "off"):
         model = ShellModel(positions=np.array([[0.0, 0.0, 0.0], [D0, 0.0, 0.0]]),
                            normals=np.array([[0.0, 0.0, 1.0]] * 2), areas=np.full(2, D0 * WIDTH),
                            bonds=np.array([[0, 1]]), bond_widths=np.array([WIDTH]),
@@ -32,7 +32,7 @@ class DrivenBond:
             "bond_coeff      1 69700000000.0 0.3 0.0006 0.001",
             f"bond_coeff      1 69700000000.0 0.3 0.0006 0.001 {law}")
         assert law in text
-        deck.write_text(text)
+        deck.write_text(text.replace("newton          on off", f"newton          on {newton_bond}"))
         self.lmp = lmp_factory()
         self.lmp.file(str(deck))
         self.lmp.command("compute bl all bond/local b1 b5 b7 b9 b11 b12 b13")
@@ -107,6 +107,32 @@ def test_largest_fibre_strain_is_recorded_without_fracture(tmp_path, lammps_inst
         out = bond.set(strain, rotation)
     assert out[6] > 0.0                                   # it flowed plastically
     assert out[5] == pytest.approx(0.01 + rotation * H / (2 * D0), rel=1e-9)
+
+@pytest.mark.parametrize("newton_bond", ["on", "off"])
+def test_history_fix_sums_the_dissipated_work(tmp_path, lammps_instance, newton_bond):
+    """f_DEMSHELL_HISTORY_SYNC[2] is the work the bonds have dissipated: b11 summed over
+    the bonds, and for the perfect law stretched to 1 % sigma_y A d0 (eps - sigma_y/E),
+    to the trapezoidal rule's error on the increment that crosses yield (below
+    (E de)/2 de A d0, 2.5e-4 of it here); elastic unloading keeps it."""
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+
+    bond = DrivenBond(lammps_instance, tmp_path, f"plastic perfect stress {SY} fracture no",
+                      newton_bond=newton_bond)
+
+    def tallied():
+        return bond.lmp.numpy.extract_fix("DEMSHELL_HISTORY_SYNC", LMP_STYLE_GLOBAL,
+                                          LMP_TYPE_VECTOR, nrow=1)
+
+    assert tallied() == 0.0                                # elastic so far: none
+    for strain in np.arange(1, 101) * 1e-4:
+        out = bond.set(strain)
+    expected = SY * AREA * D0 * (0.01 - SY / E)
+    assert tallied() == pytest.approx(out[4], rel=1e-14)
+    assert tallied() == pytest.approx(expected, rel=3e-4)
+    out = bond.set(0.009)                                  # unloading: elastic
+    assert tallied() == pytest.approx(expected, rel=3e-4)
+    assert tallied() == pytest.approx(out[4], rel=1e-14)
+
 
 def test_perfect_plateau_and_moment_curvature(tmp_path, lammps_instance):
     bond = DrivenBond(lammps_instance, tmp_path, f"plastic perfect stress {SY} fracture 0.3")

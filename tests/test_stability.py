@@ -473,7 +473,7 @@ def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_p
                   text, flags=re.M)
     files.deck.write_text(text)
     rows = parse_thermo(run_lammps(files.deck, cwd=tmp_path).stdout)[-1]
-    parts = ("f_wall[5]", "f_wall[6]", "f_wall[7]", "c_ekin", "c_erot", "c_epot", "c_plastic")
+    parts = ("f_wall[5]", "f_wall[6]", "f_wall[7]", "c_ekin", "c_erot", "c_epot", "f_DEMSHELL_HISTORY_SYNC[2]")
     residual = (case.kinetic_energy - sum(rows[k][-1] for k in parts)) / case.kinetic_energy
     assert rows["f_wall[2]"][-1] <= 0.0                    # the wall stopped
     assert rows["Dt"].min() < 0.92 * rows["Dt"][0]         # the step followed the estimate down

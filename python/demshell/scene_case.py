@@ -336,8 +336,7 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     add("compute         ekin all ke")
     add("compute         erot all erotate/sphere")
     add("compute         epot all pe")
-    add("compute         bondstate all bond/local b11 b13")
-    add("compute         plastic all reduce sum c_bondstate[1] inputs local")
+    add("compute         bondstate all bond/local b13")
     add("compute         nb all nbond/atom")
     add("fix             nb0 all store/state 0 c_nb")
     add("variable        damage atom (f_nb0>0)*(1.0-c_nb/(f_nb0+(f_nb0==0)))")
@@ -349,21 +348,21 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
     add(f"# energy of the bodies, {ke_bodies!r} J, plus the wall's work) by more than "
         f"{100 * scene.energy_margin:g} % of the energy brought in ({brought!r} J)"
         + ("" if brought > 0 else " or, with none, of the strain energy at a strain of 1e-4"))
-    add(f"variable        e_total equal c_ekin+c_erot+c_epot+c_plastic+f_DEMSHELL_HISTORY_SYNC{wall_terms}")
+    add(f"variable        e_total equal c_ekin+c_erot+c_epot+f_DEMSHELL_HISTORY_SYNC[2]+f_DEMSHELL_HISTORY_SYNC{wall_terms}")
     add(f"variable        e_input equal {_fmt(ke_bodies)}{work}")
     add(f"variable        e_excess equal v_e_total-v_e_input-{_fmt(scene.energy_margin * reference)}")
     watchdog = f"energy_exceeds_input_by_{_pct(scene.energy_margin)}pct"
     add(f"fix             {watchdog} all halt {thermo_every} v_e_excess > 0.0 error hard message yes")
     columns += ["kinetic", "rotational", "elastic", "plastic_work", "fracture_energy", "broken_bonds",
                 "energy_total", "energy_input"]
-    thermo += ["c_ekin", "c_erot", "c_epot", "c_plastic", "f_DEMSHELL_HISTORY_SYNC", "v_broken",
+    thermo += ["c_ekin", "c_erot", "c_epot", "f_DEMSHELL_HISTORY_SYNC[2]", "f_DEMSHELL_HISTORY_SYNC", "v_broken",
                "v_e_total", "v_e_input"]
     add(f"thermo_style    custom {' '.join(thermo)}")
     add("thermo_modify   format float %.10g norm no")
     add(f"thermo          {thermo_every}")
     add(f"dump            shape all custom {dump_every} shape.*.dump id x y z vx vy vz v_damage")
     add("dump_modify     shape sort id format float %.17g")
-    add(f"dump            links all local {dump_every} links.*.dump c_pairs[1] c_pairs[2] c_bondstate[2]")
+    add(f"dump            links all local {dump_every} links.*.dump c_pairs[1] c_pairs[2] c_bondstate")
     add("dump_modify     links format float %.17g")
     if scene.stop == "wall_stops":
         add("# the wall stops, then rebounds: the impact is over")
@@ -371,7 +370,7 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
         add(f"fix             stop all halt {thermo_every} v_wall_speed <= 0.0 error continue")
     add(f"run             {steps}")
     add("write_dump      all custom final.dump id x y z vx vy vz v_damage modify sort id format float %.17g")
-    add("write_dump      all local final_links.dump c_pairs[1] c_pairs[2] c_bondstate[2] modify format float %.17g")
+    add("write_dump      all local final_links.dump c_pairs[1] c_pairs[2] c_bondstate modify format float %.17g")
     deck = folder / f"{scene.name}.in"
     comment = "\n".join([
         f"# scene {scene.name}: {scene.description}".rstrip(),

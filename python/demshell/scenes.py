@@ -347,10 +347,8 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
         "compute         ekin all ke",
         "compute         erot all erotate/sphere",
         "compute         epot all pe",
-        "compute         bondstate all bond/local b11",
-        "compute         plastic all reduce sum c_bondstate inputs local",
         "thermo_style    custom step time f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] "
-        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic f_DEMSHELL_HISTORY_SYNC",
+        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot f_DEMSHELL_HISTORY_SYNC[2] f_DEMSHELL_HISTORY_SYNC",
         "thermo_modify   format float %.10g norm no",
         f"thermo          {thermo_every}",
         f"dump            shape all custom {dump_every} shape.*.dump id x y z",
@@ -521,8 +519,6 @@ def _aircraft_deck(case: AircraftCrash, plane, info, deck: Path, name: str, dt: 
         "compute         ekin all ke",
         "compute         erot all erotate/sphere",
         "compute         epot all pe",
-        "compute         bondstate all bond/local b11",
-        "compute         plastic all reduce sum c_bondstate inputs local",
         # broken bonds per node (bonds at the start less bonds now) and in all
         "compute         nb all nbond/atom",
         "fix             nb0 all store/state 0 c_nb",
@@ -532,7 +528,7 @@ def _aircraft_deck(case: AircraftCrash, plane, info, deck: Path, name: str, dt: 
         "variable        broken equal (c_nb_start-c_nb_now)/2",
         "variable        vcm_x equal vcm(all,x)",
         "thermo_style    custom step time f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] "
-        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot c_plastic f_DEMSHELL_HISTORY_SYNC v_broken v_vcm_x f_wall_mean",
+        "f_wall[6] f_wall[7] f_wall[8] c_ekin c_erot c_epot f_DEMSHELL_HISTORY_SYNC[2] f_DEMSHELL_HISTORY_SYNC v_broken v_vcm_x f_wall_mean",
         "thermo_modify   format float %.10g norm no",
         f"thermo          {thermo_every}",
         f"dump            shape all custom {dump_every} shape.*.dump id x y z",
