@@ -53,6 +53,15 @@ void PoissonSchedule::map(LAMMPS *lmp, const EvaluationOrder &order, FirstPass &
       links_of_atom[fill[i]++] = p;
     }
 
+  position_of_link = links_of_atom;
+  end_weights.assign(newton_bond ? 0 : static_cast<size_t>(nbonds) * 2 * LANES, 0.0);
+  weights_gathered.assign((nbonds + LANES - 1) / LANES, !newton_bond);
+  for (int p = 0; p < nbonds; p++)
+    if (bonds[p].a >= nlocal || bonds[p].b >= nlocal) weights_gathered[p / LANES] = 0;
+  int most_links = 0;
+  for (int i = 0; i < natoms; i++) most_links = std::max(most_links, links_first[i + 1] - links_first[i]);
+  link_directions.resize(3 * ((most_links + LANES - 1) / LANES));
+
   early_atom.assign(nlocal, 0);
   early_atoms.clear();
   early_links.clear();
@@ -190,7 +199,7 @@ __attribute__((noinline)) void PoissonSchedule::gather_links(int i, const BondBl
    atom i's sums (newton_bond off: its links are all here) with the weighting in use
 ------------------------------------------------------------------------- */
 
-void PoissonSchedule::gather(int i, const BondBlock *links, double *sums) const
+void PoissonSchedule::gather(int i, const BondBlock *links, double *sums)
 {
   if (weights == PoissonWeights::CHORD) {
     gather_links(i, links, sums);
@@ -220,38 +229,80 @@ __attribute__((noinline)) void PoissonSchedule::gather_normal(int i, const BondB
 /* ----------------------------------------------------------------------
    tangent weights: atom i's sums of t t^T, eps t t^T and kappa t t^T over its links with
    t the link's tangent-plane direction at i (dem_shell_tangent.h), from the normal sum
-   already in sums; in ascending evaluation position, written once
+   already in sums; the directions of four links at once (a vector lane each, the
+   arithmetic of one), added in ascending evaluation position, written once. With
+   newton_bond off the sums are whole here: then also each link's (I - u u^T) : S
+   (transverse_tangent's arithmetic), for the transverse means
 ------------------------------------------------------------------------- */
 
 __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const BondBlock *links,
-                                                               double *sums) const
+                                                               double *sums)
 {
   using namespace PoissonSums;
-  double n[3];
-  unit_normal(sums + NORMAL, n);
-  double dirs[6] = {}, eps[6] = {}, kappa[6] = {};
-  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const BondBlock &block = slot_block(links, links_of_atom[m]);
-    const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
-    const double t[3] = {block.t[0][lane], block.t[1][lane], block.t[2][lane]};
-    const double c[3] = {block.carried_e1[end][0][lane], block.carried_e1[end][1][lane],
-                         block.carried_e1[end][2][lane]};
-    double u[3];
+  double normal[3];
+  unit_normal(sums + NORMAL, normal);
+  const Vec4 n[3] = {splat4(normal[0]), splat4(normal[1]), splat4(normal[2])};
+  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+  const int first = links_first[i], last = links_first[i + 1];
+  for (int m0 = first; m0 < last; m0 += LANES) {
+    const int count = std::min(LANES, last - m0);
+    Vec4 t[3], c[3];
+    for (int l = 0; l < LANES; l++) {
+      const int m = m0 + std::min(l, count - 1);    // spare lanes repeat the last link
+      const BondBlock &block = slot_block(links, links_of_atom[m]);
+      const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
+      for (int k = 0; k < 3; k++) {
+        t[k][l] = block.t[k][lane];
+        c[k][l] = block.carried_e1[end][k][lane];
+      }
+    }
+    Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
     tangent_direction(t, c, n, u);
-    const double tt[6] = {u[0] * u[0], u[1] * u[1], u[2] * u[2],
-                          u[0] * u[1], u[0] * u[2], u[1] * u[2]};
-    const double *row = block.links[lane];
-    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
-    for (int k = 0; k < 6; k++) {
-      dirs[k] += tt[k];
-      eps[k] += link_eps * tt[k];
-      kappa[k] += link_kappa * tt[k];
+    // per link: u u^T's diagonal and off-diagonal (fourth slots zero)
+    const Vec4 zero = {};
+    const Vec4 columns[2][4] = {{u[0] * u[0], u[1] * u[1], u[2] * u[2], zero},
+                                {u[0] * u[1], u[0] * u[2], u[1] * u[2], zero}};
+    Vec4 tt[4], tt_off[4];
+    transpose4(columns[0], tt);
+    transpose4(columns[1], tt_off);
+    for (int l = 0; l < count; l++) {
+      const int m = m0 + l;
+      const double *row = slot_block(links, links_of_atom[m]).links[slot_lane(links_of_atom[m])];
+      const Vec4 link_eps = splat4(row[BondBlock::LINK_EPS]);
+      const Vec4 link_kappa = splat4(row[BondBlock::LINK_KAPPA]);
+      dirs += tt[l];
+      dirs_off += tt_off[l];
+      eps += link_eps * tt[l];
+      eps_off += link_eps * tt_off[l];
+      kappa += link_kappa * tt[l];
+      kappa_off += link_kappa * tt_off[l];
     }
   }
-  for (int k = 0; k < 6; k++) {
-    sums[DIRS + COMPONENTS[k]] = dirs[k];
-    sums[EPS_DIRS + COMPONENTS[k]] = eps[k];
-    sums[KAPPA_DIRS + COMPONENTS[k]] = kappa[k];
+  store4(sums + DIRS, dirs);
+  store4(sums + DIRS + OFF_DIAGONAL, dirs_off);
+  store4(sums + EPS_DIRS, eps);
+  store4(sums + EPS_DIRS + OFF_DIAGONAL, eps_off);
+  store4(sums + KAPPA_DIRS, kappa);
+  store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
+  if (newton_bond) return;
+
+  const Vec4 sum_blocks[3][2] = {{dirs, dirs_off}, {eps, eps_off}, {kappa, kappa_off}};
+  for (int m0 = first; m0 < last; m0 += LANES) {
+    const Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
+    Vec4 columns[4];
+    for (int q = 0; q < 3; q++) {
+      const Vec4 &d = sum_blocks[q][0], &o = sum_blocks[q][1];
+      const Vec4 diagonal[3] = {splat4(d[0]), splat4(d[1]), splat4(d[2])};
+      const Vec4 off[3] = {splat4(o[0]), splat4(o[1]), splat4(o[2])};
+      columns[q] = tangent_weighted(u, diagonal, off);
+    }
+    columns[3] = Vec4{};
+    Vec4 rows[4];
+    transpose4(columns, rows);
+    for (int l = 0; l < std::min(LANES, last - m0); l++) {
+      const int m = m0 + l;
+      store4(&end_weights[(2 * position_of_link[m] + end_of_link[m]) * LANES], rows[l]);
+    }
   }
 }
 
@@ -399,32 +450,44 @@ void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstP
   // normal) turned into components across lanes, four bonds at once as transverse()
   constexpr int VECTORS = NSUM / 4;
   const BondBlock &block = slot_block(first_pass.ring(), first & first_pass.mask());
-  const Vec4 t[3] = {load4(block.t[0]), load4(block.t[1]), load4(block.t[2])};
   Vec4 weight = {}, eps = {}, kappa = {};
-  for (const int end : {0, 1}) {
-    Vec4 rows[VECTORS][LANES];
-    for (int l = 0; l < LANES; l++) {
-      const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
-      const double *s = sum_rows[end ? in.bonds[p].b : in.bonds[p].a];
-      for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(s + 4 * k);
+  if (weights_gathered[first / LANES]) {
+    // both atoms' gathers weighted each bond (the arithmetic below, lane by lane)
+    for (const int end : {0, 1}) {
+      Vec4 rows[LANES], columns[LANES];
+      for (int l = 0; l < LANES; l++) {
+        const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
+        rows[l] = load4(&end_weights[(2 * p + end) * LANES]);
+      }
+      transpose4(rows, columns);
+      weight += columns[0];
+      eps += columns[1];
+      kappa += columns[2];
     }
-    Vec4 sums[VECTORS][4];
-    for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
-    const Vec4 c[3] = {load4(block.carried_e1[end][0]), load4(block.carried_e1[end][1]),
-                       load4(block.carried_e1[end][2])};
-    Vec4 n[3], u[3];
-    unit_normal(sums[NORMAL / 4], n);
-    tangent_direction(t, c, n, u);
-    // (I - u u^T) : S of the atom's sums S
-    auto weighted = [&](int quantity) {
-      const Vec4 *diagonal = sums[quantity / 4], *off = sums[(quantity + OFF_DIAGONAL) / 4];
-      return (diagonal[0] + diagonal[1] + diagonal[2]) -
-          (u[0] * u[0] * diagonal[0] + u[1] * u[1] * diagonal[1] + u[2] * u[2] * diagonal[2] +
-           2.0 * (u[0] * u[1] * off[0] + u[0] * u[2] * off[1] + u[1] * u[2] * off[2]));
-    };
-    weight += weighted(DIRS);
-    eps += weighted(EPS_DIRS);
-    kappa += weighted(KAPPA_DIRS);
+  } else {
+    const Vec4 t[3] = {load4(block.t[0]), load4(block.t[1]), load4(block.t[2])};
+    for (const int end : {0, 1}) {
+      Vec4 rows[VECTORS][LANES];
+      for (int l = 0; l < LANES; l++) {
+        const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
+        const double *s = sum_rows[end ? in.bonds[p].b : in.bonds[p].a];
+        for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(s + 4 * k);
+      }
+      Vec4 sums[VECTORS][4];
+      for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
+      const Vec4 c[3] = {load4(block.carried_e1[end][0]), load4(block.carried_e1[end][1]),
+                         load4(block.carried_e1[end][2])};
+      Vec4 n[3], u[3];
+      unit_normal(sums[NORMAL / 4], n);
+      tangent_direction(t, c, n, u);
+      // (I - u u^T) : S of the atom's sums S
+      auto weighted = [&](int quantity) {
+        return tangent_weighted(u, sums[quantity / 4], sums[(quantity + OFF_DIAGONAL) / 4]);
+      };
+      weight += weighted(DIRS);
+      eps += weighted(EPS_DIRS);
+      kappa += weighted(KAPPA_DIRS);
+    }
   }
   const Mask4 present = weight > 1e-6;
   // no division by zero, also in lanes that are discarded (trapping builds)
@@ -445,7 +508,9 @@ double PoissonSchedule::memory_usage() const
 {
   double bytes = early_blocks.capacity() * sizeof(BondBlock);
   bytes += sum_ring.capacity() * sizeof(double) + sum_rows.capacity() * sizeof(double *);
-  bytes += end_of_link.capacity();
+  bytes += end_of_link.capacity() + weights_gathered.capacity();
+  bytes += end_weights.capacity() * sizeof(double) + link_directions.capacity() * sizeof(Vec4) +
+      position_of_link.capacity() * sizeof(int);
   bytes += (links_first.capacity() + links_of_atom.capacity() + atom_gate.capacity() +
             bond_gate.capacity() + early_atoms.capacity() + early_links.capacity()) *
       sizeof(int);

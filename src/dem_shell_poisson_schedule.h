@@ -60,6 +60,15 @@ class PoissonSchedule {
   // each summing atom's links, ascending in evaluation position: positions, then slots
   std::vector<int> links_first, links_of_atom;
   std::vector<char> end_of_link;    // per entry of links_of_atom: the atom is a (0) or b (1)
+  /* tangent weights with newton_bond off: each link's weighted sums (I - u u^T) : S at
+     each of its atoms (S the atom's sums, u the link's direction there), as the atom's
+     gather computed them, for the transverse means: per position, a's then b's, each
+     (weight, eps, kappa, 0); per block of LANES positions, whether all its bonds' atoms
+     are local (a ghost atom's links are gathered by its owner) */
+  std::vector<int> position_of_link;
+  std::vector<double> end_weights;
+  std::vector<char> weights_gathered;
+  std::vector<Vec4> link_directions;    // gather_tangent's directions of an atom's links
   // atoms bonded to a ghost atom (their sums are exchanged first) and their links
   std::vector<char> early_atom;
   std::vector<int> early_atoms, early_links;
@@ -74,10 +83,10 @@ class PoissonSchedule {
   Transverse transverse_slots[CHUNK];
 
   void size_rings(const EvaluationOrder &, FirstPass &);
-  void gather(int i, const BondBlock *links, double *sums) const;
+  void gather(int i, const BondBlock *links, double *sums);
   void gather_links(int i, const BondBlock *links, double *sums) const;
   void gather_normal(int i, const BondBlock *links, double *sums) const;
-  void gather_tangent(int i, const BondBlock *links, double *sums) const;
+  void gather_tangent(int i, const BondBlock *links, double *sums);
   void transverse(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
   void transverse_tangent(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
   void coupled_range(const FirstPassInputs &, const FirstPass &, int begin, int end,

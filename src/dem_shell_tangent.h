@@ -76,6 +76,15 @@ template <class T> inline void tangent_direction(const T *t, const T *c, const T
   for (int k = 0; k < 3; k++) out[k] = t[k] + along_u * u[k] + along_n * n[k];
 }
 
+// (I - u u^T) : S of a symmetric S (diagonal xx yy zz, off-diagonal xy xz yz) and unit u,
+// i.e. the sum over an atom's links of x_k (1 - (u . u_k)^2) when S = sum x_k u_k u_k^T
+template <class T> inline T tangent_weighted(const T *u, const T *diagonal, const T *off)
+{
+  return (diagonal[0] + diagonal[1] + diagonal[2]) -
+      (u[0] * u[0] * diagonal[0] + u[1] * u[1] * diagonal[1] + u[2] * u[2] * diagonal[2] +
+       2.0 * (u[0] * u[1] * off[0] + u[0] * u[2] * off[1] + u[1] * u[2] * off[2]));
+}
+
 }    // namespace DEMShell
 
 #endif
