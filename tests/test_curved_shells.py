@@ -270,14 +270,16 @@ def test_spring_overrides_reject_bad_knobs():
 @pytest.mark.stress
 def test_pinched_hemisphere_target(tmp_path, figure):
     """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
-    with the Poisson fix. Measured -3.345 % with its former chord weights (0.0908559, last
-    change 2.5e-9 at tol 1e-7; the run is long: 11 quarter periods of about 10^5 steps on
-    1088 nodes); with the tangent weights (the default) not run yet."""
+    with the Poisson fix. Measured with its tangent weights (the default) -3.195 %
+    (0.0909967, last change 2.0e-9 at tol 1e-7; the run is long: 11 quarter periods of
+    about 1.4 10^5 steps on 1088 nodes), with the former chord weights -3.345 %
+    (0.0908559)."""
     c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
     print(c, c.details)
     figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
     assert c.details["converged"]
     assert abs(c.rel_error) < 0.05
+    assert abs(c.rel_error - (-0.03195)) < 0.005      # regression band, as the coarser ones
 
 
 def test_verify_report_writes_tables(tmp_path, monkeypatch):
