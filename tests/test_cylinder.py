@@ -320,6 +320,11 @@ def test_a_short_tube_folds_progressively_from_the_impacted_end(tmp_path):
     # the report carries the run's own cost, from LAMMPS' timing breakdown
     report = cylinder_report(case, files, (files.folder / "log.lammps").read_text(), wall_time=1.0,
                              ranks=1, out=tmp_path / "report")
+    # the energy balance closes to the integrator's error: the plastic work is that of the
+    # bonds' own evaluations, with the Poisson fix's strains (re-evaluated without them,
+    # the earlier thermo column left 1.2-1.3 % open in every coupled crush)
+    print("energy residual", report["energy_residual"])
+    assert abs(report["energy_residual"]) < 1e-4
     c = report["cost"]
     assert c["ranks"] == 1 and c["steps"] == report["steps"]
     assert c["ns_per_bond_step"] > 0 and c["ns_per_particle_step"] > 0

@@ -524,7 +524,7 @@ def energy_balance_lines(r: dict) -> list[str]:
         "| part | J |",
         "|---|---|",
         *[f"| {k} | {v:.4f} |" for k, v in r["energy_J"].items()],
-        f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
+        f"| residual (fraction of initial) | {r['energy_residual']:+.2e} |",
         "",
     ]
 

@@ -377,7 +377,7 @@ def _aircraft_markdown(r: dict) -> str:
         "| part | MJ |",
         "|---|---|",
         *[f"| {k} | {v / 1e6:.4f} |" for k, v in e.items()],
-        f"| residual (fraction of initial) | {r['energy_residual']:+.4f} |",
+        f"| residual (fraction of initial) | {r['energy_residual']:+.2e} |",
         f"| residual before the first fracture | {r['energy_residual_before_fracture']:+.2e} |",
         "",
         "A broken bond's stored and dissipated work leave the bond style's tallies; the "
