@@ -34,9 +34,11 @@ test: install
 test-all: install
 	DEMSHELL_STRESS_REPORT=results/stress $(PY) -m pytest -ra -m ""
 
-# the thin-cylinder impact benchmark at the paper's resolution on 2 ranks
+# the thin-cylinder impact benchmark on 2 ranks, at the coarsest mesh of the study whose
+# mean force is within 15 % of the converged one (17 around x 203 rings; the bench's
+# default is the paper's 2652 elements, 17 x 156, +17 %)
 demo: install
-	$(VENV)/bin/demshell bench cylinder --np 2
+	$(VENV)/bin/demshell bench cylinder --np 2 --grid 17 203
 
 # the cost suite (10^4-10^6 particles, serial and 2 ranks) and run time against error;
 # results/perf/perf.{json,md,png} and accuracy.{json,md,png}
