@@ -218,6 +218,26 @@ def test_coarse_crash_starts_and_conserves_energy_before_contact(tmp_path):
     assert t["plastic_work"].max() < 1e-9 * waves_energy         # and stayed elastic
 
 
+@pytest.mark.mpi
+def test_crash_with_contact_and_fracture_does_not_depend_on_rank_count(tmp_path):
+    """A coarse aircraft into the wall, through contact and fracture and the ranks'
+    rebalancing (recursive bisection on the measured time): the same bit for bit on 1 and
+    2 ranks."""
+    finals = []
+    for ranks in (1, 2):
+        files = write_aircraft_case(AircraftCrash(spacing=2.0, duration=0.15, thermo_interval=1e-3),
+                                    tmp_path / f"np{ranks}")
+        deck = files.deck.read_text()
+        assert "rcb weight time" in deck
+        files.deck.write_text(deck.replace("fix             rebalance all balance 1000",
+                                           "fix             rebalance all balance 100"))
+        thermo = parse_thermo(run_lammps(files.deck, np=ranks, cwd=files.folder).stdout)[-1]
+        t = dict(zip(AIRCRAFT_THERMO_COLUMNS, thermo.values()))
+        assert t["contacts"].max() > 0 and t["broken_bonds"][-1] > 0
+        finals.append((files.folder / "final.dump").read_text())
+    assert finals[0] == finals[1]
+
+
 def test_quick_benchmark_writes_its_report(tmp_path):
     out = tmp_path / "aircraft"
     proc = subprocess.run([str(venv_bin() / "demshell"), "bench", "aircraft", "--quick", "--np", "1",

@@ -506,9 +506,8 @@ def _aircraft_deck(case: AircraftCrash, plane, info, deck: Path, name: str, dt: 
         steps *= 3
     stiffness = case.wall_stiffness or model.material.E * plane.geometry["fuselage_stiffness"] * model.thickness
     run = "\n".join([
-        # equal atoms per rank at the start, and again as the wreck piles up at the wall
-        "balance         1.0 shift xy 20 1.02",
-        f"fix             balance all balance {dump_every} 1.05 shift xy 20 1.02",
+        # the ranks' cuts follow their time as the wreck piles up at the wall
+        *RANK_BALANCE,
         f"timestep        {dt!r}",
         _timestep_fix(case),
         f"velocity        all set {case.speed!r} 0.0 0.0",
