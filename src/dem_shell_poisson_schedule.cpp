@@ -19,6 +19,35 @@ using namespace LAMMPS_NS;
 
 namespace DEMShell {
 
+namespace {
+// an atom's running sums over its links of t t^T, eps t t^T and kappa t t^T (each a
+// diagonal and an off-diagonal 4-vector, see PoissonSums), added link by link
+struct LinkSums {
+  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+
+  DEMSHELL_INLINE void add(const Vec4 &tt, const Vec4 &tt_off, double link_eps, double link_kappa)
+  {
+    dirs += tt;
+    dirs_off += tt_off;
+    eps += link_eps * tt;
+    eps_off += link_eps * tt_off;
+    kappa += link_kappa * tt;
+    kappa_off += link_kappa * tt_off;
+  }
+
+  DEMSHELL_INLINE void store(double *sums) const
+  {
+    using namespace PoissonSums;
+    store4(sums + DIRS, dirs);
+    store4(sums + DIRS + OFF_DIAGONAL, dirs_off);
+    store4(sums + EPS_DIRS, eps);
+    store4(sums + EPS_DIRS + OFF_DIAGONAL, eps_off);
+    store4(sums + KAPPA_DIRS, kappa);
+    store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
+  }
+};
+}    // namespace
+
 /* ----------------------------------------------------------------------
    the evaluation positions of each summing atom's bonds (local atoms; with newton_bond
    on also ghosts, whose partial sums go back to their owners), in ascending order,
@@ -174,25 +203,12 @@ void PoissonSchedule::size_rings(const EvaluationOrder &order, FirstPass &first_
 __attribute__((noinline)) void PoissonSchedule::gather_links(int i, const BondBlock *links,
                                                              double *sums) const
 {
-  using namespace PoissonSums;
-  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+  LinkSums sum;
   for (int m = links_first[i]; m < links_first[i + 1]; m++) {
     const double *row = slot_block(links, links_of_atom[m]).links[slot_lane(links_of_atom[m])];
-    const Vec4 tt = load4(row), tt_off = load4(row + 4);
-    const double link_eps = row[BondBlock::LINK_EPS], link_kappa = row[BondBlock::LINK_KAPPA];
-    dirs += tt;
-    dirs_off += tt_off;
-    eps += link_eps * tt;
-    eps_off += link_eps * tt_off;
-    kappa += link_kappa * tt;
-    kappa_off += link_kappa * tt_off;
+    sum.add(load4(row), load4(row + 4), row[BondBlock::LINK_EPS], row[BondBlock::LINK_KAPPA]);
   }
-  store4(sums + DIRS, dirs);
-  store4(sums + DIRS + OFF_DIAGONAL, dirs_off);
-  store4(sums + EPS_DIRS, eps);
-  store4(sums + EPS_DIRS + OFF_DIAGONAL, eps_off);
-  store4(sums + KAPPA_DIRS, kappa);
-  store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
+  sum.store(sums);
 }
 
 /* ----------------------------------------------------------------------
@@ -242,7 +258,7 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
   double normal[3];
   unit_normal(sums + NORMAL, normal);
   const Vec4 n[3] = {splat4(normal[0]), splat4(normal[1]), splat4(normal[2])};
-  Vec4 dirs = {}, dirs_off = {}, eps = {}, eps_off = {}, kappa = {}, kappa_off = {};
+  LinkSums sum;
   const int first = links_first[i], last = links_first[i + 1];
   for (int m0 = first; m0 < last; m0 += LANES) {
     const int count = std::min(LANES, last - m0);
@@ -268,25 +284,14 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
     for (int l = 0; l < count; l++) {
       const int m = m0 + l;
       const double *row = slot_block(links, links_of_atom[m]).links[slot_lane(links_of_atom[m])];
-      const Vec4 link_eps = splat4(row[BondBlock::LINK_EPS]);
-      const Vec4 link_kappa = splat4(row[BondBlock::LINK_KAPPA]);
-      dirs += tt[l];
-      dirs_off += tt_off[l];
-      eps += link_eps * tt[l];
-      eps_off += link_eps * tt_off[l];
-      kappa += link_kappa * tt[l];
-      kappa_off += link_kappa * tt_off[l];
+      sum.add(tt[l], tt_off[l], row[BondBlock::LINK_EPS], row[BondBlock::LINK_KAPPA]);
     }
   }
-  store4(sums + DIRS, dirs);
-  store4(sums + DIRS + OFF_DIAGONAL, dirs_off);
-  store4(sums + EPS_DIRS, eps);
-  store4(sums + EPS_DIRS + OFF_DIAGONAL, eps_off);
-  store4(sums + KAPPA_DIRS, kappa);
-  store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
+  sum.store(sums);
   if (newton_bond) return;
 
-  const Vec4 sum_blocks[3][2] = {{dirs, dirs_off}, {eps, eps_off}, {kappa, kappa_off}};
+  const Vec4 sum_blocks[3][2] = {{sum.dirs, sum.dirs_off}, {sum.eps, sum.eps_off},
+                                 {sum.kappa, sum.kappa_off}};
   for (int m0 = first; m0 < last; m0 += LANES) {
     const Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
     Vec4 columns[4];

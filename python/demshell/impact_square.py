@@ -34,9 +34,8 @@ import numpy as np
 from .generate import square_tube
 from .impact import _read_dumps, _step_times, _thermo_table, energy_balance_lines, wall_crush_balance
 from .lobes import find_lobes
-from .model import ALUMINIUM_A6063_T6, Material
 from .runner import run_lammps_streaming
-from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, _check_timestep_rule, _check_width_layers,
+from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, CrushLaw, _check_timestep_rule,
                      write_impact_case)
 
 #: the (across, along) cell sizes of the README's convergence table (m)
@@ -64,7 +63,7 @@ def square_crush_theory(*, width: float, thickness: float, flow_stress: float) -
 
 
 @dataclass(frozen=True)
-class SquareTubeImpact:
+class SquareTubeImpact(CrushLaw):
     """Axial impact of a square tube (the crash box of the accuracy issue).
 
     A6063-T6 tube, outer width ``width``, wall ``thickness``, ``length`` long, cells of
@@ -95,18 +94,6 @@ class SquareTubeImpact:
     length: float = 60e-3
     cell: float = 2e-3
     cell_along: float | None = None
-    material: Material = ALUMINIUM_A6063_T6
-    sigma_y: float = 195e6
-    hardening_K: float = 142e6
-    hardening_n: float = 0.2
-    layers: int = 9
-    width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
-    fracture: float | None = None
-    poisson: bool = True
-    poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
-    self_contact: bool = False
-    rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (scenes.RANK_BALANCE)
-    law: str = "ludwik"
     top_sticks: bool = False
     trigger: float = 0.0
     trigger_length: float | None = None
@@ -136,13 +123,8 @@ class SquareTubeImpact:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r} must be finite and >= 0")
-        if self.law not in ("ludwik", "j2"):
-            raise ValueError(f"law = {self.law!r}: expected 'ludwik' or 'j2'")
-        _check_width_layers(self)
+        self._check_law()
         _check_timestep_rule(self)
-        if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
-            raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
-                             f"{self.sigma_y / self.material.E!r}")
 
     def model(self):
         """The tube, with the trigger and imperfection applied."""

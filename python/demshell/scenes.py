@@ -53,8 +53,41 @@ DEFAULT_GRID = (17, 156)
 CYLINDER_TIMESTEP_FRACTION = 0.85
 
 
+@dataclass(frozen=True, kw_only=True)
+class CrushLaw:
+    """The tubes' material law and its options (:class:`CylinderImpact`,
+    :class:`demshell.impact_square.SquareTubeImpact`): Ludwik hardening sigma~ = sigma_y
+    + K eps_p^n (A6063-T6 by default) through ``layers`` points of the thickness and
+    ``width_layers`` across the width, optional fracture, the Poisson coupling and its
+    weights, self-contact and the ranks' balancing; keyword-only."""
+
+    material: Material = ALUMINIUM_A6063_T6
+    sigma_y: float = 195e6
+    hardening_K: float = 142e6
+    hardening_n: float = 0.2
+    layers: int = 9
+    width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
+    fracture: float | None = None
+    poisson: bool = True
+    poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
+    self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
+    rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (RANK_BALANCE)
+    law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
+
+    def _check_law(self) -> None:
+        if not isinstance(self.rank_balance, bool):
+            raise ValueError(f"rank_balance = {self.rank_balance!r}: expected True (cuts that follow "
+                             "the ranks' time) or False (LAMMPS' grid)")
+        if self.law not in ("ludwik", "j2"):
+            raise ValueError(f"law = {self.law!r}: expected 'ludwik' or 'j2'")
+        _check_width_layers(self)
+        if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
+            raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
+                             f"{self.sigma_y / self.material.E!r}")
+
+
 @dataclass(frozen=True)
-class CylinderImpact:
+class CylinderImpact(CrushLaw):
     """The paper's thin-cylinder impact (Tables 3-4): A6063-T6 tube 100 x 17 x 0.6 mm,
     bottom ring clamped, a 55 g rigid wall hits the top at 60 m/s.
 
@@ -87,18 +120,6 @@ class CylinderImpact:
     length: float = 100e-3
     outer_diameter: float = 17e-3
     thickness: float = 0.6e-3
-    material: Material = ALUMINIUM_A6063_T6
-    sigma_y: float = 195e6
-    hardening_K: float = 142e6
-    hardening_n: float = 0.2
-    layers: int = 9
-    width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
-    fracture: float | None = None
-    poisson: bool = True
-    poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
-    self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
-    rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (RANK_BALANCE)
-    law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
     imperfection: float = 0.0          # radial amplitude of a seeded imperfection, in wall thicknesses
     imperfection_mode: str = "random"  # "random" (every node, uniform in [-a, a] h) or "axisymmetric"
     imperfection_wavelength: float | None = None   # axisymmetric: a h cos(2 pi (L - z) / wavelength); default Alexander's 2 x 1.35 sqrt(R h)
@@ -133,16 +154,8 @@ class CylinderImpact:
             object.__setattr__(self, "n_along", rings)
         if self.timestep is not None and not (self.timestep > 0):
             raise ValueError(f"timestep = {self.timestep!r} must be > 0 (or None for the estimate)")
-        if not isinstance(self.rank_balance, bool):
-            raise ValueError(f"rank_balance = {self.rank_balance!r}: expected True (cuts that follow "
-                             "the ranks' time) or False (LAMMPS' grid)")
         _check_timestep_rule(self)
-        _check_width_layers(self)
-        if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
-            raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
-                             f"{self.sigma_y / self.material.E!r}")
-        if self.law not in ("ludwik", "j2"):
-            raise ValueError(f"law = {self.law!r}: expected 'ludwik' or 'j2'")
+        self._check_law()
         if self.imperfection_mode not in ("random", "axisymmetric"):
             raise ValueError(f"imperfection_mode = {self.imperfection_mode!r}: expected 'random' or 'axisymmetric'")
         if not (math.isfinite(self.imperfection) and self.imperfection >= 0):
