@@ -110,6 +110,14 @@ inline double transverse_one(const double *t, const double *s)
        2.0 * (t[0] * t[1] * s[3] + t[0] * t[2] * s[4] + t[1] * t[2] * s[5]));
 }
 
+// the unit vector from atom a to atom b
+inline void unit_bond_vector(double **x, int a, int b, double *t)
+{
+  const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+  const double len = norm3(r);
+  for (int k = 0; k < 3; k++) t[k] = r[k] / len;
+}
+
 // column c of the frame of quaternion q
 inline void frame_column(const double *q, int c, double *out)
 {
@@ -173,9 +181,8 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
     for (int p = 0; p < in.nbonds; p++) {
       const auto &[n, a, b] = in.bonds.bonds[p];
       if (bondlist[n][2] <= 0) continue;
-      const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-      const double len = norm3(r);
-      const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
+      double t[3];
+      unit_bond_vector(x, a, b, t);
       if (a < nlocal) add_dyad(strain_sums[a], 1.0, direction(p, 0, t));
       if (b < nlocal) add_dyad(strain_sums[b], 1.0, direction(p, 1, t));
     }
@@ -185,9 +192,8 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
     for (int p = 0; p < in.nbonds; p++) {
       const auto &[n, a, b] = in.bonds.bonds[p];
       if (bondlist[n][2] <= 0) continue;
-      const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-      const double len = norm3(r);
-      const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
+      double t[3];
+      unit_bond_vector(x, a, b, t);
       const double w = weighted(p, t, strain_sums, 0);
       weight[p] = w > PRESENT ? w : 0.0;
     }
@@ -229,9 +235,8 @@ void StiffnessOperator::tangent_directions()
   for (int p = 0; p < in.nbonds; p++) {
     const auto &[n, a, b] = in.bonds.bonds[p];
     if (bondlist[n][2] <= 0) continue;
-    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    const double len = norm3(r);
-    const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
+    double t[3];
+    unit_bond_vector(x, a, b, t);
     for (const int end : {0, 1}) {
       double fq[4], e1[3], normal[3];
       carried(p, end, fq);
@@ -356,9 +361,8 @@ void StiffnessOperator::poisson_passes(double **v)
     const double factor = sec.plane_stress * sec.nu * d0 / weight[p];
     const double zeta[2] = {factor * (k[0] * q0 + k[1] * q4 + k[3] * q5),
                             factor * (k[1] * q0 + k[2] * q4 + k[4] * q5)};
-    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    const double len = norm3(r);
-    const double t[3] = {r[0] / len, r[1] / len, r[2] / len};
+    double t[3];
+    unit_bond_vector(x, a, b, t);
     for (const int end : {0, 1}) {
       const int i = end ? b : a;
       if (i >= nlocal) continue;
