@@ -36,7 +36,7 @@ test-all: install
 
 # the thin-cylinder impact benchmark on 2 ranks, at the coarsest mesh of the study whose
 # mean force is within 15 % of the converged one (17 around x 203 rings; the bench's
-# default is the paper's 2652 elements, 17 x 156, +17 %)
+# default is the paper's 2652 elements, 17 x 156, +15 %)
 demo: install
 	$(VENV)/bin/demshell bench cylinder --np 2 --grid 17 203
 
