@@ -82,9 +82,14 @@ void PoissonSchedule::map(LAMMPS *lmp, const EvaluationOrder &order, FirstPass &
       links_of_atom[fill[i]++] = p;
     }
 
-  position_of_link = links_of_atom;
-  end_weights.assign(newton_bond ? 0 : static_cast<size_t>(nbonds) * 2 * LANES, 0.0);
-  weights_gathered.assign((nbonds + LANES - 1) / LANES, !newton_bond);
+  // the tangent weights' gathers weight each link at its atom when its sums are whole
+  const bool gathers_weights = weights == PoissonWeights::TANGENT && !newton_bond;
+  if (gathers_weights)
+    position_of_link = links_of_atom;
+  else
+    position_of_link.clear();
+  end_weights.assign(gathers_weights ? static_cast<size_t>(nbonds) * 2 * LANES : 0, 0.0);
+  weights_gathered.assign((nbonds + LANES - 1) / LANES, gathers_weights);
   for (int p = 0; p < nbonds; p++)
     if (bonds[p].a >= nlocal || bonds[p].b >= nlocal) weights_gathered[p / LANES] = 0;
   int most_links = 0;
