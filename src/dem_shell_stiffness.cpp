@@ -97,17 +97,13 @@ inline double transverse(const double *t, const double *sa, const double *sb)
 {
   double s[6];
   for (int c = 0; c < 6; c++) s[c] = sa[c] + sb[c];
-  return (s[0] + s[1] + s[2]) -
-      (t[0] * t[0] * s[0] + t[1] * t[1] * s[1] + t[2] * t[2] * s[2] +
-       2.0 * (t[0] * t[1] * s[3] + t[0] * t[2] * s[4] + t[1] * t[2] * s[5]));
+  return tangent_weighted(t, s, s + 3);
 }
 
 // (I - t t^T) : s, one atom's sums s weighted as the tangent weights do
 inline double transverse_one(const double *t, const double *s)
 {
-  return (s[0] + s[1] + s[2]) -
-      (t[0] * t[0] * s[0] + t[1] * t[1] * s[1] + t[2] * t[2] * s[2] +
-       2.0 * (t[0] * t[1] * s[3] + t[0] * t[2] * s[4] + t[1] * t[2] * s[5]));
+  return tangent_weighted(t, s, s + 3);
 }
 
 // the unit vector from atom a to atom b
