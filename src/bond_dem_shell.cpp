@@ -44,7 +44,7 @@ constexpr char HISTORY_ID[] = "DEMSHELL_HISTORY_SYNC";
 /* ---------------------------------------------------------------------- */
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
-    Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
+    Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr), offset(nullptr),
     damping(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
     r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
     nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0),
@@ -71,6 +71,7 @@ BondDEMShell::~BondDEMShell()
     memory->destroy(poisson);
     memory->destroy(thickness);
     memory->destroy(width);
+    memory->destroy(offset);
     memory->destroy(damping);
     memory->destroy(r0_max);
     memory->destroy(frame_normal);
@@ -90,6 +91,7 @@ void BondDEMShell::allocate()
   memory->create(poisson, np1, "bond:poisson");
   memory->create(thickness, np1, "bond:thickness");
   memory->create(width, np1, "bond:width");
+  memory->create(offset, np1, "bond:offset");
   memory->create(damping, np1, "bond:damping");
   memory->create(r0_max, np1, "bond:r0_max");
   memory->create(frame_normal, np1, 3, "bond:frame_normal");
@@ -98,6 +100,7 @@ void BondDEMShell::allocate()
   for (int i = 0; i < np1; i++) {
     setflag[i] = 0;
     r0_max[i] = 0.0;
+    offset[i] = 0.0;
     frame_normal[i][0] = frame_normal[i][1] = frame_normal[i][2] = 0.0;
     plasticity[i] = Plasticity{};
   }
@@ -189,7 +192,7 @@ double BondDEMShell::dissipated_work_total()
 
 /* ----------------------------------------------------------------------
    bond_coeff T E nu h width [damping zeta] [plastic LAW ...] [LAW keywords]
-              [fracture eps_f|no] [normal nx ny nz]
+              [fracture eps_f|no] [normal nx ny nz] [offset e]
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::coeff(int narg, char **arg)
@@ -218,6 +221,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     error->all(FLERR, "bond_coeff dem/shell: section width = {} must be finite and > 0", db);
 
   double damping_ratio = 0.0;
+  double centroid = 0.0;                       // the strip's centroid off the link
   double fixed_normal[3] = {0.0, 0.0, 0.0};    // zero: from the atoms' normals
   Plasticity pl{};
   bool fracture_given = false;
@@ -258,6 +262,14 @@ void BondDEMShell::coeff(int narg, char **arg)
                             "this type's bonds)",
                             words[0], words[1], words[2]));
       for (double &c : fixed_normal) c /= len;
+    } else if (key == "offset") {
+      const char *value = in.word("bond_coeff dem/shell offset");
+      centroid = in.value(value);
+      // the centroid of a strip of width db that holds its link lies within db/2 of it
+      if (!std::isfinite(centroid) || !(std::fabs(centroid) <= 0.5 * db))
+        in.fail(fmt::format("offset {} must be finite and within half the section width "
+                            "{} of the link (the strip's centroid along e2)",
+                            value, db));
     } else {
       bool taken = false;
       with_law(pl.law, [&](auto law) { taken = law.keyword(key, in, pl); });
@@ -266,7 +278,7 @@ void BondDEMShell::coeff(int narg, char **arg)
       if (!taken)
         error->all(FLERR,
                    "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
-                   "{}'fracture' or 'normal'",
+                   "{}'fracture', 'normal' or 'offset'",
                    key, law_keyword_names());
     }
   }
@@ -285,6 +297,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     poisson[i] = nu;
     thickness[i] = h;
     width[i] = db;
+    offset[i] = centroid;
     damping[i] = damping_ratio;
     for (int k = 0; k < 3; k++) frame_normal[i][k] = fixed_normal[k];
     plasticity[i] = pl;
@@ -311,6 +324,7 @@ std::string BondDEMShell::coeff_text(int i) const
   if (norm3(frame_normal[i]) > 0.0)
     law += fmt::format(" normal {:.17g} {:.17g} {:.17g}", frame_normal[i][0], frame_normal[i][1],
                        frame_normal[i][2]);
+  if (offset[i] != 0.0) law += fmt::format(" offset {:.17g}", offset[i]);
   return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}{}", youngs[i], poisson[i],
                      thickness[i], width[i], damping[i], law);
 }
@@ -342,6 +356,7 @@ void BondDEMShell::update_section(int i)
   s.law.inv_EA = 1.0 / s.EA;
   s.law.inv_EIb = 1.0 / s.EIb;
   s.law.EIi = s.EIi;
+  s.offset = offset[i];
   s.damping_ratio = damping[i];
 }
 

@@ -74,6 +74,7 @@ class BondDEMShell : public Bond {
  protected:
   // per type input
   double *youngs, *poisson, *thickness, *width, *damping;
+  double *offset;           // per type, the strips' centroid along e2 (bond_coeff offset)
   double **frame_normal;    // per type, shell normal of its bonds; zero: the atoms' normals
   DEMShell::Plasticity *plasticity;    // per type, the law's coefficients (dem_shell_laws.h)
   DEMShell::Section *section;          // per type, derived section constants

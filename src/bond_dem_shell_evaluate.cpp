@@ -115,7 +115,7 @@ void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
 FirstPassInputs BondDEMShell::first_pass_inputs() const
 {
   return {atom->x, atom->quat, neighbor->bondlist, order.bonds.data(), history->data(),
-          history->history_size(), frame_normal};
+          history->history_size(), frame_normal, offset};
 }
 
 /* ---------------------------------------------------------------------- */

@@ -13,7 +13,7 @@ namespace {
 
 // what the first pass reads of a block's bonds, lane by lane; acts: not broken
 struct BlockInputs {
-  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0;
+  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset;
   Mask4 acts, shell;    // shell: acts, and its frames follow the atoms' normals
 };
 
@@ -36,6 +36,7 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
     if (type > 0 && follows_shell_normals(in, type)) out.shell[l] = -1;
     for (int c = 0; c < 3; c++) out.r[c][l] = in.x[b][c] - in.x[a][c];
     out.d0[l] = ref[REF_D0];
+    out.offset[l] = type > 0 ? in.offset[type] : 0.0;
     qa[l] = load4(in.quat[a]);
     qb[l] = load4(in.quat[b]);
     pa[l] = load4(ref + REF_PA);
@@ -96,7 +97,8 @@ __attribute__((noinline)) void block_kinematics(const BlockInputs &in, BondBlock
       store4(out.carried_e3[end][c], select4(in.shell, frame[c][2], none));
     }
   }
-  const Vec4 eps = select4(in.acts, (kin.len - in.d0) * inv_d0, none);
+  // the strain of the strip's centroid line, as bond_strains takes it
+  const Vec4 eps = select4(in.acts, (kin.len - in.d0 - in.offset * kin.th[2]) * inv_d0, none);
   const Vec4 kappa = select4(in.acts, kin.th[1] * inv_d0, none);
   const Vec4 diagonal[4] = {t[0] * t[0], t[1] * t[1], t[2] * t[2], eps};
   const Vec4 off[4] = {t[0] * t[1], t[0] * t[2], t[1] * t[2], kappa};

@@ -11,7 +11,8 @@
    about e3) and the mid frame Fm = Fa * sqrt(Qr). The bond vector in Fm gives stretch
    and the two shear displacements. All of it is invariant under rigid motion.
 
-   Energy   U = kn/2 (|r|-d0)^2 + ks/2 (s2^2 + s3^2) + (kt th1^2 + kb th2^2 + ki th3^2)/2
+   Energy   U = kn/2 (|r|-d0-e th3)^2 + ks/2 (s2^2 + s3^2) + (kt th1^2 + kb th2^2 + ki th3^2)/2
+            (e: the strip's centroid along e2, 0 unless the strip lies off the link)
    Forces   -dU/dx exactly; shear moment r x F split equally between the particles, so
             that every bond balances force and moment to round-off.
 ------------------------------------------------------------------------- */
@@ -34,6 +35,8 @@ struct Section {
   double GJ;      // G db h^3 / 6      -> kt = GJ / d0                     (eq. 4)
   double EIb;     // E db h^3 / 12     -> kb = EIb / d0, out of plane      (eq. 4)
   double EIi;     // E h db^3 / 12     -> ki = EIi / d0, in-plane bending
+  double offset;  // centroid of the link's strip along e2 (0: the strip is centred on the
+                  // link; a free edge's half strip lies to one side), see bond_strains
   double damping_ratio;    // ratio of critical damping of each spring (eqs. 7-8), 0 = none
 };
 
@@ -72,7 +75,7 @@ inline double sphere_inertia(double mass, double radius)
 
 // Deformation measures and resultants of one bond, for single() and diagnostics.
 struct BondState {
-  double stretch;      // |r| - d0
+  double stretch;      // |r| - d0 - e th3, the stretch of the strip's centroid
   double shear[2];     // transverse displacements along e2, e3 of the mid frame
   double rot[3];       // twist, out-of-plane bending, in-plane bending (rad)
   double fn;           // normal force, positive in tension
@@ -202,10 +205,17 @@ struct Transverse {
 
 // A bond's strain measures for the law of its normal and bending springs (bond_strains).
 struct SpringStrains {
-  double d0, inv_d0, stretch;    // reference length, its inverse, |r| - d0
+  double d0, inv_d0, stretch;    // reference length, its inverse, the centroid's stretch
   double u, theta;               // the springs' stretch and bending rotation
   bool inplane_law;              // the law's fibres take the in-plane bending too
 };
+
+// the stretch of a bond's strip at its centroid from the link's stretch |r| - d0 and its
+// in-plane bending th3 (of one bond or a block)
+template <class T> DEMSHELL_INLINE T centroid_stretch(const Section &sec, T link_stretch, T th3)
+{
+  return link_stretch - sec.offset * th3;
+}
 
 /* The first part of bond_response: the strain measures of the normal and bending
    springs, the largest fibre strain (plastic laws) and the fracture test. Returns true
@@ -222,7 +232,11 @@ DEMSHELL_INLINE bool bond_strains(const Section &sec, const Plasticity &pl, doub
   const double inv_d0 = 1.0 / d0;
   const double *th = kin.th;
   const double rl2 = kin.rl[1], rl3 = kin.rl[2];
-  const double stretch = kin.len - d0;
+  /* the stretch of the strip's centroid line: a fibre at y along e2 stretches by
+     |r| - d0 - y th3 (in-plane bending), so a strip whose centroid lies at e off the link
+     (the half strip of a free edge) couples its normal force to the in-plane bending, and
+     its lattice section gets the strip's own first and second moments about the link */
+  const double stretch = centroid_stretch(sec, kin.len - d0, th[2]);
   s.d0 = d0;
   s.inv_d0 = inv_d0;
   s.stretch = stretch;
@@ -323,6 +337,8 @@ DEMSHELL_INLINE double bond_forces(const Section &sec, const Plasticity &pl, dou
     ref[H_LAST_U] = stretch;
     ref[H_LAST_THETA] = th[1];
   }
+  // the normal force acts on the strip's centroid: its moment -e N about e3 (fn = -N)
+  m3 += sec.offset * fn;
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0];
   if (ENERGY || Law::plastic)

@@ -80,6 +80,13 @@ inline void scatter(const Kinematics &k, const double *r, const double *g, doubl
   }
 }
 
+// the stretch increment q[0] of the link to its strip's centroid (bond_strains); the
+// normal force g[0] then adds its moment -e g[0] about e3 (the transposed map)
+inline void to_centroid(const Section &sec, double q[6])
+{
+  q[0] -= sec.offset * q[5];
+}
+
 // symmetric tensor s (xx yy zz xy xz yz) += x t t^T
 inline void add_dyad(double *s, double x, const double *t)
 {
@@ -156,8 +163,10 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
       const double *ref = in.bonds.history + static_cast<size_t>(p) * in.bonds.nhistory;
       const double d0 = ref[REF_D0];
       with_law(in.plasticity[type].law, [&](auto law) {
-        law.elastic_tangent(in.sections[type].law, in.plasticity[type], d0, kin.len - d0,
-                            kin.th[1], kin.th[2], ref, &tangent[TANGENTS * static_cast<size_t>(p)]);
+        const Section &sec = in.sections[type];
+        law.elastic_tangent(sec.law, in.plasticity[type], d0,
+                            centroid_stretch(sec, kin.len - d0, kin.th[2]), kin.th[1], kin.th[2],
+                            ref, &tangent[TANGENTS * static_cast<size_t>(p)]);
       });
     });
   }
@@ -324,9 +333,10 @@ void StiffnessOperator::poisson_passes(double **v)
     std::fill(strain_sums[i], strain_sums[i] + 12, 0.0);
     std::fill(dual_sums[i], dual_sums[i] + 12, 0.0);
   }
-  each_bond([&](int p, int a, int b, int, const Kinematics &kin, const double *r) {
+  each_bond([&](int p, int a, int b, int type, const Kinematics &kin, const double *r) {
     double q[6];
     scaled_increments(v, a, b, kin, r, q);
+    to_centroid(in.sections[type], q);
     link_increment[3 * static_cast<size_t>(p)] = q[0];
     link_increment[3 * static_cast<size_t>(p) + 1] = q[4];
     link_increment[3 * static_cast<size_t>(p) + 2] = q[5];
@@ -380,6 +390,7 @@ void StiffnessOperator::apply(double **v, double *y)
     double q[6];
     scaled_increments(v, a, b, kin, r, q);
     const Section &sec = in.sections[type];
+    to_centroid(sec, q);
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     double k[TANGENTS];
     spring_tangent(p, k);
@@ -414,6 +425,7 @@ void StiffnessOperator::apply(double **v, double *y)
     g[1] = ks * q[1];
     g[2] = ks * q[2];
     g[3] = sec.GJ / d0 * q[3];
+    g[5] -= sec.offset * g[0];
     double fa[3], ta[3], fb[3], tb[3];
     scatter(kin, r, g, fa, ta, fb, tb);
     if (a < nlocal) {

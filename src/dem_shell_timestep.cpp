@@ -47,8 +47,12 @@ double gershgorin_timestep(LAMMPS *lmp, const EvaluationOrder &order, const doub
     const double coupling = poisson ? 1.0 / (1.0 - sec.nu) : 1.0;
     const double kn = coupling * sec.EA / d0, ks = sec.GA2 / d0;
     const double k_trans = std::max(kn, ks);
-    const double k_rot = std::max({sec.GJ, coupling * sec.EIb, sec.EIi}) / d0 + ks * d0 * d0 / 4.0;
-    const double k_couple = ks * d0 / 2.0;
+    // an offset strip (bond_coeff offset e) adds kn e^2 to the in-plane bending and
+    // couples it to the stretch by kn e, counted with the shear's coupling (an upper bound)
+    const double e = std::fabs(sec.offset);
+    const double k_rot = std::max({sec.GJ, coupling * sec.EIb, sec.EIi + kn * d0 * e * e}) / d0 +
+        ks * d0 * d0 / 4.0;
+    const double k_couple = ks * d0 / 2.0 + kn * e;
     const int ends[2] = {bondlist[n][0], bondlist[n][1]};
     for (int e = 0; e < 2; e++) {
       const int i = ends[e], j = ends[1 - e];

@@ -157,6 +157,23 @@ def test_tube_pressure(tmp_path, n, poisson, weights, figure):
         assert abs(c.rel_error) < 0.01           # the issue's 1 % target
 
 
+#: measured with the end rings' strips at their centroids (ShellModel.edge_strips), with the
+#: Poisson fix: regression bands, +-0.1 points
+TUBE_EDGE_STRIPS_MEASURED = {16: 0.06404, 32: 0.00081}
+
+
+def test_tube_pressure_with_edge_strips(tmp_path):
+    """The cost of the edge strips: the pressure on an end ring's nodes acts a quarter
+    cell outside its hoop strip's line, which bends the open ends: +6.40 % at 16 around
+    (lumped +0.645 %), -20.5 % at 8, converging to the lumped value from 32 (+0.081 %
+    against +0.161 %) and 64 (both +0.040 %). Why edge strips are not the default."""
+    for n, measured in TUBE_EDGE_STRIPS_MEASURED.items():
+        c = vc.tube_pressure(workdir=tmp_path / f"n{n}", n=n, edge_strips=True)
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - measured) < 0.001
+
+
 # --- Scordelis-Lo roof -------------------------------------------------------------------
 
 #: measured free-edge deflection error at n x n cells (regression bands, +-0.3 points)
@@ -185,6 +202,25 @@ def test_scordelis_lo_converges_from_below(roof_results, figure):
                    "lattice is too stiff on coarse curved meshes (README, Curved shells)")
 def test_scordelis_lo_target(roof_results):
     assert abs(roof_results[16].rel_error) < 0.03
+
+
+#: measured with the free edges' strips at their centroids (ShellModel.edge_strips):
+#: regression bands, +-0.3 points
+ROOF_EDGE_STRIPS_MEASURED = {8: 0.10447, 16: 0.02309}
+
+
+def test_scordelis_lo_with_edge_strips(tmp_path, figure):
+    """With the free edges' strips at their centroids (an option, not the default: see
+    test_tube_pressure_with_edge_strips) the roof is no longer too stiff: +10.4 % at 8 x 8,
+    +2.31 % at 16 x 16 (+0.14 % at 32 x 32, README), against -19.9 % and -8.2 % lumped:
+    most of the lumped lattice's stiffness is its free edges' strips acting at the edges
+    (the trapezoidal rule's second moment of the roof's section, +20 % at 8 cells)."""
+    for n, measured in ROOF_EDGE_STRIPS_MEASURED.items():
+        c = vc.scordelis_lo(workdir=tmp_path / f"n{n}", n=n, edge_strips=True)
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - measured) < 0.003
+    figure(100 * c.rel_error, "%", "Scordelis-Lo 16x16 with edge strips, free-edge deflection")
 
 
 def test_scordelis_lo_is_linear(tmp_path):

@@ -26,6 +26,25 @@ def test_rectangular_cells_keep_the_plate_law(tmp_path):
     assert abs(result["stiffness"].rel_error) < 0.02
 
 
+def test_edge_strips_under_nodal_edge_loads_converge_at_second_order(tmp_path):
+    """With the free edges' half strips at their centroids (``edge_strips``), the corner nodes
+    that take the nodal loads lie a quarter cell outside the strips' lines of action: each
+    corner takes the moment of its strip's force, turns, and the plate is no longer in the
+    uniform state. Measured: eps_y/eps_x +3.61 %, +0.915 % and sigma/E eps_x -1.55 %,
+    -0.39 % at 11 and 21 nodes (+0.229 %, -0.098 % at 41), a factor 4 per halving: second
+    order in the cell size. Asserted as measured (a change shows); the lumped lattice is
+    exact (above)."""
+    errors = {}
+    for n in (11, 21):
+        result = verify.plate_in_plane(workdir=tmp_path / str(n), n=n, edge_strips=True)
+        errors[n] = (result["contraction"].rel_error, result["stiffness"].rel_error)
+        print(n, errors[n])
+    assert errors[11][0] == pytest.approx(0.03612, rel=2e-3)
+    assert errors[11][1] == pytest.approx(-0.01547, rel=2e-3)
+    assert errors[21][0] == pytest.approx(0.00915, rel=5e-3)
+    assert errors[11][0] / errors[21][0] == pytest.approx(4.0, rel=0.02)
+
+
 def test_equal_biaxial_stiffness(tmp_path):
     c = verify.plate_in_plane(workdir=tmp_path, n=11, biaxial=True)["stiffness"]
     print(c)

@@ -260,12 +260,16 @@ STATES = {
     # a curved reference (a tube of 8 around, 3 rings), both weightings of the coupling
     "tube, Poisson coupling, tangent weights": ("", "tangent", "tube", [], (1.0, 1.002)),
     "tube, Poisson coupling, chord weights": ("", "chord", "tube", [], (1.0, 1.002)),
+    # the free edges' strips at their centroids: the normal springs coupled to in-plane bending
+    "edge strips, Poisson coupling": ("", True, "edge strips", [], (1.0, 1.002)),
 }
 
 
 def _estimate_model(deform):
     if deform != "tube":
-        return small_plate(nx=6, ny=5)
+        model = small_plate(nx=6, ny=5)
+        model.edge_strips = deform == "edge strips"
+        return model
     from demshell.generate import ALUMINIUM_A6063_T6, cylinder
     return cylinder(n_around=8, n_along=3, length=2e-3, outer_diameter=6.5e-3,
                     thickness=0.5e-3, material=ALUMINIUM_A6063_T6)
@@ -295,7 +299,7 @@ def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lamm
             x[i, 0], x[i, 2] = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
             q[i] = quat_mul(axis_angle_quat([0.0, -1.0, 0.0], angle), q[i].copy())
         lmp.command("run 0 post no")
-    elif deform and deform != "tube":
+    elif isinstance(deform, float):
         x[:n, 0] *= deform                 # past yield in compression along x ...
         lmp.command("run 0 post no")
         x[:n, 0] *= 1.002                  # ... then unloaded a little: elastic again

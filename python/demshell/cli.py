@@ -153,6 +153,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--imperfection-mode", choices=["random", "axisymmetric"], default="random")
     bench.add_argument("--imperfection-wavelength", type=float, help="axisymmetric mode wavelength (m)")
     bench.add_argument("--imperfection-seed", type=int, default=1)
+    bench.add_argument("--edge-strips", action="store_true",
+                       help="cylinder: the end rings' strips at their centroids (ShellModel.edge_strips)")
     bench.add_argument("--grid", type=int, nargs=2, metavar=("N_AROUND", "N_ALONG"),
                        help="cylinder: nodes around and rings along (instead of --elements)")
     bench.add_argument("--graded", type=float, nargs=3, metavar=("FINE", "ZONE", "COARSE"),
@@ -360,7 +362,7 @@ def _bench(args: argparse.Namespace) -> int:
     options.update(law=args.law, imperfection=args.imperfection,
                    imperfection_mode=args.imperfection_mode,
                    imperfection_wavelength=args.imperfection_wavelength,
-                   imperfection_seed=args.imperfection_seed)
+                   imperfection_seed=args.imperfection_seed, edge_strips=args.edge_strips)
     report = run_cylinder(CylinderImpact(**options), ranks=args.np, out=out,
                           progress=not args.no_progress)
     keys = ("mesh", "elements", "ranks", "timestep_s", "timestep_rule", "mean_timestep_s", "steps",

@@ -108,6 +108,10 @@ def roof(
     around, along = _grid_links(index, closed=False)
     around_widths = np.repeat(dy * wj, n_around)
     along_widths = np.tile(arc * wk, n_along)
+    bonds = np.vstack([around, along])
+    widths = np.concatenate([around_widths, along_widths])
+    cells = np.column_stack([index[:-1, :-1].ravel(), index[:-1, 1:].ravel(),
+                             index[1:, 1:].ravel(), index[1:, :-1].ravel()])
 
     groups = {
         "diaphragms": np.concatenate([index[0], index[-1]]),
@@ -121,8 +125,7 @@ def roof(
             groups["crown_mid"] = np.array([mid[n_around // 2]])
     return ShellModel(
         positions=positions, normals=normals, areas=areas,
-        bonds=np.vstack([around, along]),
-        bond_widths=np.concatenate([around_widths, along_widths]),
+        bonds=bonds, bond_widths=widths, cells=cells,
         thickness=thickness, material=material, groups=groups,
         diameter=min(2.0 * radius * math.sin(0.5 * dphi), dy),
         description=(f"roof {n_around}x{n_along} radius={_fmt(radius)} length={_fmt(length)} "
@@ -227,6 +230,8 @@ def hemisphere(
         bonds=np.vstack([around, meridian]),
         bond_widths=np.concatenate([around_widths, meridian_widths]),
         thickness=thickness, material=material, groups=groups, diameter=shortest,
+        cells=np.column_stack([index[:-1].ravel(), np.roll(index, -1, axis=1)[:-1].ravel(),
+                               np.roll(index, -1, axis=1)[1:].ravel(), index[1:].ravel()]),
         description=(f"hemisphere {n_meridian}x{n_around} radius={_fmt(radius)} "
                      f"hole_deg={_fmt(hole)} thickness={_fmt(thickness)}"),
     )

@@ -30,11 +30,12 @@ class BondType(NamedTuple):
     normal: tuple[float, float, float] | None = None  # own section normal, or from the nodes
     thickness: float | None = None                # shell thickness (m); None: the model's
     material: int = 0                             # index into the model's materials
+    offset: float = 0.0                           # strip centroid along e2 (m)
 
 
 def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, list[BondType]]:
     """Assign one bond type per distinct (width, stiffness factor, own normal, thickness,
-    material).
+    material, strip offset).
 
     Bonds are grouped by exact stiffness factor, normal, thickness and material first
     (a model of one thickness and material gets the types it had before these existed);
@@ -46,7 +47,7 @@ def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, l
     """
     widths = model.bond_widths
     keys = np.column_stack([model.stiffness_factors, model.bond_normals, model.section_thickness,
-                            model.material_index.astype(float)])
+                            model.material_index.astype(float), model.section_offsets])
     groups, group_of = np.unique(keys, axis=0, return_inverse=True)
     types = np.empty(widths.size, dtype=np.int64)
     table: list[BondType] = []
@@ -57,7 +58,8 @@ def _bond_type_table(model: ShellModel, tolerance: float) -> tuple[np.ndarray, l
         for k in members[np.argsort(widths[members], kind="stable")]:
             w = float(widths[k])
             if len(table) == first or w - table[-1].width > tolerance * w:
-                table.append(BondType(len(table) + 1, w, float(key[0]), normal, float(key[4]), int(key[5])))
+                table.append(BondType(len(table) + 1, w, float(key[0]), normal, float(key[4]), int(key[5]),
+                                      float(key[6])))
             types[k] = table[-1].type
     return types, table
 
@@ -244,6 +246,8 @@ def _bond_block(model: ShellModel, bond_types: Iterable[BondType], style_options
                 f"{_fmt(thickness)} {_fmt(t.width)}")
         if t.normal is not None:
             line += " normal " + " ".join(_fmt(c) for c in t.normal)
+        if t.offset != 0.0:
+            line += f" offset {_fmt(t.offset)}"
         if coeff_suffix is not None:
             line += coeff_suffix(t)
         lines.append(line)

@@ -131,6 +131,18 @@ class ShellModel:
     cells : numpy.ndarray, optional
         (K, 4) 0-based node indices of the quadrilateral cells the links were made from,
         in the order that gives the shell normal (for VTK output); none by default.
+    edge_strips : bool, optional
+        Put each link's strip at its centroid (:attr:`section_offsets`, from `cells`): on a
+        free edge half the link's width inside, between cells of different size off
+        centre. Exact in-plane bending of the sections free edges bound, but loads and
+        masses on edge nodes then act off their strips' lines (README, Curved shells,
+        edge strips). Default False: every strip lumped on its link, as the paper's lattice.
+    bond_offsets : numpy.ndarray, optional
+        (M,) centroid of each bond's strip along e2 = e3 x e1 of its frame (m;
+        ``bond_coeff ... offset``), e1 pointing from the bond's first node to its second
+        and e3 the section normal made orthogonal to e1; at most half the bond's width in
+        magnitude. Given, it replaces the centroids `edge_strips` finds from `cells`.
+        Bonds of different offsets get different bond types.
     """
 
     positions: np.ndarray
@@ -151,6 +163,8 @@ class ShellModel:
     bond_material: np.ndarray | None = None
     node_masses: np.ndarray | None = None
     cells: np.ndarray | None = None
+    edge_strips: bool = False
+    bond_offsets: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, dtype=float)
@@ -212,6 +226,13 @@ class ShellModel:
                 raise ValueError(f"bond_material indices must lie in 0..{len(self.material_table) - 1} "
                                  f"(one per entry of materials), got {int(index.max())}")
             self.bond_material = index
+        if self.bond_offsets is not None:
+            self.bond_offsets = self._per_item("bond_offsets", self.bond_offsets, (m,), 0.0)
+            beyond = ~(np.abs(self.bond_offsets) <= 0.5 * self.bond_widths)
+            if np.any(beyond):
+                k = int(np.flatnonzero(beyond)[0])
+                raise ValueError(f"bond_offsets[{k}] = {float(self.bond_offsets[k])!r} must be finite and "
+                                 f"at most half the bond's width {float(self.bond_widths[k])!r} in magnitude")
         if self.node_masses is not None:
             self.node_masses = self._per_item("node_masses", self.node_masses, (n,), 0.0)
             _check_positive_array("node_masses", self.node_masses)
@@ -269,6 +290,16 @@ class ShellModel:
         return self.bond_thickness
 
     @property
+    def section_offsets(self) -> np.ndarray:
+        """(M,) centroid of each bond's strip along its e2 (m): `bond_offsets`; else, with
+        `edge_strips` and `cells`, the centroids of :func:`strip_offsets`; else 0."""
+        if self.bond_offsets is not None:
+            return self.bond_offsets
+        if self.edge_strips and self.cells is not None and len(self.bonds):
+            return strip_offsets(self.positions, self.normals, self.bonds, self.cells, self.bond_widths)
+        return np.zeros(len(self.bonds))
+
+    @property
     def bond_E(self) -> np.ndarray:
         """(M,) Young's modulus of each bond (Pa), its stiffness factor included."""
         return np.array([m.E for m in self.material_table])[self.material_index] * self.stiffness_factors
@@ -282,3 +313,85 @@ class ShellModel:
     def bond_lengths(self) -> np.ndarray:
         """(M,) rest length of each bond (m)."""
         return np.linalg.norm(self.positions[self.bonds[:, 1]] - self.positions[self.bonds[:, 0]], axis=1)
+
+
+
+def strip_offsets(positions: np.ndarray, normals: np.ndarray, bonds: np.ndarray,
+                  cells: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """Centroids of the links' strips off the links (:attr:`ShellModel.bond_offsets`).
+
+    A link represents the strip from the middle of each cell it bounds to the link. On a
+    free edge that strip lies to one side, its centroid half the link's width inside;
+    between cells of different size it is lopsided. Lumped on the link, the strip's
+    normal force would act at the link, which on a free edge overstates the first and
+    second moments of every section the edge bounds (the trapezoidal rule over the
+    nodes, where centred strips with their in-plane bending are exact).
+
+    Each cell the link bounds contributes the half strip from the link to the cell's
+    centre, of signed width s = (centre - link's midpoint) . e2 in the link's frame (e1
+    from its first node to its second, e3 the nodes' mean normal made orthogonal to e1,
+    e2 = e3 x e1), with its centroid at s / 2. A link of two cells gets the centroid of
+    its two half strips (0 between equal cells), limited to half its width; a link of one
+    cell (a free edge) half its width on the cell's side. Links of more than two cells
+    (T-joints, whose strips lie in different planes) and of none keep 0.
+
+    Parameters
+    ----------
+    positions, normals : numpy.ndarray
+        (N, 3) node coordinates and unit normals.
+    bonds : numpy.ndarray
+        (M, 2) node indices of each link, first < second.
+    cells : numpy.ndarray
+        (K, 4) node indices of the quadrilateral cells, in order around each cell.
+    widths : numpy.ndarray
+        (M,) width of each link's strip.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M,) signed centroid along e2 of each link's strip.
+    """
+    positions = np.asarray(positions, dtype=float)
+    normals = np.asarray(normals, dtype=float)
+    bonds = np.asarray(bonds, dtype=np.int64)
+    cells = np.asarray(cells, dtype=np.int64)
+    widths = np.asarray(widths, dtype=float)
+    i, j = bonds[:, 0], bonds[:, 1]
+    e1 = positions[j] - positions[i]
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    n = normals[i] + normals[j]
+    e3 = n - np.sum(n * e1, axis=1)[:, None] * e1
+    e3 /= np.linalg.norm(e3, axis=1)[:, None]
+    e2 = np.cross(e3, e1)
+    # every cell side as a sorted node pair, matched to the links
+    sides = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
+    sides = np.sort(sides, axis=1)
+    owner = np.repeat(np.arange(len(cells)), 4)
+    n_nodes = len(positions)
+    link_key = i * n_nodes + j
+    side_key = sides[:, 0] * n_nodes + sides[:, 1]
+    order = np.argsort(link_key)
+    found = np.searchsorted(link_key[order], side_key)
+    found = np.minimum(found, len(order) - 1)
+    matched = link_key[order][found] == side_key
+    link_of_side = order[found[matched]]
+    centres = positions[cells].mean(axis=1)
+    middle = 0.5 * (positions[i] + positions[j])
+    s = np.sum((centres[owner[matched]] - middle[link_of_side]) * e2[link_of_side], axis=1)
+    count = np.bincount(link_of_side, minlength=len(bonds))
+    area = np.bincount(link_of_side, weights=np.abs(s), minlength=len(bonds))
+    moment = np.bincount(link_of_side, weights=0.5 * s * np.abs(s), minlength=len(bonds))
+    offsets = np.zeros(len(bonds))
+    inner = (count == 2) & (area > 0.0)
+    offsets[inner] = moment[inner] / area[inner]
+    offsets = np.clip(offsets, -0.5 * widths, 0.5 * widths)
+    # centred strips at 0 (the cell centres' rounding, not geometry: one bond type)
+    offsets[np.abs(offsets) <= _OFFSET_ROUNDING * widths] = 0.0
+    # a free edge's half strip: its centroid half the link's width inside, exactly
+    edge = (count == 1) & (area > 0.0)
+    offsets[edge] = 0.5 * widths[edge] * np.sign(moment[edge])
+    return offsets
+
+
+#: relative to a link's width, centroid offsets this close to 0 are 0
+_OFFSET_ROUNDING = 1e-9

@@ -124,6 +124,7 @@ class CylinderImpact(CrushLaw):
     imperfection_mode: str = "random"  # "random" (every node, uniform in [-a, a] h) or "axisymmetric"
     imperfection_wavelength: float | None = None   # axisymmetric: a h cos(2 pi (L - z) / wavelength); default Alexander's 2 x 1.35 sqrt(R h)
     imperfection_seed: int = 1
+    edge_strips: bool = False          # the end rings' strips at their centroids (ShellModel.edge_strips)
     top_sticks: bool = False           # the top ring cannot slide on the wall (no radial or tangential motion)
     wall_mass: float = 0.055
     wall_speed: float = 60.0
@@ -294,6 +295,7 @@ def write_cylinder_case(case: CylinderImpact, folder: Path, *, name: str = "cyli
                      outer_diameter=case.outer_diameter, thickness=case.thickness,
                      material=case.material,
                      rings=None if case.grading is None else case.ring_heights)
+    model.edge_strips = case.edge_strips
     if case.imperfection > 0:
         _imperfect(model, case)
     return write_impact_case(model, case, folder, name=name, top=case.length)

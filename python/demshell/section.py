@@ -87,8 +87,12 @@ def critical_timestep(model: ShellModel, *, poisson: bool = False) -> float:
     inertia = 0.1 * mass * model.diameter**2
     d0 = model.bond_lengths
     k_trans = np.maximum(k.normal, k.shear)
-    k_rot = np.maximum.reduce([k.twist, k.bending, k.inplane]) + k.shear * d0**2 / 4.0
-    k_coupling = k.shear * d0 / 2.0
+    # an offset strip adds kn e^2 to the in-plane bending and couples it to the stretch by
+    # kn e, counted with the shear's coupling (an upper bound, as the bond style's)
+    e = np.abs(model.section_offsets)
+    k_rot = (np.maximum.reduce([k.twist, k.bending, k.inplane + k.normal * e**2])
+             + k.shear * d0**2 / 4.0)
+    k_coupling = k.shear * d0 / 2.0 + k.normal * e
     row_t = np.zeros(len(mass))
     row_r = np.zeros(len(mass))
     for end, other in ((0, 1), (1, 0)):

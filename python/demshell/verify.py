@@ -343,20 +343,45 @@ def _damped_static_block(*, omega: float, node_mass: float, diameter: float, gro
     ]) + "\n"
 
 
+def _static_run_block(model: ShellModel, *, omega: float, periods: float, group: str,
+                      loads: list[str], variables: dict[str, str]) -> str:
+    """The run of a damped static solve of `model` (:func:`_static_schedule`): `group`
+    integrated and damped, the `loads` commands, thermo columns of the equal-style
+    `variables` (name: expression)."""
+    dt, steps, every = _static_schedule(model, omega=omega, periods=periods)
+    return "\n".join([
+        f"timestep        {dt!r}",
+        f"fix             integrate {group} nve/bpm/sphere",
+        "thermo_modify   format float %.17g",
+        *loads,
+        _damped_static_block(omega=omega, node_mass=float(model.masses.max()),
+                             diameter=model.diameter, group=group),
+        *(f"variable        {name} equal {expression}" for name, expression in variables.items()),
+        "thermo_style    custom step " + " ".join(f"v_{name}" for name in variables),
+        f"thermo          {every}",
+        f"run             {steps}",
+    ]) + "\n"
+
+
 def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
                    material: Material = ALUMINIUM_A6063_T6, biaxial: bool = False,
-                   ny: int | None = None, ranks: int = 1) -> dict[str, Comparison]:
+                   ny: int | None = None, edge_strips: bool = False,
+                   ranks: int = 1) -> dict[str, Comparison]:
     """Free square plate stretched in its plane by edge loads, with Poisson coupling.
 
     Uniaxial: stress sigma on the x edges; compares eps_y/eps_x with -nu and
     sigma/eps_x with E. Biaxial: sigma on all edges; compares sigma/eps with E/(1-nu).
     Strains from the mean positions of opposite edges (static, damped). `ny` nodes
-    across (default n) give rectangular cells of aspect (n - 1)/(ny - 1).
+    across (default n) give rectangular cells of aspect (n - 1)/(ny - 1). The loads are
+    nodal forces (half on the corners); with ``edge_strips`` the free edges' half strips
+    act at their centroids, a quarter cell inside the corner nodes that take the loads,
+    and the corners turn (see README, Verification); without, the lattice is exact.
     """
     ny = ny or n
     dx = side / (n - 1)
     dy = side / (ny - 1)
     model = plate(nx=n, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material)
+    model.edge_strips = edge_strips
     index = np.arange(n * ny).reshape(ny, n)
     edge_end = lambda ids: np.array([ids[0], ids[-1]])
     model.groups.update({
@@ -376,20 +401,11 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
             lines.append(f"fix             load_{edge}_{part} {edge}_{part} addforce {f[0]!r} {f[1]!r} {f[2]!r}")
     c = theory.plate_wave_speed(material.E, material.nu, material.rho)
     omega = math.pi * c / side
-    dt, steps, every = _static_schedule(model, omega=omega, periods=8.0)
-    run = POISSON_FIX + "\n".join([
-        f"timestep        {dt!r}",
-        "fix             integrate all nve/bpm/sphere",
-        "thermo_modify   format float %.17g",
-        *lines,
-        _damped_static_block(omega=omega, node_mass=float(model.masses.max()),
-                             diameter=model.diameter, group="all"),
-        f"variable        ex equal (xcm(right,x)-xcm(left,x))/{side!r}-1",
-        f"variable        ey equal (xcm(top,y)-xcm(bottom,y))/{side!r}-1",
-        "thermo_style    custom step v_ex v_ey ke",
-        f"thermo          {every}",
-        f"run             {steps}",
-    ]) + "\n"
+    dt, steps, _ = _static_schedule(model, omega=omega, periods=8.0)
+    run = POISSON_FIX + _static_run_block(
+        model, omega=omega, periods=8.0, group="all", loads=lines,
+        variables={"ex": f"(xcm(right,x)-xcm(left,x))/{side!r}-1",
+                   "ey": f"(xcm(top,y)-xcm(bottom,y))/{side!r}-1"})
     name = "plate_biaxial" if biaxial else "plate_uniaxial"
     deck = write_case(model, workdir, name=name, run_block=run)
     thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
@@ -408,6 +424,86 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
                                     measured=sigma / ex, theory=material.E, unit="Pa",
                                     details=details)}
 
+
+
+def lumped_lattice_second_moment(ny: int, depth: float, thickness: float) -> float:
+    """Second moment about its middle of a plate strip's section as a lattice of `ny` rows
+    lumps it (every strip on its link): sum_k h w_k y_k^2 + h w_k^3 / 12 over the rows,
+    w_k the row spacing, halved on the two edge rows (the trapezoidal rule over the nodes
+    with each strip's own in-plane bending)."""
+    y = np.linspace(-0.5 * depth, 0.5 * depth, ny)
+    w = np.full(ny, depth / (ny - 1))
+    w[[0, -1]] *= 0.5
+    return float(thickness * np.sum(w * y**2 + w**3 / 12.0))
+
+
+def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across: int = 4,
+                           length: float = 40e-3, depth: float = 10e-3, thickness: float = 0.5e-3,
+                           load: str = "moment", edge_strips: bool = False,
+                           ranks: int = 1) -> Comparison:
+    """A plate strip in the x-y plane clamped at x = 0 (every node of that edge) and bent
+    in its plane by a moment M at x = L: tip deflection of the middle row against
+    M L^2 / (2 E I), I = h D^3 / 12; with ``load="shear"`` by a tip force P = M / L along
+    y, the parabolic shear stress of beam theory as consistent nodal forces, against
+    P L^3 / (3 E I) (Timoshenko's shear term adds 3 E I / (kappa G A L^2) to it).
+
+    ``ny`` rows across the depth D, ``cells_along_per_across (ny - 1)`` cells along.
+    nu = 0, so that pure bending is the exact plane-stress solution with that clamp
+    (u_x = -kappa x y, u_y = kappa x^2 / 2 vanish at x = 0). The moment is the linear
+    stress -M y / I at the end as the consistent nodal forces of linear elements (an
+    interior node h dy sigma_k, an edge node h dy (2 sigma_edge + sigma_next) / 6), whose
+    moment is M exactly. With ``edge_strips`` the edge rows' half strips act at their
+    centroids (``bond_coeff ... offset``); without, the lattice's section is
+    :func:`lumped_lattice_second_moment` (details: ``lumped_theory``).
+    """
+    if ny < 3:
+        raise ValueError(f"ny must be >= 3 (a depth of at least two cells), got {ny}")
+    if load not in ("moment", "shear"):
+        raise ValueError(f"load must be 'moment' or 'shear', got {load!r}")
+    material = Material(E=ALUMINIUM_A6063_T6.E, nu=0.0, rho=ALUMINIUM_A6063_T6.rho)
+    nx = cells_along_per_across * (ny - 1) + 1
+    dx, dy = length / (nx - 1), depth / (ny - 1)
+    model = plate(nx=nx, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material,
+                  origin=(0.0, -0.5 * depth, 0.0))
+    model.edge_strips = edge_strips
+    index = np.arange(nx * ny).reshape(ny, nx)
+    inertia = theory.second_moment(thickness, depth)
+    moment = 1e-4 * material.E * inertia / (0.5 * depth)    # strain 1e-4 at the edges
+    y = model.positions[index[:, -1], 1]
+    if load == "moment":
+        stress = -moment * y / inertia
+    else:
+        stress = 1.5 * moment / length / (depth * thickness) * (1.0 - (2.0 * y / depth) ** 2)
+    # consistent nodal forces of linear elements: interior h dy s_k, edge h dy (2 s_e + s_n)/6
+    forces = thickness * dy * stress
+    forces[0] = thickness * dy * (2.0 * stress[0] + stress[1]) / 6.0
+    forces[-1] = thickness * dy * (2.0 * stress[-1] + stress[-2]) / 6.0
+    if load == "shear":
+        forces *= moment / length / forces.sum()    # P exactly (the parabola's rule error)
+    lines = []
+    for k, node in enumerate(index[:, -1]):
+        model.groups[f"end{k}"] = np.array([node])
+        f = (float(forces[k]), 0.0) if load == "moment" else (0.0, float(forces[k]))
+        lines.append(f"fix             {load}{k} end{k} addforce {f[0]!r} {f[1]!r} 0.0")
+    omega = theory.cantilever_frequency(mode=1, length=length, E=material.E, I=inertia,
+                                        rho=material.rho, area=depth * thickness)
+    dt, steps, _ = _static_schedule(model, omega=omega, periods=12.0)
+    middle = int(index[(ny - 1) // 2, -1]) + 1
+    run = _static_run_block(model, omega=omega, periods=12.0, group="mobile", loads=lines,
+                            variables={"w": f"y[{middle}]"})
+    name = f"in_plane_{load}_{ny}{'' if edge_strips else '_lumped'}"
+    deck = write_case(model, workdir, name=name, header="group           mobile subtract all clamped\n",
+                      run_block=run)
+    thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
+    w = float(thermo["v_w"][-1])
+    factor = 0.5 if load == "moment" else 1.0 / 3.0
+    theory_w = factor * moment * length**2 / (material.E * inertia)
+    lumped = factor * moment * length**2 / (material.E * lumped_lattice_second_moment(ny, depth, thickness))
+    return Comparison(name=f"in-plane {load} of a plate strip, tip deflection ({ny} rows"
+                           f"{', edge strips' if edge_strips else ', strips lumped on the links'})",
+                      measured=w, theory=theory_w, unit="m",
+                      details={"timestep": dt, "steps": steps, "last_change": _last_change(thermo["v_w"]),
+                               "lumped_theory": lumped, "nx": nx, "ny": ny})
 
 #: centre deflection coefficients w q a^4 / D of a square plate under uniform pressure,
 #: nu = 0.3 (Timoshenko and Woinowsky-Krieger)

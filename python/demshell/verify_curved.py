@@ -198,7 +198,7 @@ def _material(E: float, nu: float) -> Material:
 def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
                  poisson: bool = False, load_scale: float = 1e-3, tol: float = 1e-7,
                  max_periods: float = 60.0, spring_scale: dict | None = None,
-                 ranks: int = 1) -> Comparison:
+                 ranks: int = 1, edge_strips: bool = False) -> Comparison:
     """Scordelis-Lo roof: vertical deflection at the middle of a free edge under self-weight.
 
     The whole roof, `n` cells around the 80 degree arc and `n_along` (default `n`) along
@@ -207,6 +207,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
     section (exact by symmetry; the lattice has no other axial support). Self-weight
     90 per unit area as the nodal force -90 A_i along z. Reference 0.3024. ``nu = 0``, so
     the Poisson fix (``poisson``) changes nothing but the cost; it is off by default.
+    ``edge_strips``: the free edges' strips at their centroids (ShellModel.edge_strips).
     """
     c = SCORDELIS_LO
     n_along = n if n_along is None else n_along
@@ -216,6 +217,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
     model = roof(n_around=n, n_along=n_along, radius=c["radius"], length=c["length"],
                  half_angle_deg=c["half_angle_deg"], thickness=c["thickness"],
                  material=_material(c["E"], c["nu"]))
+    model.edge_strips = edge_strips
     q = c["weight"] * load_scale
     a, b = model.groups["edge_mid"] + 1
     z0 = float(model.positions[a - 1, 2])
@@ -240,7 +242,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
 def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
                        load_scale: float = 1e-3, tol: float = 1e-7, max_periods: float = 60.0,
                        spring_scale: dict | None = None, ranks: int = 1,
-                       weights: str | None = None) -> Comparison:
+                       weights: str | None = None, edge_strips: bool = False) -> Comparison:
     """Pinched hemisphere with an 18 degree hole: radial displacement under a load.
 
     The full hemisphere (no symmetry conditions), `n` cells along the 72 degree meridian
@@ -250,11 +252,13 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     the outward displacement of the x-axis pair and the inward one of the y-axis pair,
     each half the change of the distance between the pair (free of rigid translation);
     both are in ``details``. Reference 0.094 (nu = 0.3, with the Poisson fix by default;
-    ``weights``: its ``weights`` keyword, default the fix's, tangent).
+    ``weights``: its ``weights`` keyword, default the fix's, tangent). ``edge_strips``: the
+    edges' strips at their centroids (ShellModel.edge_strips).
     """
     c = HEMISPHERE
     model = hemisphere(n_meridian=n, radius=c["radius"], hole_deg=c["hole_deg"],
                        thickness=c["thickness"], material=_material(c["E"], c["nu"]))
+    model.edge_strips = edge_strips
     p = c["load"] * load_scale
     a, b = model.groups["load_out"] + 1
     d, e = model.groups["load_in"] + 1
@@ -336,14 +340,16 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
                   radius: float = 10.0, thickness: float = 0.1, E: float = 1.0e7,
                   nu: float = 0.3, poisson: bool = True, tol: float = 1e-8,
                   max_periods: float = 60.0, spring_scale: dict | None = None,
-                  ranks: int = 1, weights: str | None = None) -> Comparison:
+                  ranks: int = 1, weights: str | None = None,
+                  edge_strips: bool = False) -> Comparison:
     """Open-ended tube under internal pressure: radial displacement of the middle ring.
 
     A `cylinder` with `n` nodes around and `n_along` rings (default: nearly square
     cells over a length 2 R), pressure p as the radial nodal force p A_i, free ends. Theory
     (membrane, open ends, either with or without the Poisson coupling): w = p R^2 / (E h).
     p gives w = 1e-5 R. ``weights``: the Poisson fix's ``weights`` keyword (default the
-    fix's, tangent).
+    fix's, tangent). ``edge_strips``: the end rings' strips at their centroids
+    (ShellModel.edge_strips).
     """
     n_around = n
     if n_along is None:
@@ -352,6 +358,7 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
     model = cylinder(n_around=n_around, n_along=n_along, length=2.0 * radius,
                      outer_diameter=2.0 * radius + thickness, thickness=thickness,
                      material=material)
+    model.edge_strips = edge_strips
     w_theory = 1e-5 * radius
     p = w_theory * E * thickness / radius**2
     index = np.arange(n_around * n_along).reshape(n_along, n_around)
