@@ -238,6 +238,16 @@ def test_scordelis_lo_fine(tmp_path, figure):
     assert abs(c.rel_error - ROOF_MEASURED[32]) < 0.003
 
 
+@pytest.mark.stress
+def test_scordelis_lo_fine_with_edge_strips(tmp_path, figure):
+    """32 x 32 with the free edges' strips at their centroids: +0.138 % (regression band)."""
+    c = vc.scordelis_lo(workdir=tmp_path, n=32, edge_strips=True)
+    print(c, c.details["last_change"])
+    figure(100 * c.rel_error, "%", "Scordelis-Lo 32x32 with edge strips, free-edge deflection")
+    assert c.details["converged"]
+    assert abs(c.rel_error - 0.00138) < 0.003
+
+
 # --- pinched hemisphere -------------------------------------------------------------------
 
 #: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points),
