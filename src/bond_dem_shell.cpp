@@ -44,8 +44,8 @@ constexpr char HISTORY_ID[] = "DEMSHELL_HISTORY_SYNC";
 /* ---------------------------------------------------------------------- */
 
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
-    Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr), offset(nullptr),
-    damping(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
+    Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
+    damping(nullptr), offset(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
     r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
     nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0),
     gershgorin_dt(0.0), estimate_pending(false), report_pending(false), contact_scratch(nullptr),

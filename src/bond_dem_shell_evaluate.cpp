@@ -114,8 +114,11 @@ void BondDEMShell::capture_reference(int type, int a, int b, double *ref)
 
 FirstPassInputs BondDEMShell::first_pass_inputs() const
 {
+  // the offsets only where a type has one: the others' first pass does not stage them
+  bool offsets = false;
+  for (int t = 1; t <= atom->nbondtypes; t++) offsets = offsets || offset[t] != 0.0;
   return {atom->x, atom->quat, neighbor->bondlist, order.bonds.data(), history->data(),
-          history->history_size(), frame_normal, offset};
+          history->history_size(), frame_normal, offsets ? offset : nullptr};
 }
 
 /* ---------------------------------------------------------------------- */

@@ -13,19 +13,22 @@ namespace {
 
 // what the first pass reads of a block's bonds, lane by lane; acts: not broken
 struct BlockInputs {
-  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset;
+  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset;    // offset: staged with LINKS only
   Mask4 acts, shell;    // shell: acts, and its frames follow the atoms' normals
 };
 
 /* ----------------------------------------------------------------------
-   the inputs of a block, the bonds at positions[0, count) (spare lanes repeat the first)
+   the inputs of a block, the bonds at positions[0, count) (spare lanes repeat the first);
+   with LINKS the strips' offsets too (only the links' strains need them)
 ------------------------------------------------------------------------- */
 
+template <bool LINKS>
 DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions, int count,
                                  BlockInputs &out)
 {
   out.acts = Mask4{};
   out.shell = Mask4{};
+  if (LINKS) out.offset = Vec4{};
   Vec4 qa[LANES], qb[LANES], pa[LANES], pb[LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = positions[l < count ? l : 0];
@@ -36,7 +39,7 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
     if (type > 0 && follows_shell_normals(in, type)) out.shell[l] = -1;
     for (int c = 0; c < 3; c++) out.r[c][l] = in.x[b][c] - in.x[a][c];
     out.d0[l] = ref[REF_D0];
-    out.offset[l] = type > 0 ? in.offset[type] : 0.0;
+    if (LINKS && in.offset && type > 0) out.offset[l] = in.offset[type];
     qa[l] = load4(in.quat[a]);
     qb[l] = load4(in.quat[b]);
     pa[l] = load4(ref + REF_PA);
@@ -132,10 +135,10 @@ void FirstPass::blocks(const FirstPassInputs &in, const int *positions, int coun
 {
   BlockInputs staged[2];
   if (count <= 0) return;
-  stage_block(in, positions, std::min(LANES, count), staged[0]);
+  stage_block<LINKS>(in, positions, std::min(LANES, count), staged[0]);
   for (int k = 0, at = 0; at < count; k++, at += LANES) {
     if (at + LANES < count)
-      stage_block(in, positions + at + LANES, std::min(LANES, count - at - LANES),
+      stage_block<LINKS>(in, positions + at + LANES, std::min(LANES, count - at - LANES),
                   staged[(k + 1) & 1]);
     block_kinematics<LINKS>(staged[k & 1], out[(first + k) & mask]);
   }

@@ -68,7 +68,8 @@ struct FirstPassInputs {
   int nhistory;
   // per bond type its own section normal (bond_coeff ... normal), zero: the atoms' normals
   double *const *frame_normal;
-  // per type the strips' centroid along e2 (bond_coeff ... offset): the links' strains
+  // per type the strips' centroid along e2 (bond_coeff ... offset): the links' strains;
+  // null when every type's is 0
   const double *offset;
 };
 
