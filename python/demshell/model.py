@@ -315,7 +315,6 @@ class ShellModel:
         return np.linalg.norm(self.positions[self.bonds[:, 1]] - self.positions[self.bonds[:, 0]], axis=1)
 
 
-
 def strip_offsets(positions: np.ndarray, normals: np.ndarray, bonds: np.ndarray,
                   cells: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """Centroids of the links' strips off the links (:attr:`ShellModel.bond_offsets`).

@@ -344,10 +344,10 @@ def _damped_static_block(*, omega: float, node_mass: float, diameter: float, gro
 
 
 def _static_run_block(model: ShellModel, *, omega: float, periods: float, group: str,
-                      loads: list[str], variables: dict[str, str]) -> str:
+                      loads: list[str], variables: dict[str, str]) -> tuple[str, float, int]:
     """The run of a damped static solve of `model` (:func:`_static_schedule`): `group`
     integrated and damped, the `loads` commands, thermo columns of the equal-style
-    `variables` (name: expression)."""
+    `variables` (name: expression); returns it, the time step and the step count."""
     dt, steps, every = _static_schedule(model, omega=omega, periods=periods)
     return "\n".join([
         f"timestep        {dt!r}",
@@ -360,7 +360,7 @@ def _static_run_block(model: ShellModel, *, omega: float, periods: float, group:
         "thermo_style    custom step " + " ".join(f"v_{name}" for name in variables),
         f"thermo          {every}",
         f"run             {steps}",
-    ]) + "\n"
+    ]) + "\n", dt, steps
 
 
 def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
@@ -375,7 +375,7 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
     across (default n) give rectangular cells of aspect (n - 1)/(ny - 1). The loads are
     nodal forces (half on the corners); with ``edge_strips`` the free edges' half strips
     act at their centroids, a quarter cell inside the corner nodes that take the loads,
-    and the corners turn (see README, Verification); without, the lattice is exact.
+    and the corners turn (README, Curved shells, Edge strips); without, the lattice is exact.
     """
     ny = ny or n
     dx = side / (n - 1)
@@ -401,11 +401,11 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
             lines.append(f"fix             load_{edge}_{part} {edge}_{part} addforce {f[0]!r} {f[1]!r} {f[2]!r}")
     c = theory.plate_wave_speed(material.E, material.nu, material.rho)
     omega = math.pi * c / side
-    dt, steps, _ = _static_schedule(model, omega=omega, periods=8.0)
-    run = POISSON_FIX + _static_run_block(
+    run, dt, steps = _static_run_block(
         model, omega=omega, periods=8.0, group="all", loads=lines,
         variables={"ex": f"(xcm(right,x)-xcm(left,x))/{side!r}-1",
                    "ey": f"(xcm(top,y)-xcm(bottom,y))/{side!r}-1"})
+    run = POISSON_FIX + run
     name = "plate_biaxial" if biaxial else "plate_uniaxial"
     deck = write_case(model, workdir, name=name, run_block=run)
     thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
@@ -487,10 +487,9 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
         lines.append(f"fix             {load}{k} end{k} addforce {f[0]!r} {f[1]!r} 0.0")
     omega = theory.cantilever_frequency(mode=1, length=length, E=material.E, I=inertia,
                                         rho=material.rho, area=depth * thickness)
-    dt, steps, _ = _static_schedule(model, omega=omega, periods=12.0)
     middle = int(index[(ny - 1) // 2, -1]) + 1
-    run = _static_run_block(model, omega=omega, periods=12.0, group="mobile", loads=lines,
-                            variables={"w": f"y[{middle}]"})
+    run, dt, steps = _static_run_block(model, omega=omega, periods=12.0, group="mobile", loads=lines,
+                                       variables={"w": f"y[{middle}]"})
     name = f"in_plane_{load}_{ny}{'' if edge_strips else '_lumped'}"
     deck = write_case(model, workdir, name=name, header="group           mobile subtract all clamped\n",
                       run_block=run)
