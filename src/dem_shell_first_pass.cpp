@@ -28,7 +28,6 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
 {
   out.acts = Mask4{};
   out.shell = Mask4{};
-  if (LINKS) out.offset = Vec4{};
   Vec4 qa[LANES], qb[LANES], pa[LANES], pb[LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = positions[l < count ? l : 0];
@@ -39,11 +38,19 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
     if (type > 0 && follows_shell_normals(in, type)) out.shell[l] = -1;
     for (int c = 0; c < 3; c++) out.r[c][l] = in.x[b][c] - in.x[a][c];
     out.d0[l] = ref[REF_D0];
-    if (LINKS && in.offset && type > 0) out.offset[l] = in.offset[type];
     qa[l] = load4(in.quat[a]);
     qb[l] = load4(in.quat[b]);
     pa[l] = load4(ref + REF_PA);
     pb[l] = load4(ref + REF_PB);
+  }
+  if (LINKS) {
+    // apart from the loop above, which stays as it is without offsets
+    out.offset = Vec4{};
+    if (in.offset)
+      for (int l = 0; l < LANES; l++) {
+        const int type = in.bondlist[in.bonds[positions[l < count ? l : 0]].n][2];
+        if (type > 0) out.offset[l] = in.offset[type];
+      }
   }
   // the quaternions' rows, one per lane, into components
   transpose4(qa, out.qa);
