@@ -287,6 +287,19 @@ def test_short_impact_does_not_depend_on_rank_count(tmp_path):
     np.testing.assert_array_equal(positions[1], positions[4])
 
 
+def test_a_second_run_of_another_mesh_into_the_same_folder_reports_its_own_run(tmp_path):
+    """The case folder keeps the last run's snapshots; a run of another mesh there must not
+    read them (they used to make the report fail reshaping a dump of the other mesh)."""
+    from demshell.impact import run_cylinder
+
+    for n_around in (16, 12):
+        case = CylinderImpact(n_around=n_around, n_along=24, duration=4e-5, snapshot_interval=1e-5)
+        report = run_cylinder(case, ranks=1, out=tmp_path, progress=False)
+        assert report["mesh"] == f"{n_around}x24"
+    dumps = sorted((tmp_path / "case").glob("shape.*.dump"))
+    assert dumps and all(f"{12 * 24}\n" in path.read_text() for path in dumps)
+
+
 def test_self_contact_option_adds_a_pair_style_that_runs(tmp_path):
     case = CylinderImpact(n_around=16, n_along=24, duration=2e-5, self_contact=True)
     files = write_cylinder_case(case, tmp_path)

@@ -248,6 +248,16 @@ def read_dump_positions(path: Path) -> np.ndarray:
     return universe.atoms.positions[order].astype(float) + origin
 
 
+def clear_run_outputs(folder: Path) -> None:
+    """Remove a previous run's dumps from a case folder before a new run there: the
+    readers take every ``shape.*.dump`` they find, and a run of another mesh or length
+    leaves snapshots this one does not overwrite."""
+    folder = Path(folder)
+    for pattern in ("shape.*.dump", "links.*.dump", "final.dump"):
+        for old in folder.glob(pattern):
+            old.unlink()
+
+
 def _read_dumps(folder: Path) -> list[tuple[int, np.ndarray]]:
     """(step, positions) of every shape dump, then (-1, positions) of the final one."""
     dumps = sorted(folder.glob("shape.*.dump"), key=lambda p: int(p.name.split(".")[1]))
@@ -363,6 +373,7 @@ def run_cylinder(case: CylinderImpact | None = None, *, ranks: int = 2,
     old = _reusable(out, case) if reuse else None
     files = write_cylinder_case(case, out / "case")
     if old is None:
+        clear_run_outputs(files.folder)
         plugin = plugin_provenance()
         load = [os.getloadavg()[0]]
         start = time.perf_counter()

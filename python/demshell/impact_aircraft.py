@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .impact import _read_dumps, _step_times, _thermo_table
+from .impact import _read_dumps, _step_times, _thermo_table, clear_run_outputs
 from .runner import run_lammps_streaming
 from .scenes import AIRCRAFT_THERMO_COLUMNS, PAPER_AIRCRAFT_TIMESTEP, AircraftCrash, write_aircraft_case
 
@@ -219,6 +219,7 @@ def run_aircraft(case: AircraftCrash | None = None, *, ranks: int = 2,
     case = case or AircraftCrash()
     out = Path(out)
     files = write_aircraft_case(case, out / "case")
+    clear_run_outputs(files.folder)
     start = time.perf_counter()
     log = run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
                                progress=progress, log=files.folder / "log.lammps",

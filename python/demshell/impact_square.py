@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from .generate import square_tube
-from .impact import _read_dumps, _step_times, _thermo_table, energy_balance_lines, wall_crush_balance
+from .impact import (_read_dumps, _step_times, _thermo_table, clear_run_outputs, energy_balance_lines,
+                     wall_crush_balance)
 from .lobes import find_lobes
 from .runner import run_lammps_streaming
 from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, CrushLaw, _check_timestep_rule,
@@ -314,6 +315,7 @@ def run_square_tube(case: SquareTubeImpact | None = None, *, ranks: int = 1,
     case = case or SquareTubeImpact()
     out = Path(out)
     files = write_square_tube_case(case, out / "case")
+    clear_run_outputs(files.folder)
     start = time.perf_counter()
     log = run_lammps_streaming(files.deck, np=ranks, cwd=files.folder, total_time=case.duration,
                                progress=progress, log=files.folder / "log.lammps",

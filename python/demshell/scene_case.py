@@ -409,6 +409,7 @@ def run_scene(scene: Scene | str | Path, *, ranks: int = 1, out: str | Path | No
     Returns the report dictionary. Raises :class:`~demshell.runner.LammpsError` when the
     run fails; when the energy watchdog stopped it, the message says so.
     """
+    from .impact import clear_run_outputs
     from .report import scene_report
     from .runner import LammpsError, run_lammps_streaming
 
@@ -416,8 +417,7 @@ def run_scene(scene: Scene | str | Path, *, ranks: int = 1, out: str | Path | No
         scene = load_scene(scene)
     out = Path(out) if out is not None else Path("results") / scene.name
     case = write_scene_case(scene, out / "case")
-    for old in list(case.folder.glob("shape.*.dump")) + list(case.folder.glob("links.*.dump")):
-        old.unlink()
+    clear_run_outputs(case.folder)
     import time
 
     start = time.perf_counter()
