@@ -53,7 +53,8 @@ class BondDEMShell : public Bond {
   double typical_normal_stiffness();
 
   // the stable time step of the lattice as it is now (see doc/bond_dem_shell.md, Stable
-  // time step), the atoms of the group `groupbit` moving; collective
+  // time step), the atoms of the group `groupbit` moving; collective. `warm`: per local
+  // atom 6 values, the Lanczos warm start (lanczos_largest), or null
   struct TimestepEstimate {
     double critical = 0.0;      // 2 / sqrt(lambda): the estimate
     double gershgorin = 0.0;    // the bonds' Gershgorin bound (no contacts)
@@ -68,7 +69,7 @@ class BondDEMShell : public Bond {
     std::vector<std::pair<class FixDEMShellWall *, bigint>> walls;
     double contact_dashpot = 0.0;    // largest dashpot over mass of an atom's contacts
   };
-  const TimestepEstimate &estimate_timestep(int groupbit);
+  const TimestepEstimate &estimate_timestep(int groupbit, double **warm = nullptr);
   const TimestepEstimate &last_estimate() const { return estimate; }
 
  protected:

@@ -46,7 +46,7 @@ constexpr double LANCZOS_TOLERANCE = 1e-3;
    Gershgorin bound beside it; the bonds are mapped first if the lists changed
 ------------------------------------------------------------------------- */
 
-const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupbit)
+const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupbit, double **warm)
 {
   estimate_pending = false;
   estimate = TimestepEstimate{};
@@ -63,7 +63,7 @@ const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupb
                      poisson_fix ? poisson_fix->sums : nullptr};
   std::vector<ContactBlock> blocks = contact_blocks(groupbit, estimate);
   StiffnessOperator stiffness(lmp, in, first_pass, std::move(blocks));
-  const LanczosResult found = lanczos_largest(lmp, stiffness, LANCZOS_ITERATIONS, LANCZOS_TOLERANCE);
+  const LanczosResult found = lanczos_largest(lmp, stiffness, LANCZOS_ITERATIONS, LANCZOS_TOLERANCE, warm);
   estimate.gershgorin = gershgorin_dt;
   estimate.lambda = found.lambda;
   estimate.residual = found.ritz > 0.0 ? found.residual / found.ritz : 0.0;

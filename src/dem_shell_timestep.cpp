@@ -123,7 +123,7 @@ int count_below(const std::vector<double> &alpha, const std::vector<double> &bet
    component of its unit eigenvector by inverse iteration (T - sigma I is negative
    definite for sigma above it, so the elimination needs no pivoting) */
 void top_ritz(const std::vector<double> &alpha, const std::vector<double> &beta, double &value,
-              double &last)
+              double &last, std::vector<double> *vector = nullptr)
 {
   const size_t k = alpha.size();
   double lo = alpha[0], hi = alpha[0];
@@ -161,6 +161,28 @@ void top_ritz(const std::vector<double> &alpha, const std::vector<double> &beta,
   double norm = 0.0;
   for (const double e : x) norm += e * e;
   last = x[k - 1] / std::sqrt(norm);
+  if (vector) {
+    vector->resize(k);
+    for (size_t j = 0; j < k; j++) (*vector)[j] = x[j] / std::sqrt(norm);
+  }
+}
+
+/* one step of the recurrence: w = A v - previous u - a v into u's rows (u holds the
+   previous vector), then w / b; a = w.v and b = |w| computed unless given (a replay) */
+struct LanczosStep {
+  double a, b;
+};
+LanczosStep lanczos_step(MPI_Comm world, StiffnessOperator &op, double **v, double **u, long n,
+                         double previous, const LanczosStep *known)
+{
+  double *w = u[0], *current = v[0];
+  for (long k = 0; k < n; k++) w[k] *= -previous;
+  op.apply(v, w);
+  LanczosStep step{};
+  step.a = known ? known->a : reproducible_dot(world, w, current, n);
+  for (long k = 0; k < n; k++) w[k] -= step.a * current[k];
+  step.b = known ? known->b : std::sqrt(reproducible_dot(world, w, w, n));
+  return step;
 }
 
 }    // namespace
@@ -168,7 +190,7 @@ void top_ritz(const std::vector<double> &alpha, const std::vector<double> &beta,
 /* ---------------------------------------------------------------------- */
 
 LanczosResult lanczos_largest(LAMMPS *lmp, StiffnessOperator &op, int max_iterations,
-                              double tolerance)
+                              double tolerance, double **warm)
 {
   Atom *atom = lmp->atom;
   const int nlocal = atom->nlocal;
@@ -179,40 +201,67 @@ LanczosResult lanczos_largest(LAMMPS *lmp, StiffnessOperator &op, int max_iterat
   double **v = nullptr, **u = nullptr;
   lmp->memory->create(v, std::max(atom->nmax, 1), 6, "dem/shell:lanczos_v");
   lmp->memory->create(u, std::max(atom->nmax, 1), 6, "dem/shell:lanczos_u");
+  // the start: the ID-made vector, and with `warm` that vector added, each of unit norm
   for (int i = 0; i < nlocal; i++)
     for (int c = 0; c < 6; c++) {
       v[i][c] = op.moves(i) ? start_value(atom->tag[i], c) : 0.0;
       u[i][c] = 0.0;
     }
+  double start = std::sqrt(reproducible_dot(world, v[0], v[0], n));
+  if (warm && start > 0.0) {
+    for (int i = 0; i < nlocal; i++)
+      for (int c = 0; c < 6; c++) u[i][c] = op.moves(i) ? warm[i][c] : 0.0;
+    const double norm = std::sqrt(reproducible_dot(world, u[0], u[0], n));
+    if (norm > 0.0)
+      for (long k = 0; k < n; k++) v[0][k] = v[0][k] / start + u[0][k] / norm;
+    for (long k = 0; k < n; k++) u[0][k] = 0.0;
+    if (norm > 0.0) start = std::sqrt(reproducible_dot(world, v[0], v[0], n));
+  }
   LanczosResult result;
-  const double start = std::sqrt(reproducible_dot(world, v[0], v[0], n));
+  std::vector<double> alpha, beta;
+  std::vector<double> first;    // the unit start, for a replay
   if (start > 0.0) {
     for (long k = 0; k < n; k++) v[0][k] /= start;
-    std::vector<double> alpha, beta;
+    if (warm) first.assign(v[0], v[0] + n);
     for (int it = 1; it <= max_iterations; it++) {
-      double *w = u[0], *current = v[0];
-      const double previous = beta.empty() ? 0.0 : beta.back();
-      for (long k = 0; k < n; k++) w[k] *= -previous;
-      op.apply(v, w);
-      const double a = reproducible_dot(world, w, current, n);
-      for (long k = 0; k < n; k++) w[k] -= a * current[k];
-      const double b = std::sqrt(reproducible_dot(world, w, w, n));
-      alpha.push_back(a);
+      const LanczosStep step =
+          lanczos_step(world, op, v, u, n, beta.empty() ? 0.0 : beta.back(), nullptr);
+      alpha.push_back(step.a);
       double ritz, last;
       top_ritz(alpha, beta, ritz, last);
       result.ritz = ritz;
-      result.residual = b * std::fabs(last);
+      result.residual = step.b * std::fabs(last);
       result.lambda = ritz + result.residual;
       result.iterations = it;
-      if (result.residual <= tolerance * ritz || !(b > 1e-13 * ritz)) {
+      if (result.residual <= tolerance * ritz || !(step.b > 1e-13 * ritz)) {
         result.converged = true;
         break;
       }
-      beta.push_back(b);
+      beta.push_back(step.b);
       // the next vector w / b in u's rows, the current one kept as the previous
-      for (long k = 0; k < n; k++) w[k] /= b;
+      for (long k = 0; k < n; k++) u[0][k] /= step.b;
       std::swap(u, v);
     }
+  }
+  if (warm && result.iterations > LANCZOS_WARM_REFRESH) {
+    /* the top Ritz vector y = sum_j s_j v_j (s: the top eigenvector of the tridiagonal),
+       the v_j made again by the same recurrence with the coefficients found */
+    std::vector<double> s, y(n, 0.0);
+    double ritz, last;
+    top_ritz(alpha, beta, ritz, last, &s);
+    std::copy(first.begin(), first.end(), v[0]);
+    for (long k = 0; k < n; k++) u[0][k] = 0.0;
+    const int m = static_cast<int>(alpha.size());
+    for (int j = 0; j < m; j++) {
+      for (long k = 0; k < n; k++) y[k] += s[j] * v[0][k];
+      if (j + 1 == m) break;
+      const LanczosStep known{alpha[j], beta[j]};
+      lanczos_step(world, op, v, u, n, j > 0 ? beta[j - 1] : 0.0, &known);
+      for (long k = 0; k < n; k++) u[0][k] /= known.b;
+      std::swap(u, v);
+    }
+    for (int i = 0; i < nlocal; i++)
+      for (int c = 0; c < 6; c++) warm[i][c] = y[6L * i + c];
   }
   lmp->memory->destroy(v);
   lmp->memory->destroy(u);

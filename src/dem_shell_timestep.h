@@ -47,9 +47,17 @@ struct LanczosResult {
    three-term recurrence, in two vectors; no reorthogonalisation: the Ritz values never
    exceed the largest eigenvalue) from a start vector made from the atom IDs, until the largest Ritz value's
    residual bound is below `tolerance` of it or after `max_iterations`; the same on any
-   number of ranks (reproducible_dot) */
+   number of ranks (reproducible_dot).
+   Warm start: with `warm` (per local atom 6 values, an earlier estimate's top Ritz
+   vector, or zero), the start is that vector and the ID-made one, each of unit norm,
+   added: every mode keeps at least 1/sqrt(2) of the share the ID-made vector alone gives
+   it, and the top mode, which moves little between estimates, starts nearly converged.
+   An iteration that takes more than LANCZOS_WARM_REFRESH steps leaves its own top Ritz
+   vector there (formed by running the recurrence again with its coefficients: as many
+   products again, no storage of the Lanczos vectors); a quicker one leaves it as it was. */
+constexpr int LANCZOS_WARM_REFRESH = 16;
 LanczosResult lanczos_largest(LAMMPS_NS::LAMMPS *, StiffnessOperator &, int max_iterations,
-                              double tolerance);
+                              double tolerance, double **warm = nullptr);
 
 }    // namespace DEMShell
 

@@ -5,10 +5,12 @@
 
 #include "fix_dem_shell_timestep.h"
 
+#include "atom.h"
 #include "bond_dem_shell.h"
 #include "error.h"
 #include "fix_dem_shell_wall.h"
 #include "force.h"
+#include "memory.h"
 #include "modify.h"
 #include "output.h"
 #include "pair.h"
@@ -22,15 +24,19 @@ using namespace FixConst;
 
 namespace {
 enum { CRITICAL, GERSHGORIN, TIMESTEP, ITERATIONS, CONTACTS, ESTIMATES, SECONDS, NVECTOR };
+
+// per atom: the warm start's vector (6 values), then the one the last estimate started from
+constexpr int NRITZ = 6, NSTORED = 2 * NRITZ;
 }
 
 /* ----------------------------------------------------------------------
-   fix ID group dem/shell/timestep FRACTION [every N]
+   fix ID group dem/shell/timestep FRACTION [every N] [warm yes|no]
 ------------------------------------------------------------------------- */
 
 FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
-    Fix(_lmp, narg, arg), fraction(0.0), every(0), bond(nullptr), critical(0.0),
-    gershgorin(0.0), dt_set(0.0), seconds(0.0), iterations(0), contacts(0), estimates(0)
+    Fix(_lmp, narg, arg), fraction(0.0), every(0), warm_start(true), ritz(nullptr),
+    nmax_ritz(0), bond(nullptr), critical(0.0), gershgorin(0.0), dt_set(0.0), seconds(0.0),
+    iterations(0), contacts(0), estimates(0)
 {
   if (narg < 4)
     error->all(FLERR,
@@ -55,8 +61,19 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
                    "run only)",
                    arg[iarg + 1]);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "warm") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix dem/shell/timestep warm", error);
+      if (strcmp(arg[iarg + 1], "yes") == 0)
+        warm_start = true;
+      else if (strcmp(arg[iarg + 1], "no") == 0)
+        warm_start = false;
+      else
+        error->all(FLERR, "fix dem/shell/timestep: warm must be 'yes' or 'no', not '{}'",
+                   arg[iarg + 1]);
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown fix dem/shell/timestep keyword '{}': expected 'every'", arg[iarg]);
+      error->all(FLERR, "Unknown fix dem/shell/timestep keyword '{}': expected 'every' or 'warm'",
+                 arg[iarg]);
     }
   }
   nevery = 1;
@@ -67,6 +84,23 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
   extscalar = 0;
   extvector = 0;
   time_depend = 1;    // the elapsed time is accumulated across time-step changes
+  if (warm_start) {
+    restart_peratom = 1;
+    grow_arrays(atom->nmax);
+    atom->add_callback(Atom::GROW);
+    atom->add_callback(Atom::RESTART);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixDEMShellTimestep::~FixDEMShellTimestep()
+{
+  if (warm_start) {
+    atom->delete_callback(id, Atom::GROW);
+    atom->delete_callback(id, Atom::RESTART);
+  }
+  memory->destroy(ritz);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -122,7 +156,11 @@ void FixDEMShellTimestep::end_of_step()
 
 void FixDEMShellTimestep::estimate_and_set()
 {
-  const BondDEMShell::TimestepEstimate &found = bond->estimate_timestep(groupbit);
+  if (warm_start)
+    for (int i = 0; i < atom->nlocal; i++)
+      for (int c = 0; c < NRITZ; c++) ritz[i][NRITZ + c] = ritz[i][c];
+  const BondDEMShell::TimestepEstimate &found =
+      bond->estimate_timestep(groupbit, warm_start ? ritz : nullptr);
   estimates++;
   seconds += found.seconds;
   critical = found.critical;
@@ -165,4 +203,65 @@ double FixDEMShellTimestep::compute_vector(int n)
     case SECONDS: return seconds;
     default: return 0.0;
   }
+}
+
+/* ----------------------------------------------------------------------
+   the warm start's per-atom vectors: zero for atoms that have none yet
+------------------------------------------------------------------------- */
+
+double FixDEMShellTimestep::memory_usage()
+{
+  return static_cast<double>(nmax_ritz) * NSTORED * sizeof(double);
+}
+
+void FixDEMShellTimestep::grow_arrays(int nmax)
+{
+  memory->grow(ritz, nmax, NSTORED, "dem/shell/timestep:ritz");
+  for (int i = nmax_ritz; i < nmax; i++)
+    for (int c = 0; c < NSTORED; c++) ritz[i][c] = 0.0;
+  nmax_ritz = nmax;
+}
+
+void FixDEMShellTimestep::copy_arrays(int i, int j, int /*delflag*/)
+{
+  for (int c = 0; c < NSTORED; c++) ritz[j][c] = ritz[i][c];
+}
+
+int FixDEMShellTimestep::pack_exchange(int i, double *buf)
+{
+  for (int c = 0; c < NSTORED; c++) buf[c] = ritz[i][c];
+  return NSTORED;
+}
+
+int FixDEMShellTimestep::unpack_exchange(int nlocal, double *buf)
+{
+  for (int c = 0; c < NSTORED; c++) ritz[nlocal][c] = buf[c];
+  return NSTORED;
+}
+
+// the vector the last estimate started from; read back as the next start
+int FixDEMShellTimestep::pack_restart(int i, double *buf)
+{
+  buf[0] = NRITZ + 1;
+  for (int c = 0; c < NRITZ; c++) buf[c + 1] = ritz[i][NRITZ + c];
+  return NRITZ + 1;
+}
+
+void FixDEMShellTimestep::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
+  m++;
+  for (int c = 0; c < NRITZ; c++) ritz[nlocal][c] = ritz[nlocal][NRITZ + c] = extra[nlocal][m++];
+}
+
+int FixDEMShellTimestep::size_restart(int /*nlocal*/)
+{
+  return NRITZ + 1;
+}
+
+int FixDEMShellTimestep::maxsize_restart()
+{
+  return NRITZ + 1;
 }

@@ -22,6 +22,7 @@ namespace LAMMPS_NS {
 class FixDEMShellTimestep : public Fix {
  public:
   FixDEMShellTimestep(class LAMMPS *, int, char **);
+  ~FixDEMShellTimestep() override;
   int setmask() override;
   void init() override;
   void setup_pre_force(int) override;
@@ -29,10 +30,26 @@ class FixDEMShellTimestep : public Fix {
   void end_of_step() override;
   double compute_scalar() override;
   double compute_vector(int) override;
+  // the warm start's vector rides with the atoms and into restart files
+  double memory_usage() override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
 
  private:
   double fraction;    // time step = fraction x estimate
   int every;          // re-estimate every this many steps; 0: at setup only
+  bool warm_start;    // Lanczos from the last estimate's top Ritz vector (lanczos_largest)
+  /* per atom, that vector (zero before the first estimate), and the one the last
+     estimate started from: a restart written at an estimate's step stores the latter, so
+     that the continuation's setup makes that estimate again the same way */
+  double **ritz;
+  int nmax_ritz;
   class BondDEMShell *bond;
   double critical, gershgorin, dt_set, seconds;
   int iterations;

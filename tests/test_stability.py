@@ -373,7 +373,9 @@ FIX_CASES = {
     "every without a value": ("fix ts all dem/shell/timestep 0.8 every", None,
                               "fix dem/shell/timestep every"),
     "unknown keyword": ("fix ts all dem/shell/timestep 0.8 evry 10", None,
-                        "Unknown fix dem/shell/timestep keyword 'evry': expected 'every'"),
+                        "Unknown fix dem/shell/timestep keyword 'evry': expected 'every' or 'warm'"),
+    "warm neither yes nor no": ("fix ts all dem/shell/timestep 0.8 warm maybe", None,
+                                "fix dem/shell/timestep: warm must be 'yes' or 'no', not 'maybe'"),
     "two fixes": ("fix ts all dem/shell/timestep 0.8\nfix ts2 all dem/shell/timestep 0.5", None,
                   "Only one fix dem/shell/timestep may be defined"),
     "newton_bond on": ("fix ts all dem/shell/timestep 0.8", _newton_bond_on,
@@ -485,6 +487,72 @@ def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_p
     assert rows["Dt"].min() < 0.92 * rows["Dt"][0]         # the step followed the estimate down
     assert abs(residual) < 0.02
     figure(residual, "relative", "energy residual of a tube crushed at 0.98 of its estimate")
+
+
+def _estimates(deck: Path, *, warm: bool = True, ranks: int = 1) -> dict:
+    """The thermo rows of a crushing_tube deck with the estimate and its iterations."""
+    text = deck.read_text().replace("dt f_timestep[6]", "dt f_timestep[6] f_timestep[1] f_timestep[4]")
+    if not warm:
+        text = re.sub(r"^(fix\s+timestep .* every \d+)$", r"\1 warm no", text, flags=re.M)
+    deck.write_text(text)
+    return parse_thermo(run_lammps(deck, np=ranks, cwd=deck.parent).stdout)[-1]
+
+
+def test_warm_started_estimates_agree_with_cold_ones_in_fewer_iterations(tmp_path):
+    """Lanczos from the last estimate's top Ritz vector (fix dem/shell/timestep warm yes,
+    the default) against the ID-made start alone (warm no) through the coarse tube's
+    crush, re-estimated every 100 steps: the estimates agree within the iteration's
+    tolerance (1e-3 of the eigenvalue, so 5e-4 of the step, on both), and after the
+    first (cold both ways) the warm ones take fewer iterations in all (measured: 457
+    against 790; 14-16 against 39-41 once the top ring's contacts have settled)."""
+    warm = _estimates(crushing_tube(tmp_path / "warm", 1000))
+    cold = _estimates(crushing_tube(tmp_path / "cold", 1000), warm=False)
+    assert warm["f_timestep[6]"][-1] >= 10 and np.array_equal(warm["Step"], cold["Step"])
+    assert warm["f_timestep[1]"][0] == cold["f_timestep[1]"][0]
+    assert warm["f_timestep[4]"][0] == cold["f_timestep[4]"][0]
+    deviation = np.abs(warm["f_timestep[1]"] / cold["f_timestep[1]"] - 1.0)
+    later_warm, later_cold = warm["f_timestep[4]"][1:], cold["f_timestep[4]"][1:]
+    print(f"estimates within {deviation.max():.2e}; iterations after the first: warm "
+          f"{later_warm.min():.0f}-{later_warm.max():.0f}, cold {later_cold.min():.0f}-"
+          f"{later_cold.max():.0f}")
+    assert deviation.max() < 1e-3
+    assert later_warm.sum() < later_cold.sum()
+
+
+def test_a_restart_written_at_an_estimate_continues_exactly(tmp_path):
+    """The crush written to a restart file at step 600, right after an estimate, and
+    continued: the continuation's setup makes that estimate again from the start vector
+    the restart file keeps (the fix's per-atom data), so that the step, the wall force
+    and the final state are those of the uninterrupted run to the last bit. The wall
+    undamped: with its dashpot a continuation is not exact (test_cylinder_mpi)."""
+    def undamped(deck: Path) -> Path:
+        deck.write_text(re.sub(r"^(fix\s+wall .*)$", r"\1 damping 0.0", deck.read_text(),
+                               flags=re.M))
+        return deck
+
+    whole_rows = _estimates(undamped(crushing_tube(tmp_path / "whole", 1000)))
+    first = undamped(crushing_tube(tmp_path / "first", 600))
+    first.write_text(first.read_text().rstrip("\n") + "\nwrite_restart   tube.restart\n")
+    _estimates(first)
+    setup = first.read_text().splitlines()
+    keep = ("comm_modify", "neighbor", "neigh_modify", "fix             timestep",
+            "fix             integrate", "fix             poisson", "fix             wall",
+            "compute", "thermo", "variable")
+    continued = tmp_path / "first" / "continued.in"
+    continued.write_text("\n".join(
+        ["read_restart    tube.restart",
+         "fix             normals all property/atom d2_normal 3 ghost yes",
+         *[line for line in setup if line.startswith(keep)],
+         "run             400",
+         "write_dump      all custom continued.dump id x y z vx vy vz modify sort id format "
+         "float %.17g"]) + "\n")
+    rows = parse_thermo(run_lammps(continued, cwd=continued.parent).stdout)[-1]
+    at = np.searchsorted(whole_rows["Step"], rows["Step"])
+    assert rows["Step"][0] == 600 and np.array_equal(whole_rows["Step"][at], rows["Step"])
+    for column in ("Dt", "f_timestep[1]", "f_wall[3]", "c_ekin"):
+        assert np.array_equal(whole_rows[column][at], rows[column]), column
+    assert (tmp_path / "first" / "continued.dump").read_text().split("ITEM: ATOMS")[1] == \
+        (tmp_path / "whole" / "final.dump").read_text().split("ITEM: ATOMS")[1]
 
 
 @pytest.mark.mpi
