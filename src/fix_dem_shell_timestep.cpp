@@ -86,6 +86,7 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
   time_depend = 1;    // the elapsed time is accumulated across time-step changes
   if (warm_start) {
     restart_peratom = 1;
+    create_attribute = 1;    // atoms created later start without a vector (set_arrays)
     grow_arrays(atom->nmax);
     atom->add_callback(Atom::GROW);
     atom->add_callback(Atom::RESTART);
@@ -225,6 +226,11 @@ void FixDEMShellTimestep::grow_arrays(int nmax)
 void FixDEMShellTimestep::copy_arrays(int i, int j, int /*delflag*/)
 {
   for (int c = 0; c < NSTORED; c++) ritz[j][c] = ritz[i][c];
+}
+
+void FixDEMShellTimestep::set_arrays(int i)
+{
+  for (int c = 0; c < NSTORED; c++) ritz[i][c] = 0.0;
 }
 
 int FixDEMShellTimestep::pack_exchange(int i, double *buf)

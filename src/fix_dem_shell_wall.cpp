@@ -99,7 +99,8 @@ FixDEMShellWall::FixDEMShellWall(LAMMPS *_lmp, int narg, char **arg) :
   extvector = 1;
   restart_global = 1;
   restart_peratom = 1;
-  time_integrate = 0;    // integrates the wall, not atoms
+  create_attribute = 1;    // atoms created later start with no contact force (set_arrays)
+  time_integrate = 0;      // integrates the wall, not atoms
 
   grow_arrays(atom->nmax);
   for (int i = 0; i < atom->nlocal; i++) last_force[i] = 0.0;
