@@ -51,6 +51,7 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
                "FRACTION times the estimated critical time step)",
                arg[3]);
   int iarg = 4;
+  int warm = -1;    // -1: not given
   while (iarg < narg) {
     if (strcmp(arg[iarg], "every") == 0) {
       if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix dem/shell/timestep every", error);
@@ -64,9 +65,9 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
     } else if (strcmp(arg[iarg], "warm") == 0) {
       if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix dem/shell/timestep warm", error);
       if (strcmp(arg[iarg + 1], "yes") == 0)
-        warm_start = true;
+        warm = 1;
       else if (strcmp(arg[iarg + 1], "no") == 0)
-        warm_start = false;
+        warm = 0;
       else
         error->all(FLERR, "fix dem/shell/timestep: warm must be 'yes' or 'no', not '{}'",
                    arg[iarg + 1]);
@@ -76,6 +77,9 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
                  arg[iarg]);
     }
   }
+  // by default only with periodic estimates: an estimate that forms its Ritz vector
+  // costs twice its iterations, which a setup-only schedule would rarely get back
+  warm_start = warm < 0 ? every > 0 : warm == 1;
   nevery = 1;
   scalar_flag = 1;
   vector_flag = 1;

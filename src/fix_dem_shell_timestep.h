@@ -45,7 +45,8 @@ class FixDEMShellTimestep : public Fix {
  private:
   double fraction;    // time step = fraction x estimate
   int every;          // re-estimate every this many steps; 0: at setup only
-  bool warm_start;    // Lanczos from the last estimate's top Ritz vector (lanczos_largest)
+  bool warm_start;    // Lanczos from the last estimate's top Ritz vector (lanczos_largest);
+                      // by default with every > 0
   /* per atom, that vector (zero before the first estimate), and the one the last
      estimate started from: a restart written at an estimate's step stores the latter, so
      that the continuation's setup makes that estimate again the same way */
