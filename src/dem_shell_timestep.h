@@ -50,7 +50,7 @@ struct LanczosResult {
    number of ranks (reproducible_dot).
    Warm start: with `warm` (per local atom 6 values, an earlier estimate's top Ritz
    vector, or zero), the start is that vector and the ID-made one, each of unit norm,
-   added: every mode keeps at least 1/sqrt(2) of the share the ID-made vector alone gives
+   added: every mode keeps about 1/sqrt(2) of the share the ID-made vector alone gives
    it, and the top mode, which moves little between estimates, starts nearly converged.
    An iteration that takes more than LANCZOS_WARM_REFRESH steps leaves its own top Ritz
    vector there (formed by running the recurrence again with its coefficients: as many
