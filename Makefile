@@ -34,11 +34,13 @@ test: install
 test-all: install
 	DEMSHELL_STRESS_REPORT=results/stress $(PY) -m pytest -ra -m ""
 
-# the thin-cylinder impact benchmark on 2 ranks, at the coarsest mesh of the study whose
-# mean force is within 15 % of the converged one (17 around x 203 rings; the bench's
-# default is the paper's 2652 elements, 17 x 156, +15 %)
+# the thin-cylinder impact benchmark on 2 ranks, on a mesh whose mean force is within 15 %
+# of the converged one: 17 around, graded along the axis (the 17 x 203 rings, 0.495 mm
+# apart, over the top 30 mm where the folds form, growing by 1.1 per ring to 1 mm below:
+# 2278 elements, the uniform 17 x 203's force to 0.5 %; the bench's default is the paper's
+# 2652 elements, 17 x 156, +15 %)
 demo: install
-	$(VENV)/bin/demshell bench cylinder --np 2 --grid 17 203
+	$(VENV)/bin/demshell bench cylinder --np 2 --grid 17 203 --graded 4.9504950495049505e-4 30e-3 1e-3
 
 # the cost suite (10^4-10^6 particles, serial and 2 ranks) and run time against error;
 # results/perf/perf.{json,md,png} and accuracy.{json,md,png}
