@@ -56,10 +56,11 @@ const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupb
   if (history->stale()) map_bonds();
   gershgorin_dt = gershgorin_timestep(lmp, order, history->data(), history->history_size(),
                                       section, poisson_fix != nullptr);
+  const bool tangent = poisson_fix && poisson_fix->weights == PoissonWeights::TANGENT;
+  if (tangent) poisson_fix->schedule.update_reference_normals(lmp, poisson_fix, first_pass_inputs());
   StiffnessInputs in{first_pass_inputs(), order.size(), section, plasticity,
-                     poisson_fix != nullptr,
-                     poisson_fix && poisson_fix->weights == PoissonWeights::TANGENT, atom->mask,
-                     groupbit,
+                     poisson_fix != nullptr, tangent,
+                     tangent ? poisson_fix->reference_normal : nullptr, atom->mask, groupbit,
                      poisson_fix ? poisson_fix->sums : nullptr};
   std::vector<ContactBlock> blocks = contact_blocks(groupbit, estimate);
   StiffnessOperator stiffness(lmp, in, first_pass, std::move(blocks));

@@ -14,7 +14,7 @@ namespace {
 // what the first pass reads of a block's bonds, lane by lane; acts: not broken
 struct BlockInputs {
   Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset;    // offset: staged with LINKS only
-  Mask4 acts, shell;    // shell: acts, and its frames follow the atoms' normals
+  Mask4 acts;
 };
 
 /* ----------------------------------------------------------------------
@@ -27,7 +27,6 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
                                  BlockInputs &out)
 {
   out.acts = Mask4{};
-  out.shell = Mask4{};
   Vec4 qa[LANES], qb[LANES], pa[LANES], pb[LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = positions[l < count ? l : 0];
@@ -35,7 +34,6 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
     const double *ref = in.history + static_cast<size_t>(p) * in.nhistory;
     const int type = in.bondlist[n][2];
     if (type > 0) out.acts[l] = -1;
-    if (type > 0 && follows_shell_normals(in, type)) out.shell[l] = -1;
     for (int c = 0; c < 3; c++) out.r[c][l] = in.x[b][c] - in.x[a][c];
     out.d0[l] = ref[REF_D0];
     qa[l] = load4(in.quat[a]);
@@ -95,17 +93,14 @@ __attribute__((noinline)) void block_kinematics(const BlockInputs &in, BondBlock
     t[c] = select4(in.acts, in.r[c] * inv_len, none);
     store4(out.t[c], t[c]);
   }
-  // the bond's reference frame as each atom carries it (Fa = qa pa, Fb = qb pb): chord and
-  // normal columns, for the tangent weights (zero for broken bonds)
+  // the bond's reference frame as each atom carries it (Fa = qa pa, Fb = qb pb): its chord
+  // column, for the tangent weights (zero for broken bonds)
   Vec4 fb_q[4], frame[3][3];
   qmul(in.qb, in.pb, fb_q);
   const Vec4 *carried[2] = {rot.fa, fb_q};
   for (int end = 0; end < 2; end++) {
     quat_to_mat(carried[end], frame);
-    for (int c = 0; c < 3; c++) {
-      store4(out.carried_e1[end][c], select4(in.acts, frame[c][0], none));
-      store4(out.carried_e3[end][c], select4(in.shell, frame[c][2], none));
-    }
+    for (int c = 0; c < 3; c++) store4(out.carried_e1[end][c], select4(in.acts, frame[c][0], none));
   }
   // the strain of the strip's centroid line, as bond_strains takes it
   const Vec4 eps = select4(in.acts, (kin.len - in.d0 - in.offset * kin.th[2]) * inv_d0, none);

@@ -24,10 +24,9 @@ struct BondBlock {
      xx yy zz eps, xy xz yz kappa of t t^T, its strain and its curvature */
   enum { LINK_EPS = 3, LINK_KAPPA = 7 };
   double t[3][LANES], links[LANES][8];
-  /* tangent weights: the reference chord (e1) and normal (e3) of the bond's frame as
-     carried by atom a (end 0) and by atom b (end 1), see dem_shell_tangent.h; the normal
-     is zero for a type with its own section normal */
-  double carried_e1[2][3][LANES], carried_e3[2][3][LANES];
+  /* tangent weights: the reference chord (e1) of the bond's frame as carried by atom a
+     (end 0) and by atom b (end 1), see dem_shell_tangent.h */
+  double carried_e1[2][3][LANES];
   double R[3][3][LANES], th[3][LANES], rl[3][LANES];
   double len[LANES], arc[LANES], excess[LANES];
   double tan4[3][LANES];

@@ -23,7 +23,7 @@
 
 namespace DEMShell {
 
-// dot3, norm3, qmul, qconjmul and quat_to_mat also work on blocks of bonds (T = Vec4)
+// dot3, norm3, qmul, qconjmul, quat_to_mat and rotate_by also work on blocks of bonds (T = Vec4)
 template <class T> inline T dot3(const T *a, const T *b)
 {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -238,6 +238,18 @@ template <class T> inline void quat_to_mat(const T *q, T R[3][3])
   R[2][0] = 2.0 * (x * z - w * y);
   R[2][1] = 2.0 * (y * z + w * x);
   R[2][2] = w * w - x * x - y * y + z * z;
+}
+
+// v turned by the unit quaternion q (body to space, as quat_to_mat): v + w t + q_v x t
+// with t = 2 q_v x v
+template <class T> inline void rotate_by(const T *q, const T *v, T *out)
+{
+  const T t[3] = {2.0 * (q[2] * v[2] - q[3] * v[1]), 2.0 * (q[3] * v[0] - q[1] * v[2]),
+                  2.0 * (q[1] * v[1] - q[2] * v[0])};
+  const T turned[3] = {v[0] + q[0] * t[0] + (q[2] * t[2] - q[3] * t[1]),
+                       v[1] + q[0] * t[1] + (q[3] * t[0] - q[1] * t[2]),
+                       v[2] + q[0] * t[2] + (q[1] * t[1] - q[2] * t[0])};
+  for (int c = 0; c < 3; c++) out[c] = turned[c];
 }
 
 // unit quaternion of the orthonormal frame whose columns are e1, e2, e3 (Shepperd's method)

@@ -11,6 +11,7 @@
 #include "fix_dem_shell_poisson.h"
 #include "force.h"
 #include "lammps.h"
+#include "neighbor.h"
 
 #include <algorithm>
 #include <limits>
@@ -82,12 +83,14 @@ void PoissonSchedule::map(LAMMPS *lmp, const EvaluationOrder &order, FirstPass &
       links_of_atom[fill[i]++] = p;
     }
 
-  // the tangent weights' gathers weight each link at its atom when its sums are whole
+  // the tangent weights' gathers take each link's tilt at its atom and, when its sums are
+  // whole, weight the link there
   const bool gathers_weights = weights == PoissonWeights::TANGENT && !newton_bond;
-  if (gathers_weights)
+  if (weights == PoissonWeights::TANGENT)
     position_of_link = links_of_atom;
   else
     position_of_link.clear();
+  tilts_stale = true;
   end_weights.assign(gathers_weights ? static_cast<size_t>(nbonds) * 2 * LANES : 0, 0.0);
   weights_gathered.assign((nbonds + LANES - 1) / LANES, gathers_weights);
   for (int p = 0; p < nbonds; p++)
@@ -226,32 +229,98 @@ void PoissonSchedule::gather(int i, const BondBlock *links, double *sums)
     gather_links(i, links, sums);
     return;
   }
-  gather_normal(i, links, sums);
   gather_tangent(i, links, sums);
 }
 
 /* ----------------------------------------------------------------------
-   tangent weights: the sum of atom i's links' reference normals as the atom carries
-   them, in ascending evaluation position (broken links' are zero)
+   tangent weights: each local atom's reference normal n0, in its body frame, once: the
+   unit mean of its acting links' reference normals p e3 (bond types that follow the
+   shell normals), added in ascending evaluation position (with newton_bond off, all the
+   atom's links, the same on every rank; with it on, ghosts' partial sums are added by
+   reverse communication); n0 stays while the atom lives (broken links still count: it is
+   the reference surface's), moves with the atom and is in restart files. Then the ghost
+   atoms' from their owners; in every evaluation in a step that built the lists
 ------------------------------------------------------------------------- */
 
-__attribute__((noinline)) void PoissonSchedule::gather_normal(int i, const BondBlock *links,
-                                                              double *sums) const
+void PoissonSchedule::update_reference_normals(LAMMPS *lmp, FixDEMShellPoisson *coupling,
+                                               const FirstPassInputs &in)
 {
-  double normal[3] = {0.0, 0.0, 0.0};
-  for (int m = links_first[i]; m < links_first[i + 1]; m++) {
-    const BondBlock &block = slot_block(links, links_of_atom[m]);
-    const int lane = slot_lane(links_of_atom[m]), end = end_of_link[m];
-    for (int c = 0; c < 3; c++) normal[c] += block.carried_e3[end][c][lane];
+  // the ghost atoms change only where the lists are built (all ranks at once)
+  if (weights != PoissonWeights::TANGENT || lmp->neighbor->ago != 0) return;
+  tilts_stale = true;
+  Atom *atom = lmp->atom;
+  const int nall = atom->nlocal + atom->nghost;
+  const int natoms = newton_bond ? nall : nlocal;
+  double **sum = coupling->sums;    // as scratch: 3 values per atom
+  for (int i = 0; i < nall; i++) sum[i][0] = sum[i][1] = sum[i][2] = 0.0;
+  for (int p = 0; p < nbonds; p++) {
+    const auto &[n, a, b] = in.bonds[p];
+    const int type = in.bondlist[n][2];
+    if (type <= 0 || !follows_shell_normals(in, type)) continue;
+    const double *ref = in.history + static_cast<size_t>(p) * in.nhistory;
+    for (const int end : {0, 1}) {
+      const int i = end ? b : a;
+      if (i >= natoms) continue;
+      double frame[3][3];
+      quat_to_mat(ref + (end ? REF_PB : REF_PA), frame);
+      for (int c = 0; c < 3; c++) sum[i][c] += frame[c][2];
+    }
   }
-  for (int c = 0; c < 3; c++) sums[PoissonSums::NORMAL + c] = normal[c];
+  coupling->comm_mode = FixDEMShellPoisson::Comm::REFERENCE_NORMALS;
+  if (newton_bond) lmp->comm->reverse_comm(coupling);
+  double **n0 = coupling->reference_normal;
+  for (int i = 0; i < nlocal; i++) {
+    const double length = norm3(sum[i]);
+    if (n0[i][3] != 0.0 || !(length > 0.0)) continue;
+    for (int c = 0; c < 3; c++) n0[i][c] = sum[i][c] / length;
+    n0[i][3] = 1.0;
+  }
+  lmp->comm->forward_comm(coupling);
+  coupling->comm_mode = FixDEMShellPoisson::Comm::SUMS;
+}
+
+/* ----------------------------------------------------------------------
+   tangent weights: every link's tilt at its two atoms, n0 . p e1 (the reference chord
+   and normal in the atom's body frame, constants of the reference geometry)
+------------------------------------------------------------------------- */
+
+void PoissonSchedule::make_tilts(const FirstPassInputs &in)
+{
+  tilts.assign(static_cast<size_t>(nbonds) * 2 * LANES, 0.0);
+  for (int p = 0; p < nbonds; p++) {
+    const auto &[n, a, b] = in.bonds[p];
+    const bool acts = in.bondlist[n][2] > 0;
+    const double *ref = in.history + static_cast<size_t>(p) * in.nhistory;
+    for (const int end : {0, 1}) {
+      double frame[3][3];
+      quat_to_mat(ref + (end ? REF_PB : REF_PA), frame);
+      const double chord[3] = {frame[0][0], frame[1][0], frame[2][0]};
+      const double *n0 = reference_normal[end ? b : a];
+      const TangentTilt<double> tilt = tangent_tilt(acts ? dot3(n0, chord) : 0.0);
+      double *row = &tilts[(2 * static_cast<size_t>(p) + end) * LANES];
+      row[0] = tilt.s;
+      row[1] = tilt.g_minus_1;
+      row[2] = tilt.inv_g;
+    }
+  }
+  tilts_stale = false;
+}
+
+/* ----------------------------------------------------------------------
+   tangent weights: atom i's reference normal as it carries it now, q_i n0 (zero for an
+   atom without one)
+------------------------------------------------------------------------- */
+
+inline void PoissonSchedule::atom_normal(int i, double *n) const
+{
+  rotate_by(quat[i], reference_normal[i], n);
 }
 
 /* ----------------------------------------------------------------------
    tangent weights: atom i's sums of t t^T, eps t t^T and kappa t t^T over its links with
-   t the link's tangent-plane direction at i (dem_shell_tangent.h), from the normal sum
-   already in sums; the directions of four links at once (a vector lane each, the
-   arithmetic of one), added in ascending evaluation position, written once. With
+   t the link's tangent-plane direction at i (dem_shell_tangent.h), from the atom's
+   normal and the links' tilts; the directions of four links at once (a vector lane each,
+   the arithmetic of one), added in ascending evaluation position, written once. With
    newton_bond off the sums are whole here: then also each link's (I - u u^T) : S
    (transverse_tangent's arithmetic), for the transverse means
 ------------------------------------------------------------------------- */
@@ -261,13 +330,13 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
 {
   using namespace PoissonSums;
   double normal[3];
-  unit_normal(sums + NORMAL, normal);
+  atom_normal(i, normal);
   const Vec4 n[3] = {splat4(normal[0]), splat4(normal[1]), splat4(normal[2])};
   LinkSums sum;
   const int first = links_first[i], last = links_first[i + 1];
   for (int m0 = first; m0 < last; m0 += LANES) {
     const int count = std::min(LANES, last - m0);
-    Vec4 t[3], c[3];
+    Vec4 t[3], c[3], tilt_rows[LANES], tilt[LANES];
     for (int l = 0; l < LANES; l++) {
       const int m = m0 + std::min(l, count - 1);    // spare lanes repeat the last link
       const BondBlock &block = slot_block(links, links_of_atom[m]);
@@ -276,9 +345,11 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
         t[k][l] = block.t[k][lane];
         c[k][l] = block.carried_e1[end][k][lane];
       }
+      tilt_rows[l] = load4(&tilts[(2 * static_cast<size_t>(position_of_link[m]) + end) * LANES]);
     }
+    transpose4(tilt_rows, tilt);
     Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
-    tangent_direction(t, c, n, u);
+    tangent_direction(t, c, n, TangentTilt<Vec4>{tilt[0], tilt[1], tilt[2]}, u);
     // per link: u u^T's diagonal and off-diagonal (fourth slots zero)
     const Vec4 zero = {};
     const Vec4 columns[2][4] = {{u[0] * u[0], u[1] * u[1], u[2] * u[2], zero},
@@ -355,15 +426,15 @@ void PoissonSchedule::run(LAMMPS *lmp, FixDEMShellPoisson *coupling, const First
 {
   const int natoms = static_cast<int>(links_first.size()) - 1;
   Comm *comm = lmp->comm;
+  if (weights == PoissonWeights::TANGENT) {
+    update_reference_normals(lmp, coupling, in);
+    quat = in.quat;
+    reference_normal = coupling->reference_normal;
+    if (tilts_stale) make_tilts(in);
+  }
   if (newton_bond) {
     first_pass.range<true>(in, 0, nbonds);
     if (weights == PoissonWeights::TANGENT) {
-      // the tangent directions need each atom's whole normal: its partial sums first
-      for (int i = 0; i < natoms; i++) gather_normal(i, first_pass.ring(), sums[i]);
-      coupling->comm_mode = FixDEMShellPoisson::Comm::NORMALS;
-      comm->reverse_comm(coupling);
-      comm->forward_comm(coupling);
-      coupling->comm_mode = FixDEMShellPoisson::Comm::SUMS;
       for (int i = 0; i < natoms; i++) gather_tangent(i, first_pass.ring(), sums[i]);
     } else {
       for (int i = 0; i < natoms; i++) gather_links(i, first_pass.ring(), sums[i]);
@@ -412,7 +483,7 @@ void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &fir
   /* sum_k (1 - (t.t_k)^2) x_k = (I - t t^T) : sum_k x_k t_k t_k^T, the same weights for
      both atoms, so their sums are added first: per lane, the six 4-vector blocks of
      the sums of a and b, turned into components (xx yy zz 0, xy xz yz 0) across lanes */
-  constexpr int VECTORS = NORMAL / 4;    // the three tensor blocks
+  constexpr int VECTORS = NSUM / 4;    // the three tensor blocks
   Vec4 rows[VECTORS][LANES];
   for (int l = 0; l < LANES; l++) {
     const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
@@ -456,8 +527,9 @@ void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstP
                                          int first, int lo, int hi)
 {
   using namespace PoissonSums;
-  // per atom end, per lane, the 4-vector blocks of its sums (three tensors and the
-  // normal) turned into components across lanes, four bonds at once as transverse()
+  // per atom end, per lane, the 4-vector blocks of its sums (three tensors), its
+  // orientation, reference normal and the link's tilt there turned into components
+  // across lanes, four bonds at once as transverse()
   constexpr int VECTORS = NSUM / 4;
   const BondBlock &block = slot_block(first_pass.ring(), first & first_pass.mask());
   Vec4 weight = {}, eps = {}, kappa = {};
@@ -477,19 +549,26 @@ void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstP
   } else {
     const Vec4 t[3] = {load4(block.t[0]), load4(block.t[1]), load4(block.t[2])};
     for (const int end : {0, 1}) {
-      Vec4 rows[VECTORS][LANES];
+      Vec4 rows[VECTORS][LANES], atom_rows[3][LANES];
       for (int l = 0; l < LANES; l++) {
         const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
-        const double *s = sum_rows[end ? in.bonds[p].b : in.bonds[p].a];
+        const int i = end ? in.bonds[p].b : in.bonds[p].a;
+        const double *s = sum_rows[i];
         for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(s + 4 * k);
+        atom_rows[0][l] = load4(quat[i]);
+        atom_rows[1][l] = load4(reference_normal[i]);
+        atom_rows[2][l] = load4(&tilts[(2 * static_cast<size_t>(p) + end) * LANES]);
       }
-      Vec4 sums[VECTORS][4];
+      Vec4 sums[VECTORS][4], q[4], n0[4], tilt[4];
       for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
+      transpose4(atom_rows[0], q);
+      transpose4(atom_rows[1], n0);
+      transpose4(atom_rows[2], tilt);
       const Vec4 c[3] = {load4(block.carried_e1[end][0]), load4(block.carried_e1[end][1]),
                          load4(block.carried_e1[end][2])};
       Vec4 n[3], u[3];
-      unit_normal(sums[NORMAL / 4], n);
-      tangent_direction(t, c, n, u);
+      rotate_by(q, n0, n);
+      tangent_direction(t, c, n, TangentTilt<Vec4>{tilt[0], tilt[1], tilt[2]}, u);
       // (I - u u^T) : S of the atom's sums S
       auto weighted = [&](int quantity) {
         return tangent_weighted(u, sums[quantity / 4], sums[(quantity + OFF_DIAGONAL) / 4]);

@@ -26,13 +26,11 @@ namespace DEMShell {
    slot whose content is not used (whole vectors are added), so that they are added four
    at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding). With
    the tangent weights t_k is the link's tangent-plane direction at the atom
-   (dem_shell_tangent.h) and NORMAL holds the sum of the links' carried normals */
+   (dem_shell_tangent.h) */
 namespace PoissonSums {
-  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NORMAL = 24,
-         NSUM = 28 };
-  // the six tensor components of a block, which are communicated (3 x 6 values), and the
-  // normal's three
-  enum { NCOMM = 18, NCOMM_NORMAL = 3 };
+  enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
+  // the six tensor components of a block, which are communicated (3 x 6 values)
+  enum { NCOMM = 18 };
   constexpr int COMPONENTS[6] = {0, 1, 2, 4, 5, 6};
 }    // namespace PoissonSums
 
@@ -51,6 +49,12 @@ class PoissonSchedule {
            FirstPass &, double **sums, const std::function<void(int, int)> &evaluate);
   static constexpr int TRANSVERSE_MASK = CHUNK - 1;
   const Transverse *transverse_means() const { return transverse_slots; }
+  /* tangent weights, in a step that built the neighbour lists (collective; run() calls
+     it): the reference normal of every local atom that has none yet, from its links'
+     references, and the ghost atoms' from their owners (FixDEMShellPoisson::
+     reference_normal) */
+  void update_reference_normals(LAMMPS_NS::LAMMPS *, LAMMPS_NS::FixDEMShellPoisson *coupling,
+                                const FirstPassInputs &);
   double memory_usage() const;
   PoissonWeights weights = PoissonWeights::TANGENT;
 
@@ -69,6 +73,13 @@ class PoissonSchedule {
   std::vector<double> end_weights;
   std::vector<char> weights_gathered;
   std::vector<Vec4> link_directions;    // gather_tangent's directions of an atom's links
+  /* tangent weights: per evaluation position, at a's then b's atom, the tilt (s, g - 1,
+     1 / g, 0) of the link's reference chord against the atom's reference normal; made
+     again after map() or new reference normals */
+  std::vector<double> tilts;
+  bool tilts_stale = true;
+  // this step's atom orientations and reference normals, for the gathers
+  double **quat = nullptr, **reference_normal = nullptr;
   // atoms bonded to a ghost atom (their sums are exchanged first) and their links
   std::vector<char> early_atom;
   std::vector<int> early_atoms, early_links;
@@ -85,7 +96,8 @@ class PoissonSchedule {
   void size_rings(const EvaluationOrder &, FirstPass &);
   void gather(int i, const BondBlock *links, double *sums);
   void gather_links(int i, const BondBlock *links, double *sums) const;
-  void gather_normal(int i, const BondBlock *links, double *sums) const;
+  void make_tilts(const FirstPassInputs &);
+  void atom_normal(int i, double *n) const;
   void gather_tangent(int i, const BondBlock *links, double *sums);
   void transverse(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);
   void transverse_tangent(const FirstPassInputs &, const FirstPass &, int first, int lo, int hi);

@@ -207,47 +207,28 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
 
 /* ----------------------------------------------------------------------
    tangent weights: every link's tangent-plane direction at its two atoms, as the
-   coupling computes them (dem_shell_tangent.h), from the atoms' normals (the sums of
-   their links' carried reference normals, ghosts' from their owners)
+   coupling computes it (dem_shell_tangent.h), from the atoms' reference normals
 ------------------------------------------------------------------------- */
 
 void StiffnessOperator::tangent_directions()
 {
   double **x = in.bonds.x, **quat = in.bonds.quat;
   int **bondlist = in.bonds.bondlist;
-  // the frame bond p's atom at `end` carries: q pa or q pb
-  auto carried = [&](int p, int end, double *fq) {
-    const auto &[n, a, b] = in.bonds.bonds[p];
-    const double *ref = in.bonds.history + static_cast<size_t>(p) * in.bonds.nhistory;
-    qmul(quat[end ? b : a], ref + (end ? REF_PB : REF_PA), fq);
-  };
-  for (int i = 0; i < nlocal; i++) std::fill(strain_sums[i], strain_sums[i] + 3, 0.0);
-  for (int p = 0; p < in.nbonds; p++) {
-    const auto &[n, a, b] = in.bonds.bonds[p];
-    const int type = bondlist[n][2];
-    if (type <= 0 || !follows_shell_normals(in.bonds, type)) continue;
-    for (const int end : {0, 1}) {
-      const int i = end ? b : a;
-      if (i >= nlocal) continue;
-      double fq[4], e3[3];
-      carried(p, end, fq);
-      frame_column(fq, 2, e3);
-      for (int c = 0; c < 3; c++) strain_sums[i][c] += e3[c];
-    }
-  }
-  lmp->comm->forward_comm_array(3, strain_sums.data());
   link_dirs.assign(6 * static_cast<size_t>(in.nbonds), 0.0);
   for (int p = 0; p < in.nbonds; p++) {
     const auto &[n, a, b] = in.bonds.bonds[p];
     if (bondlist[n][2] <= 0) continue;
+    const double *ref = in.bonds.history + static_cast<size_t>(p) * in.bonds.nhistory;
     double t[3];
     unit_bond_vector(x, a, b, t);
     for (const int end : {0, 1}) {
-      double fq[4], e1[3], normal[3];
-      carried(p, end, fq);
-      frame_column(fq, 0, e1);
-      unit_normal(strain_sums[end ? b : a], normal);
-      tangent_direction(t, e1, normal, &link_dirs[6 * static_cast<size_t>(p) + 3 * end]);
+      const int i = end ? b : a;
+      double fq[4], chord[3], normal[3];
+      qmul(quat[i], ref + (end ? REF_PB : REF_PA), fq);
+      frame_column(fq, 0, chord);
+      rotate_by(quat[i], in.reference_normal[i], normal);
+      tangent_direction(t, chord, normal, tangent_tilt(dot3(normal, chord)),
+                        &link_dirs[6 * static_cast<size_t>(p) + 3 * end]);
     }
   }
 }

@@ -50,6 +50,7 @@ struct StiffnessInputs {
   const Plasticity *plasticity;    // per bond type
   bool poisson;                    // fix dem/shell/poisson is defined
   bool tangent;                    // with its tangent weights (else chord)
+  double **reference_normal;       // their atoms' reference normals, ghosts' too
   const int *mask;                 // atoms of the group `groupbit` move, the others are held
   int groupbit;
   // with the Poisson coupling: per-atom scratch of at least 24 values (nmax rows) the

@@ -8,13 +8,14 @@
    At atom i, link k's direction is turned by the rotation that takes the chord's
    reference direction into the atom's tangent plane: c_k = F_k e1 (the reference chord
    carried by atom i's frame F_k = q_i p_k of the bond) turned about n x c_k onto the
-   plane normal to n, where n is the atom's normal, the mean of its links' reference
-   normals F_k e3 carried by the atom (links of a type with its own section normal, webs
-   and stiffeners, do not count; with none left the chords are used). Both c_k and n turn
-   with the atom (the bond history's p_k are constant), so the rotation
-   is a constant of the reference geometry carried by the atom: what the deformation turns
-   a link out of the plane still counts as with chord directions, and on a flat reference
-   (c_k normal to n) the directions are the chords' to rounding.
+   plane normal to n, where n = q_i n0 is the atom's reference normal carried by the atom:
+   n0 the unit mean, in the atom's body frame, of its links' reference normals p_k e3 when
+   the atom's normal is first made (links of a type with its own section normal, webs and
+   stiffeners, do not count; with none the chords are used). Both c_k and n turn with the
+   atom, so the rotation is a constant of the reference geometry: its sine s = n0 . p_k e1
+   (the tilt, TangentTilt) is made once per neighbour-list build, not every step; what the
+   deformation turns a link out of the plane still counts as with chord directions, and on
+   a flat reference (c_k normal to n) the directions are the chords' to rounding.
 ------------------------------------------------------------------------- */
 
 #ifndef DEMSHELL_TANGENT_H
@@ -30,7 +31,7 @@ namespace DEMShell {
 // a junction) keeps its chord direction: |n . c| at and above this
 constexpr double TANGENT_TILT_LIMIT = 0.8660254037844386;
 
-// |s| < limit ? s : 0, and x > 0 ? 1/x : 0, of one value or lane by lane
+// |s| < limit ? s : 0, of one value or lane by lane
 inline double below_or_zero(double s, double limit)
 {
   return std::fabs(s) < limit ? s : 0.0;
@@ -39,40 +40,31 @@ DEMSHELL_INLINE Vec4 below_or_zero(const Vec4 &s, double limit)
 {
   return select4(abs4(s) < limit, s, Vec4{});
 }
-inline double inverse_or_zero(double x)
-{
-  return x > 0.0 ? 1.0 / x : 0.0;
-}
-DEMSHELL_INLINE Vec4 inverse_or_zero(const Vec4 &x)
-{
-  const Mask4 positive = x > 0.0;
-  return select4(positive, 1.0 / select4(positive, x, splat4(1.0)), Vec4{});
-}
 
-// unit n of a sum of normals, zero for a zero sum (an atom without acting links); of one
-// atom (T = double) or of a lane each (Vec4)
-template <class T> inline void unit_normal(const T *sum, T *n)
+/* the rotation in the plane of the unit c and the unit n that takes c onto the plane
+   normal to n (through the angle asin(n . c)), by its sine s = n . c: g = sqrt(1 - s^2),
+   with g - 1 and 1 / g; the identity (s = 0) when n is zero or c too steep */
+template <class T> struct TangentTilt {
+  T s, g_minus_1, inv_g;
+};
+template <class T> inline TangentTilt<T> tangent_tilt(const T &n_dot_c)
 {
-  const T inv = inverse_or_zero(root(dot3(sum, sum)));
-  const T unit[3] = {sum[0] * inv, sum[1] * inv, sum[2] * inv};    // n may be sum
-  for (int c = 0; c < 3; c++) n[c] = unit[c];
-}
-
-/* t turned by the rotation in the plane of c and n that takes the unit c onto the plane
-   normal to the unit n (through the angle asin(n . c)); t itself when n is zero or c too
-   steep (s = 0 then, and the rotation is the identity exactly). With s = n . c,
-   g = sqrt(1 - s^2), u = (c - s n)/g: the rotation maps (t.u) u + (t.n) n to
-   ((t.u) g + (t.n) s) u + ((t.n) g - (t.u) s) n */
-template <class T> inline void tangent_direction(const T *t, const T *c, const T *n, T *out)
-{
-  const T s = below_or_zero(dot3(n, c), TANGENT_TILT_LIMIT);
+  const T s = below_or_zero(n_dot_c, TANGENT_TILT_LIMIT);
   const T g = root(1.0 - s * s);
-  const T g_minus_1 = -s * s / (1.0 + g);    // g - 1 without cancellation
-  const T inv_g = 1.0 / g;
-  const T u[3] = {(c[0] - s * n[0]) * inv_g, (c[1] - s * n[1]) * inv_g,
-                  (c[2] - s * n[2]) * inv_g};
+  return {s, -s * s / (1.0 + g), 1.0 / g};    // g - 1 without cancellation
+}
+
+/* t turned by the tilt's rotation: with u = (c - s n)/g it maps (t.u) u + (t.n) n to
+   ((t.u) g + (t.n) s) u + ((t.n) g - (t.u) s) n */
+template <class T>
+inline void tangent_direction(const T *t, const T *c, const T *n, const TangentTilt<T> &tilt,
+                              T *out)
+{
+  const T u[3] = {(c[0] - tilt.s * n[0]) * tilt.inv_g, (c[1] - tilt.s * n[1]) * tilt.inv_g,
+                  (c[2] - tilt.s * n[2]) * tilt.inv_g};
   const T tu = dot3(t, u), tn = dot3(t, n);
-  const T along_u = g_minus_1 * tu + s * tn, along_n = g_minus_1 * tn - s * tu;
+  const T along_u = tilt.g_minus_1 * tu + tilt.s * tn;
+  const T along_n = tilt.g_minus_1 * tn - tilt.s * tu;
   for (int k = 0; k < 3; k++) out[k] = t[k] + along_u * u[k] + along_n * n[k];
 }
 
