@@ -46,6 +46,7 @@ add_library(demshellplugin MODULE
   src/bond_dem_shell.cpp
   src/bond_dem_shell_evaluate.cpp
   src/bond_dem_shell_timestep.cpp
+  src/bond_dem_shell_cells.cpp
   src/dem_shell_laws.cpp
   src/dem_shell_first_pass.cpp
   src/dem_shell_poisson_schedule.cpp

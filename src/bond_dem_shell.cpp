@@ -46,10 +46,10 @@ constexpr char HISTORY_ID[] = "DEMSHELL_HISTORY_SYNC";
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     damping(nullptr), offset(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
-    r0_max(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
+    r0_max(nullptr), cell_consistent(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
     nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0),
     gershgorin_dt(0.0), estimate_pending(false), report_pending(false), contact_scratch(nullptr),
-    history(nullptr), fracture(_lmp), poisson_fix(nullptr)
+    history(nullptr), fracture(_lmp), poisson_fix(nullptr), cells_any(false), cell_slot(0)
 {
   partial_flag = 1;
   writedata = 1;
@@ -74,6 +74,7 @@ BondDEMShell::~BondDEMShell()
     memory->destroy(offset);
     memory->destroy(damping);
     memory->destroy(r0_max);
+    memory->destroy(cell_consistent);
     memory->destroy(frame_normal);
     memory->sfree(section);
     memory->sfree(plasticity);
@@ -94,6 +95,7 @@ void BondDEMShell::allocate()
   memory->create(offset, np1, "bond:offset");
   memory->create(damping, np1, "bond:damping");
   memory->create(r0_max, np1, "bond:r0_max");
+  memory->create(cell_consistent, np1, "bond:cell_consistent");
   memory->create(frame_normal, np1, 3, "bond:frame_normal");
   section = (Section *) memory->smalloc(np1 * sizeof(Section), "bond:section");
   plasticity = (Plasticity *) memory->smalloc(np1 * sizeof(Plasticity), "bond:plasticity");
@@ -101,6 +103,7 @@ void BondDEMShell::allocate()
     setflag[i] = 0;
     r0_max[i] = 0.0;
     offset[i] = 0.0;
+    cell_consistent[i] = 0;
     frame_normal[i][0] = frame_normal[i][1] = frame_normal[i][2] = 0.0;
     plasticity[i] = Plasticity{};
   }
@@ -222,6 +225,7 @@ void BondDEMShell::coeff(int narg, char **arg)
 
   double damping_ratio = 0.0;
   double centroid = 0.0;                       // the strip's centroid off the link
+  bool consistent_cells = false;
   double fixed_normal[3] = {0.0, 0.0, 0.0};    // zero: from the atoms' normals
   Plasticity pl{};
   bool fracture_given = false;
@@ -270,6 +274,13 @@ void BondDEMShell::coeff(int narg, char **arg)
         in.fail(fmt::format("offset {} must be finite and within half the section width "
                             "{} of the link (the strip's centroid along e2)",
                             value, db));
+    } else if (key == "cells") {
+      const std::string value = in.word("bond_coeff dem/shell cells");
+      if (value != "lumped" && value != "consistent")
+        in.fail(fmt::format("cells {}: expected 'lumped' (each half cell on its nearer link) "
+                            "or 'consistent' (the cell's strain linear across it)",
+                            value));
+      consistent_cells = value == "consistent";
     } else {
       bool taken = false;
       with_law(pl.law, [&](auto law) { taken = law.keyword(key, in, pl); });
@@ -278,7 +289,7 @@ void BondDEMShell::coeff(int narg, char **arg)
       if (!taken)
         error->all(FLERR,
                    "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
-                   "{}'fracture', 'normal' or 'offset'",
+                   "{}'fracture', 'normal', 'offset' or 'cells'",
                    key, law_keyword_names());
     }
   }
@@ -290,6 +301,15 @@ void BondDEMShell::coeff(int narg, char **arg)
   if (plastic && pl.eps_f > 0.0 && pl.eps_f <= pl.sigma_y / E)
     in.fail(fmt::format("fracture strain {} must exceed the yield strain {}", pl.eps_f,
                         pl.sigma_y / E));
+  if (consistent_cells && plastic)
+    in.fail("cells consistent needs the elastic law: in plastic flow the coupling's elastic "
+            "modulus against the links' tangents would make the cells' stiffness negative");
+  if (consistent_cells && pl.eps_f > 0.0)
+    in.fail("cells consistent needs 'fracture no': a cell's coupling does not know when its "
+            "partner link breaks");
+  if (consistent_cells && centroid != 0.0)
+    in.fail("cells consistent and offset are alternatives: the coupling integrates a free "
+            "edge's strip where it is");
   with_law(pl.law, [&](auto law) { law.derive(pl); });
 
   for (int i = ilo; i <= ihi; i++) {
@@ -298,6 +318,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     thickness[i] = h;
     width[i] = db;
     offset[i] = centroid;
+    cell_consistent[i] = consistent_cells;
     damping[i] = damping_ratio;
     for (int k = 0; k < 3; k++) frame_normal[i][k] = fixed_normal[k];
     plasticity[i] = pl;
@@ -325,6 +346,7 @@ std::string BondDEMShell::coeff_text(int i) const
     law += fmt::format(" normal {:.17g} {:.17g} {:.17g}", frame_normal[i][0], frame_normal[i][1],
                        frame_normal[i][2]);
   if (offset[i] != 0.0) law += fmt::format(" offset {:.17g}", offset[i]);
+  if (cell_consistent[i]) law += " cells consistent";
   return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}{}", youngs[i], poisson[i],
                      thickness[i], width[i], damping[i], law);
 }
@@ -416,6 +438,16 @@ void BondDEMShell::init_style()
       update_special = modify->add_fix(id_special + " all UPDATE_SPECIAL_BONDS");
   }
   fracture.set_contact(update_special);
+
+  cells_any = false;
+  for (int t = 1; t <= atom->nbondtypes; t++) cells_any = cells_any || cell_consistent[t];
+  if (cells_any && force->newton_bond)
+    error->all(FLERR, "bond_coeff dem/shell ... cells consistent needs 'newton on off' "
+                      "(newton_bond off), so that every rank holding a bond knows its atoms' "
+                      "bonds");
+  // the cells' slots follow the laws' history
+  cell_slot = nhistory;
+  if (cells_any) nhistory += CELL_SLOTS;
 
   attach_history();
   history->configure(nhistory);

@@ -80,6 +80,7 @@ class BondDEMShell : public Bond {
   DEMShell::Plasticity *plasticity;    // per type, the law's coefficients (dem_shell_laws.h)
   DEMShell::Section *section;          // per type, derived section constants
   double *r0_max;    // per type, largest reference length seen (ghost cutoff)
+  int *cell_consistent;    // per type, bond_coeff ... cells consistent (else lumped)
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   int normal_index;
@@ -100,6 +101,22 @@ class BondDEMShell : public Bond {
   DEMShell::Fracture fracture;
   DEMShell::FirstPass first_pass;
   class FixDEMShellPoisson *poisson_fix;    // the Poisson coupling, if defined
+
+  /* the consistent cell coupling (bond_dem_shell_cells.cpp): per bond, after the laws'
+     history (at cell_slot), whether it has looked for its cells and per cell (side) the
+     partner link's atom IDs k (next to a) and l (next to b, 0: no cell), its reference
+     length and the coupling's coefficient E' h W / 6; per position and side the partner
+     atoms' indices */
+  enum { CELL_SEARCHED = 0, CELL_SIDES = 1, CELL_K = 0, CELL_L = 1, CELL_D0 = 2, CELL_C = 3,
+         CELL_SIDE_VALUES = 4, CELL_MAX_SIDES = 2,
+         CELL_SLOTS = CELL_SIDES + CELL_MAX_SIDES * CELL_SIDE_VALUES };
+  bool cells_any;    // some type couples its cells
+  int cell_slot;
+  std::vector<int> cell_atoms;
+  int cell_atom(int, tagint, tagint, tagint);
+  void find_cell_partners();
+  void map_cells();
+  void couple_cells();
 
   void allocate();
   void update_section(int);

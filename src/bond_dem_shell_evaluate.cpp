@@ -71,6 +71,7 @@ void BondDEMShell::map_bonds()
     poisson_fix->schedule.map(lmp, order, first_pass, poisson_fix->sums);
   else
     first_pass.resize(CHUNK);
+  if (cells_any) map_cells();
 }
 
 /* ----------------------------------------------------------------------
@@ -132,6 +133,9 @@ void BondDEMShell::compute(int eflag, int vflag)
   for (int t = 1; t <= atom->nbondtypes; t++) damp = damp || (damping[t] > 0.0);
   const int flags = (evflag ? 1 : 0) | (force->newton_bond ? 2 : 0) | (poisson_fix ? 4 : 0);
 
+  // new bonds' cells, in a step that built the lists (all ranks at once)
+  if (cells_any && neighbor->ago == 0) find_cell_partners();
+
   history->modified();
   const FirstPassInputs in = first_pass_inputs();
   if (poisson_fix) {
@@ -145,6 +149,7 @@ void BondDEMShell::compute(int eflag, int vflag)
       eval_range(lo, hi, damp, flags, nullptr);
     }
   }
+  if (cells_any) couple_cells();
   if (nan_guard) check_finite();
   if (report_pending && update->setupflag) {
     // all atoms move, unless a fix dem/shell/timestep has estimated for its group

@@ -73,6 +73,19 @@ CASES = {
                                         "needs 'fracture EPS_F' (fracture strain) or 'fracture no'"),
     "layers without ludwik": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 layers 5"),
                               "'layers' applies to 'plastic ludwik' and 'plastic j2' only"),
+    "cells not a choice": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells linear"),
+                           "cells linear: expected 'lumped' (each half cell on its nearer link) or 'consistent'"),
+    "cells without a value": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells"), "bond_coeff dem/shell cells"),
+    "consistent cells in plastic flow": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent plastic perfect "
+                                               "stress 195e6 fracture no"),
+                                         "cells consistent needs the elastic law"),
+    "consistent cells that may break": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent fracture 0.1"),
+                                        "cells consistent needs 'fracture no'"),
+    "consistent cells with an offset": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent offset 1e-4"),
+                                        "cells consistent and offset are alternatives"),
+    "consistent cells with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent")(
+                                                 text.replace("newton          on off", "newton          on on")),
+                                             "cells consistent needs 'newton on off'"),
     "negative fracture strain": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture -0.1"),
                                  "fracture strain = -0.1 must be finite and > 0"),
     "fracture with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture 0.1")(

@@ -199,7 +199,8 @@ def test_scordelis_lo_converges_from_below(roof_results, figure):
 
 
 @pytest.mark.xfail(strict=True, reason="measured -8.2 % at 16 x 16 cells (whole roof): the "
-                   "lattice is too stiff on coarse curved meshes (README, Curved shells)")
+                   "lumped lattice is too stiff on coarse curved meshes (README, Curved shells; "
+                   "with consistent cells -2.45 %)")
 def test_scordelis_lo_target(roof_results):
     assert abs(roof_results[16].rel_error) < 0.03
 
@@ -223,6 +224,38 @@ def test_scordelis_lo_with_edge_strips(tmp_path, figure):
     figure(100 * c.rel_error, "%", "Scordelis-Lo 16x16 with edge strips, free-edge deflection")
 
 
+#: measured with consistent cells (ShellModel.cell_coupling = "consistent"): regression
+#: bands, +-0.3 points
+ROOF_CONSISTENT_MEASURED = {8: -0.04775, 16: -0.02451}
+
+
+@pytest.fixture(scope="module")
+def roof_consistent(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("roof_consistent")
+    return {n: vc.scordelis_lo(workdir=folder / f"n{n}", n=n, cell_coupling="consistent")
+            for n in ROOF_CONSISTENT_MEASURED}
+
+
+def test_scordelis_lo_with_consistent_cells(roof_consistent, figure):
+    """With each cell's strain linear across it (bond_coeff ... cells consistent) the
+    roof's sections are integrated as linear elements integrate them: -4.78 % at 8 x 8,
+    -2.45 % at 16 x 16 (-1.21 % at 32 x 32, README), against -19.9 % and -8.2 % lumped,
+    still from below (too stiff), with the nodal loads where they act."""
+    for n, c in roof_consistent.items():
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - ROOF_CONSISTENT_MEASURED[n]) < 0.003
+    e8, e16 = (roof_consistent[n].rel_error for n in (8, 16))
+    assert e8 < e16 < 0.0
+    figure(100 * e16, "%", "Scordelis-Lo 16x16 with consistent cells, free-edge deflection")
+
+
+def test_scordelis_lo_target_with_consistent_cells(roof_consistent):
+    """Issue 16's target, 3 % at 16 x 16 cells on the whole roof, with consistent cells
+    (the lumped lattice misses it: test_scordelis_lo_target)."""
+    assert abs(roof_consistent[16].rel_error) < 0.03
+
+
 def test_scordelis_lo_is_linear(tmp_path):
     full, half, diff = vc.linearity(vc.scordelis_lo, workdir=tmp_path, n=8)
     print(full, half, diff)
@@ -236,6 +269,16 @@ def test_scordelis_lo_fine(tmp_path, figure):
     figure(100 * c.rel_error, "%", "Scordelis-Lo 32x32, free-edge deflection")
     assert c.details["converged"]
     assert abs(c.rel_error - ROOF_MEASURED[32]) < 0.003
+
+
+@pytest.mark.stress
+def test_scordelis_lo_fine_with_consistent_cells(tmp_path, figure):
+    """32 x 32 with consistent cells: -1.208 % (regression band)."""
+    c = vc.scordelis_lo(workdir=tmp_path, n=32, cell_coupling="consistent")
+    print(c, c.details["last_change"])
+    figure(100 * c.rel_error, "%", "Scordelis-Lo 32x32 with consistent cells, free-edge deflection")
+    assert c.details["converged"]
+    assert abs(c.rel_error - (-0.01208)) < 0.003
 
 
 @pytest.mark.stress
@@ -337,7 +380,7 @@ def test_verify_report_writes_tables(tmp_path, monkeypatch):
         monkeypatch.setitem(vc.REPORT_MESHES, name, (meshes, meshes))
     result = vc.report(tmp_path, quick=True, progress=False)
     data = json.loads((tmp_path / "verify.json").read_text())
-    assert len(data["studies"]) == 6 and data == json.loads(json.dumps(result))
+    assert len(data["studies"]) == 7 and data == json.loads(json.dumps(result))
     text = (tmp_path / "verify.md").read_text()
-    assert text.count("| mesh | nodes |") == 6 and "Linearity" in text
+    assert text.count("| mesh | nodes |") == 7 and "Linearity" in text
     assert all(r["converged"] for s in data["studies"] for r in s["rows"])

@@ -79,7 +79,7 @@ def test_two_ranks_match_reference(name, tmp_path):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("name", [n for n in NAMES if not cases.CASES[n].breakable])
+@pytest.mark.parametrize("name", [n for n in NAMES if not cases.CASES[n].newton_bond_off_only])
 def test_newton_bond_on_matches_reference(name, tmp_path):
     """newton_bond on, 2 ranks: ghost atoms' forces come back by reverse communication."""
     case = cases.CASES[name]

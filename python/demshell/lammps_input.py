@@ -248,6 +248,8 @@ def _bond_block(model: ShellModel, bond_types: Iterable[BondType], style_options
             line += " normal " + " ".join(_fmt(c) for c in t.normal)
         if t.offset != 0.0:
             line += f" offset {_fmt(t.offset)}"
+        if model.cell_coupling == "consistent":
+            line += " cells consistent"
         if coeff_suffix is not None:
             line += coeff_suffix(t)
         lines.append(line)

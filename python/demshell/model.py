@@ -143,6 +143,14 @@ class ShellModel:
         and e3 the section normal made orthogonal to e1; at most half the bond's width in
         magnitude. Given, it replaces the centroids `edge_strips` finds from `cells`.
         Bonds of different offsets get different bond types.
+    cell_coupling : {"lumped", "consistent"}, optional
+        How a quadrilateral cell's membrane strain is integrated across it between its two
+        opposite links (``bond_coeff ... cells``): ``"lumped"`` (default, the paper's
+        lattice) puts each half cell on its nearer link; ``"consistent"`` integrates the
+        strain linearly across the cell, as a linear element does (exact for linear strain
+        fields across a section, uniform states unchanged; elastic bonds without fracture
+        only; an alternative to `edge_strips`). The bond style finds the cells from the
+        bond graph.
     """
 
     positions: np.ndarray
@@ -165,8 +173,11 @@ class ShellModel:
     cells: np.ndarray | None = None
     edge_strips: bool = False
     bond_offsets: np.ndarray | None = None
+    cell_coupling: str = "lumped"
 
     def __post_init__(self) -> None:
+        if self.cell_coupling not in ("lumped", "consistent"):
+            raise ValueError(f"cell_coupling must be 'lumped' or 'consistent', got {self.cell_coupling!r}")
         self.positions = np.asarray(self.positions, dtype=float)
         self.normals = np.asarray(self.normals, dtype=float)
         self.areas = np.asarray(self.areas, dtype=float)

@@ -366,7 +366,7 @@ def _static_run_block(model: ShellModel, *, omega: float, periods: float, group:
 def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness: float = 0.5e-3,
                    material: Material = ALUMINIUM_A6063_T6, biaxial: bool = False,
                    ny: int | None = None, edge_strips: bool = False,
-                   ranks: int = 1) -> dict[str, Comparison]:
+                   cell_coupling: str = "lumped", ranks: int = 1) -> dict[str, Comparison]:
     """Free square plate stretched in its plane by edge loads, with Poisson coupling.
 
     Uniaxial: stress sigma on the x edges; compares eps_y/eps_x with -nu and
@@ -376,12 +376,14 @@ def plate_in_plane(*, workdir: Path, n: int = 11, side: float = 10e-3, thickness
     nodal forces (half on the corners); with ``edge_strips`` the free edges' half strips
     act at their centroids, a quarter cell inside the corner nodes that take the loads,
     and the corners turn (README, Curved shells, Edge strips); without, the lattice is exact.
+    ``cell_coupling``: ShellModel.cell_coupling (a uniform state is the same with both).
     """
     ny = ny or n
     dx = side / (n - 1)
     dy = side / (ny - 1)
     model = plate(nx=n, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material)
     model.edge_strips = edge_strips
+    model.cell_coupling = cell_coupling
     index = np.arange(n * ny).reshape(ny, n)
     edge_end = lambda ids: np.array([ids[0], ids[-1]])
     model.groups.update({
@@ -437,10 +439,21 @@ def lumped_lattice_second_moment(ny: int, depth: float, thickness: float) -> flo
     return float(thickness * np.sum(w * y**2 + w**3 / 12.0))
 
 
+def consistent_lattice_second_moment(ny: int, depth: float, thickness: float) -> float:
+    """Second moment about its middle of a plate strip's section as a lattice of `ny` rows
+    with consistent cells (``bond_coeff ... cells consistent``) integrates it: the cells'
+    strains linear across them give h D^3 / 12 exactly, and each strip's own in-plane
+    bending h w_k^3 / 12 (w_k the row spacing, halved on the edge rows) adds
+    (n - 3/4) / n^3 of it for n = ny - 1 cells."""
+    w = np.full(ny, depth / (ny - 1))
+    w[[0, -1]] *= 0.5
+    return float(thickness * depth**3 / 12.0 + thickness * np.sum(w**3) / 12.0)
+
+
 def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across: int = 4,
                            length: float = 40e-3, depth: float = 10e-3, thickness: float = 0.5e-3,
                            load: str = "moment", edge_strips: bool = False,
-                           ranks: int = 1) -> Comparison:
+                           cell_coupling: str = "lumped", ranks: int = 1) -> Comparison:
     """A plate strip in the x-y plane clamped at x = 0 (every node of that edge) and bent
     in its plane by a moment M at x = L: tip deflection of the middle row against
     M L^2 / (2 E I), I = h D^3 / 12; with ``load="shear"`` by a tip force P = M / L along
@@ -453,8 +466,10 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     stress -M y / I at the end as the consistent nodal forces of linear elements (an
     interior node h dy sigma_k, an edge node h dy (2 sigma_edge + sigma_next) / 6), whose
     moment is M exactly. With ``edge_strips`` the edge rows' half strips act at their
-    centroids (``bond_coeff ... offset``); without, the lattice's section is
-    :func:`lumped_lattice_second_moment` (details: ``lumped_theory``).
+    centroids (``bond_coeff ... offset``); with ``cell_coupling="consistent"`` each cell's
+    strain is linear across it (``bond_coeff ... cells consistent``) and the lattice's
+    section is :func:`consistent_lattice_second_moment` (details: ``consistent_theory``);
+    with neither, :func:`lumped_lattice_second_moment` (details: ``lumped_theory``).
     """
     if ny < 3:
         raise ValueError(f"ny must be >= 3 (a depth of at least two cells), got {ny}")
@@ -466,6 +481,7 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     model = plate(nx=nx, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material,
                   origin=(0.0, -0.5 * depth, 0.0))
     model.edge_strips = edge_strips
+    model.cell_coupling = cell_coupling
     index = np.arange(nx * ny).reshape(ny, nx)
     inertia = theory.second_moment(thickness, depth)
     moment = 1e-4 * material.E * inertia / (0.5 * depth)    # strain 1e-4 at the edges
@@ -490,7 +506,9 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     middle = int(index[(ny - 1) // 2, -1]) + 1
     run, dt, steps = _static_run_block(model, omega=omega, periods=12.0, group="mobile", loads=lines,
                                        variables={"w": f"y[{middle}]"})
-    name = f"in_plane_{load}_{ny}{'' if edge_strips else '_lumped'}"
+    strips = "edge strips" if edge_strips else (
+        "consistent cells" if cell_coupling == "consistent" else "strips lumped on the links")
+    name = f"in_plane_{load}_{ny}_{strips.split()[0]}"
     deck = write_case(model, workdir, name=name, header="group           mobile subtract all clamped\n",
                       run_block=run)
     thermo = parse_thermo(run_lammps(deck, np=ranks, cwd=workdir, log=workdir / f"{name}.log").stdout)[-1]
@@ -498,11 +516,12 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     factor = 0.5 if load == "moment" else 1.0 / 3.0
     theory_w = factor * moment * length**2 / (material.E * inertia)
     lumped = factor * moment * length**2 / (material.E * lumped_lattice_second_moment(ny, depth, thickness))
-    return Comparison(name=f"in-plane {load} of a plate strip, tip deflection ({ny} rows"
-                           f"{', edge strips' if edge_strips else ', strips lumped on the links'})",
+    consistent = factor * moment * length**2 / (material.E * consistent_lattice_second_moment(ny, depth, thickness))
+    return Comparison(name=f"in-plane {load} of a plate strip, tip deflection ({ny} rows, {strips})",
                       measured=w, theory=theory_w, unit="m",
                       details={"timestep": dt, "steps": steps, "last_change": _last_change(thermo["v_w"]),
-                               "lumped_theory": lumped, "nx": nx, "ny": ny})
+                               "lumped_theory": lumped, "consistent_theory": consistent,
+                               "nx": nx, "ny": ny})
 
 #: centre deflection coefficients w q a^4 / D of a square plate under uniform pressure,
 #: nu = 0.3 (Timoshenko and Woinowsky-Krieger)

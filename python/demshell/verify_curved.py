@@ -198,7 +198,8 @@ def _material(E: float, nu: float) -> Material:
 def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
                  poisson: bool = False, load_scale: float = 1e-3, tol: float = 1e-7,
                  max_periods: float = 60.0, spring_scale: dict | None = None,
-                 ranks: int = 1, edge_strips: bool = False) -> Comparison:
+                 ranks: int = 1, edge_strips: bool = False,
+                 cell_coupling: str = "lumped") -> Comparison:
     """Scordelis-Lo roof: vertical deflection at the middle of a free edge under self-weight.
 
     The whole roof, `n` cells around the 80 degree arc and `n_along` (default `n`) along
@@ -207,7 +208,9 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
     section (exact by symmetry; the lattice has no other axial support). Self-weight
     90 per unit area as the nodal force -90 A_i along z. Reference 0.3024. ``nu = 0``, so
     the Poisson fix (``poisson``) changes nothing but the cost; it is off by default.
-    ``edge_strips``: the free edges' strips at their centroids (ShellModel.edge_strips).
+    ``edge_strips``: the free edges' strips at their centroids (ShellModel.edge_strips);
+    ``cell_coupling``: the cells' strains lumped or linear across them
+    (ShellModel.cell_coupling).
     """
     c = SCORDELIS_LO
     n_along = n if n_along is None else n_along
@@ -218,6 +221,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
                  half_angle_deg=c["half_angle_deg"], thickness=c["thickness"],
                  material=_material(c["E"], c["nu"]))
     model.edge_strips = edge_strips
+    model.cell_coupling = cell_coupling
     q = c["weight"] * load_scale
     a, b = model.groups["edge_mid"] + 1
     z0 = float(model.positions[a - 1, 2])
@@ -242,7 +246,8 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
 def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
                        load_scale: float = 1e-3, tol: float = 1e-7, max_periods: float = 60.0,
                        spring_scale: dict | None = None, ranks: int = 1,
-                       weights: str | None = None, edge_strips: bool = False) -> Comparison:
+                       weights: str | None = None, edge_strips: bool = False,
+                       cell_coupling: str = "lumped") -> Comparison:
     """Pinched hemisphere with an 18 degree hole: radial displacement under a load.
 
     The full hemisphere (no symmetry conditions), `n` cells along the 72 degree meridian
@@ -253,12 +258,14 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     each half the change of the distance between the pair (free of rigid translation);
     both are in ``details``. Reference 0.094 (nu = 0.3, with the Poisson fix by default;
     ``weights``: its ``weights`` keyword, default the fix's, tangent). ``edge_strips``: the
-    edges' strips at their centroids (ShellModel.edge_strips).
+    edges' strips at their centroids (ShellModel.edge_strips); ``cell_coupling``:
+    ShellModel.cell_coupling.
     """
     c = HEMISPHERE
     model = hemisphere(n_meridian=n, radius=c["radius"], hole_deg=c["hole_deg"],
                        thickness=c["thickness"], material=_material(c["E"], c["nu"]))
     model.edge_strips = edge_strips
+    model.cell_coupling = cell_coupling
     p = c["load"] * load_scale
     a, b = model.groups["load_out"] + 1
     d, e = model.groups["load_in"] + 1
@@ -341,7 +348,7 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
                   nu: float = 0.3, poisson: bool = True, tol: float = 1e-8,
                   max_periods: float = 60.0, spring_scale: dict | None = None,
                   ranks: int = 1, weights: str | None = None,
-                  edge_strips: bool = False) -> Comparison:
+                  edge_strips: bool = False, cell_coupling: str = "lumped") -> Comparison:
     """Open-ended tube under internal pressure: radial displacement of the middle ring.
 
     A `cylinder` with `n` nodes around and `n_along` rings (default: nearly square
@@ -349,7 +356,7 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
     (membrane, open ends, either with or without the Poisson coupling): w = p R^2 / (E h).
     p gives w = 1e-5 R. ``weights``: the Poisson fix's ``weights`` keyword (default the
     fix's, tangent). ``edge_strips``: the end rings' strips at their centroids
-    (ShellModel.edge_strips).
+    (ShellModel.edge_strips); ``cell_coupling``: ShellModel.cell_coupling.
     """
     n_around = n
     if n_along is None:
@@ -359,6 +366,7 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
                      outer_diameter=2.0 * radius + thickness, thickness=thickness,
                      material=material)
     model.edge_strips = edge_strips
+    model.cell_coupling = cell_coupling
     w_theory = 1e-5 * radius
     p = w_theory * E * thickness / radius**2
     index = np.arange(n_around * n_along).reshape(n_along, n_around)
@@ -469,6 +477,7 @@ def report(out: Path, *, quick: bool = False, ranks: int = 1, progress: bool = T
     studies = []
     plan = [
         ("scordelis_lo", scordelis_lo, {}),
+        ("scordelis_lo", scordelis_lo, {"cell_coupling": "consistent"}),
         ("pinched_hemisphere", pinched_hemisphere, {"poisson": True}),
         ("pinched_hemisphere", pinched_hemisphere, {"poisson": False}),
         ("ring_diametral", ring_diametral, {}),
@@ -478,6 +487,7 @@ def report(out: Path, *, quick: bool = False, ranks: int = 1, progress: bool = T
     for name, case, options in plan:
         tag = name + ("" if "poisson" not in options else
                       ("_poisson" if options["poisson"] else "_no_poisson"))
+        tag += "_consistent" if options.get("cell_coupling") == "consistent" else ""
         study = _study(tag, case, REPORT_MESHES[name][pick], runs, ranks=ranks, **options)
         studies.append(study)
         if progress:
@@ -508,6 +518,8 @@ def report(out: Path, *, quick: bool = False, ranks: int = 1, progress: bool = T
 _TITLES = {
     "scordelis_lo": "Scordelis-Lo roof, vertical deflection at the middle of a free edge "
                     "(whole roof, cells around x along; reference 0.3024)",
+    "scordelis_lo_consistent": "Scordelis-Lo roof with consistent cells (bond_coeff ... cells "
+                               "consistent: each cell's strain linear across it)",
     "pinched_hemisphere_poisson": "Pinched hemisphere, radial displacement under a load, "
                                   "with fix dem/shell/poisson (full model; cells along the "
                                   "meridian x around; reference 0.094)",

@@ -77,6 +77,8 @@ class Case:
     poisson: bool
     #: bonds may break: newton_bond must stay off
     breakable: bool = False
+    #: the consistent cell coupling (bond_coeff ... cells consistent): newton_bond off too
+    cells: bool = False
     #: dashpots are evaluated at each run's setup with the full-step velocities (see the
     #: bond style's doc), so a continuation from a restart is exact only against a run
     #: split at the same step: the damped case's reference dynamics is such a run
@@ -84,6 +86,10 @@ class Case:
     #: extra velocity of a few atoms (1-based ID: (vx, vy, vz)) in stage 2, so that
     #: bonds break during the dynamics too
     kicks: tuple = ()
+
+    @property
+    def newton_bond_off_only(self) -> bool:
+        return self.breakable or self.cells
 
 
 
@@ -96,6 +102,11 @@ def _cases() -> dict[str, Case]:
             name = law + ("_poisson" if poisson else "")
             cases[name] = Case(name, what + (", fix dem/shell/poisson" if poisson else ""),
                                {1: keywords, 2: keywords}, poisson)
+    for poisson in (False, True):
+        name = "elastic_cells" + ("_poisson" if poisson else "")
+        cases[name] = Case(name, "elastic, cells consistent (each cell's strain linear across "
+                           "it)" + (", fix dem/shell/poisson" if poisson else ""),
+                           {1: "cells consistent", 2: "cells consistent"}, poisson, cells=True)
     cases["mixed"] = Case(
         "mixed",
         "three laws in one lattice, fix dem/shell/poisson, fracture and damping: edge "

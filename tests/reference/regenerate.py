@@ -37,7 +37,7 @@ def run_variant(case, variant, folder: Path) -> list[dict]:
 
 
 def variants_of(case) -> tuple[str, ...]:
-    return tuple(v for v in VARIANTS if not (v == "newton on" and case.breakable))
+    return tuple(v for v in VARIANTS if not (v == "newton on" and case.newton_bond_off_only))
 
 
 def main(argv=None) -> int:
