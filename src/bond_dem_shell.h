@@ -106,13 +106,14 @@ class BondDEMShell : public Bond {
      history (at cell_slot), whether it has looked for its cells and per cell (side) the
      partner link's atom IDs k (next to a) and l (next to b, 0: no cell), its reference
      length and the coupling's coefficient E' h W / 6; per position and side the partner
-     atoms' indices */
+     atoms' indices and the partner's position where this rank evaluates it (else -1) */
   enum { CELL_SEARCHED = 0, CELL_SIDES = 1, CELL_K = 0, CELL_L = 1, CELL_D0 = 2, CELL_C = 3,
          CELL_SIDE_VALUES = 4, CELL_MAX_SIDES = 2,
          CELL_SLOTS = CELL_SIDES + CELL_MAX_SIDES * CELL_SIDE_VALUES };
   bool cells_any;    // some type couples its cells
   int cell_slot;
-  std::vector<int> cell_atoms;
+  std::vector<int> cell_atoms, cell_partners;    // per position and side
+  std::vector<double> cell_strains;              // per position, length and strain now
   int cell_atom(int, tagint, tagint, tagint);
   void find_cell_partners();
   void map_cells();

@@ -27,8 +27,8 @@
 #include "neighbor.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
+#include <unordered_map>
 #include <vector>
 
 using namespace LAMMPS_NS;
@@ -167,13 +167,25 @@ void BondDEMShell::find_cell_partners()
 
 /* ----------------------------------------------------------------------
    after a neighbour-list build: each bond's cell partners' atom indices (local images
-   nearest its own atoms)
+   nearest its own atoms) and, where the partner link is a bond of this rank's list with
+   the same reference length, its evaluation position (its strain is then taken from
+   there, the same number)
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::map_cells()
 {
   cell_atoms.assign(static_cast<size_t>(order.size()) * 2 * CELL_MAX_SIDES, -1);
+  cell_partners.assign(static_cast<size_t>(order.size()) * CELL_MAX_SIDES, -1);
   const tagint *tag = atom->tag;
+  std::unordered_map<tagint, std::vector<int>> positions_of;    // by the lower atom ID
+  for (int p = 0; p < order.size(); p++) positions_of[tag[order.bonds[p].a]].push_back(p);
+  auto position = [&](tagint first, tagint second) {
+    const auto found = positions_of.find(std::min(first, second));
+    if (found == positions_of.end()) return -1;
+    for (const int q : found->second)
+      if (tag[order.bonds[q].b] == std::max(first, second)) return q;
+    return -1;
+  };
   for (int p = 0; p < order.size(); p++) {
     const auto &[n, a, b] = order.bonds[p];
     const double *row = history->row(p) + cell_slot;
@@ -182,8 +194,12 @@ void BondDEMShell::map_cells()
       const double *side = row + CELL_SIDES + CELL_SIDE_VALUES * s;
       if (side[CELL_K] == 0.0) continue;
       int *atoms = &cell_atoms[(2 * static_cast<size_t>(p) + s) * 2];
-      atoms[0] = cell_atom(a, static_cast<tagint>(side[CELL_K]), tag[a], tag[b]);
-      atoms[1] = cell_atom(b, static_cast<tagint>(side[CELL_L]), tag[a], tag[b]);
+      const tagint k = static_cast<tagint>(side[CELL_K]), l = static_cast<tagint>(side[CELL_L]);
+      atoms[0] = cell_atom(a, k, tag[a], tag[b]);
+      atoms[1] = cell_atom(b, l, tag[a], tag[b]);
+      const int q = position(k, l);
+      if (q >= 0 && history->row(q)[REF_D0] == side[CELL_D0])
+        cell_partners[static_cast<size_t>(p) * CELL_MAX_SIDES + s] = q;
     }
   }
 }
@@ -199,6 +215,15 @@ void BondDEMShell::couple_cells()
   const tagint *tag = atom->tag;
   int **bondlist = neighbor->bondlist;
   const int nlocal = atom->nlocal;
+  // every bond's length and strain once (its partners in this rank's list read it here)
+  cell_strains.resize(2 * static_cast<size_t>(order.size()));
+  for (int p = 0; p < order.size(); p++) {
+    const auto &[n, a, b] = order.bonds[p];
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    const double d0 = history->row(p)[REF_D0];
+    cell_strains[2 * p] = norm3(r);
+    cell_strains[2 * p + 1] = (cell_strains[2 * p] - d0) / d0;
+  }
   for (int p = 0; p < order.size(); p++) {
     const auto &[n, a, b] = order.bonds[p];
     if (bondlist[n][2] <= 0) continue;
@@ -207,14 +232,16 @@ void BondDEMShell::couple_cells()
     if (row[CELL_SEARCHED] == 0.0) continue;
     const double d0 = ref[REF_D0];
     const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-    const double len = norm3(r);
-    const double strain = (len - d0) / d0;
+    const double len = cell_strains[2 * p], strain = cell_strains[2 * p + 1];
     double axial = 0.0, energy = 0.0;
     for (int s = 0; s < CELL_MAX_SIDES; s++) {
       const double *side = row + CELL_SIDES + CELL_SIDE_VALUES * s;
       if (side[CELL_K] == 0.0) continue;
+      const int q = cell_partners[static_cast<size_t>(p) * CELL_MAX_SIDES + s];
       const int *atoms = &cell_atoms[(2 * static_cast<size_t>(p) + s) * 2];
-      const double jump = strain - link_strain(x, tag, atoms[0], atoms[1], side[CELL_D0]);
+      const double partner =
+          q >= 0 ? cell_strains[2 * q + 1] : link_strain(x, tag, atoms[0], atoms[1], side[CELL_D0]);
+      const double jump = strain - partner;
       const double mean_d0 = 0.5 * (d0 + side[CELL_D0]);
       axial -= side[CELL_C] * mean_d0 / d0 * jump;
       energy -= 0.25 * side[CELL_C] * mean_d0 * jump * jump;
