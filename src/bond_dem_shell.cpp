@@ -46,7 +46,7 @@ constexpr char HISTORY_ID[] = "DEMSHELL_HISTORY_SYNC";
 BondDEMShell::BondDEMShell(LAMMPS *_lmp) :
     Bond(_lmp), youngs(nullptr), poisson(nullptr), thickness(nullptr), width(nullptr),
     damping(nullptr), offset(nullptr), frame_normal(nullptr), plasticity(nullptr), section(nullptr),
-    r0_max(nullptr), cell_consistent(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
+    r0_max(nullptr), cell_consistent(nullptr), drilling(nullptr), normal_name("normal"), normal_index(-1), contact_after_break(false),
     nan_guard(true), timestep_warn(false), nonfinite_seen(false), critical_dt(0.0),
     gershgorin_dt(0.0), estimate_pending(false), report_pending(false), contact_scratch(nullptr),
     history(nullptr), fracture(_lmp), poisson_fix(nullptr), cells_any(false), cell_slot(0)
@@ -75,6 +75,7 @@ BondDEMShell::~BondDEMShell()
     memory->destroy(damping);
     memory->destroy(r0_max);
     memory->destroy(cell_consistent);
+    memory->destroy(drilling);
     memory->destroy(frame_normal);
     memory->sfree(section);
     memory->sfree(plasticity);
@@ -96,6 +97,7 @@ void BondDEMShell::allocate()
   memory->create(damping, np1, "bond:damping");
   memory->create(r0_max, np1, "bond:r0_max");
   memory->create(cell_consistent, np1, "bond:cell_consistent");
+  memory->create(drilling, np1, "bond:drilling");
   memory->create(frame_normal, np1, 3, "bond:frame_normal");
   section = (Section *) memory->smalloc(np1 * sizeof(Section), "bond:section");
   plasticity = (Plasticity *) memory->smalloc(np1 * sizeof(Plasticity), "bond:plasticity");
@@ -104,6 +106,7 @@ void BondDEMShell::allocate()
     r0_max[i] = 0.0;
     offset[i] = 0.0;
     cell_consistent[i] = 0;
+    drilling[i] = 1.0;
     frame_normal[i][0] = frame_normal[i][1] = frame_normal[i][2] = 0.0;
     plasticity[i] = Plasticity{};
   }
@@ -226,6 +229,7 @@ void BondDEMShell::coeff(int narg, char **arg)
   double damping_ratio = 0.0;
   double centroid = 0.0;                       // the strip's centroid off the link
   bool consistent_cells = false;
+  double drilling_share = 1.0;
   double fixed_normal[3] = {0.0, 0.0, 0.0};    // zero: from the atoms' normals
   Plasticity pl{};
   bool fracture_given = false;
@@ -281,6 +285,14 @@ void BondDEMShell::coeff(int narg, char **arg)
                             "or 'consistent' (the cell's strain linear across it)",
                             value));
       consistent_cells = value == "consistent";
+    } else if (key == "drilling") {
+      const char *value = in.word("bond_coeff dem/shell drilling");
+      drilling_share = in.value(value);
+      // zero would leave the lattice's drilling rotations without stiffness
+      if (!(drilling_share > 0.0 && drilling_share <= 1.0))
+        in.fail(fmt::format("drilling {} must be > 0 and <= 1 (the share of the strip's own "
+                            "in-plane bending kept)",
+                            value));
     } else {
       bool taken = false;
       with_law(pl.law, [&](auto law) { taken = law.keyword(key, in, pl); });
@@ -289,7 +301,7 @@ void BondDEMShell::coeff(int narg, char **arg)
       if (!taken)
         error->all(FLERR,
                    "Unknown bond_coeff dem/shell keyword '{}': expected 'damping', 'plastic', "
-                   "{}'fracture', 'normal', 'offset' or 'cells'",
+                   "{}'fracture', 'normal', 'offset', 'cells' or 'drilling'",
                    key, law_keyword_names());
     }
   }
@@ -307,6 +319,10 @@ void BondDEMShell::coeff(int narg, char **arg)
   if (consistent_cells && pl.eps_f > 0.0)
     in.fail("cells consistent needs 'fracture no': a cell's coupling does not know when its "
             "partner link breaks");
+  if (drilling_share != 1.0 && !consistent_cells)
+    in.fail(fmt::format("drilling {} needs 'cells consistent': with lumped cells the link's "
+                        "in-plane bending spring is its strip's, which nothing else carries",
+                        drilling_share));
   if (consistent_cells && centroid != 0.0)
     in.fail("cells consistent and offset are alternatives: the coupling integrates a free "
             "edge's strip where it is");
@@ -319,6 +335,7 @@ void BondDEMShell::coeff(int narg, char **arg)
     width[i] = db;
     offset[i] = centroid;
     cell_consistent[i] = consistent_cells;
+    drilling[i] = drilling_share;
     damping[i] = damping_ratio;
     for (int k = 0; k < 3; k++) frame_normal[i][k] = fixed_normal[k];
     plasticity[i] = pl;
@@ -347,6 +364,7 @@ std::string BondDEMShell::coeff_text(int i) const
                        frame_normal[i][2]);
   if (offset[i] != 0.0) law += fmt::format(" offset {:.17g}", offset[i]);
   if (cell_consistent[i]) law += " cells consistent";
+  if (drilling[i] != 1.0) law += fmt::format(" drilling {:.17g}", drilling[i]);
   return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} damping {:.17g}{}", youngs[i], poisson[i],
                      thickness[i], width[i], damping[i], law);
 }
@@ -354,7 +372,9 @@ std::string BondDEMShell::coeff_text(int i) const
 /* ----------------------------------------------------------------------
    section constants of eqs. 2 and 4; in-plane bending of the link's own strip
    (E h db^3/12) completes the lattice: parallel normal springs at spacing db
-   carry sum(db y_k^2) of the section, the strip term adds the missing db^3/12 each
+   carry sum(db y_k^2) of the section, the strip term adds the missing db^3/12 each;
+   consistent cells carry that term themselves (a linear strain across each cell), so a
+   type with 'drilling' keeps that share of it, as a drilling stiffness
 ------------------------------------------------------------------------- */
 
 void BondDEMShell::update_section(int i)
@@ -373,7 +393,7 @@ void BondDEMShell::update_section(int i)
   s.GA2 = 2.0 * G * db * h;
   s.GJ = G * db * h * h * h / 6.0;
   s.EIb = E * db * h * h * h / 12.0;
-  s.EIi = E * h * db * db * db / 12.0;
+  s.EIi = drilling[i] * E * h * db * db * db / 12.0;
   s.law.width = db;
   s.law.inv_EA = 1.0 / s.EA;
   s.law.inv_EIb = 1.0 / s.EIb;

@@ -81,6 +81,8 @@ class BondDEMShell : public Bond {
   DEMShell::Section *section;          // per type, derived section constants
   double *r0_max;    // per type, largest reference length seen (ghost cutoff)
   int *cell_consistent;    // per type, bond_coeff ... cells consistent (else lumped)
+  double *drilling;        // per type, the share of the strip's own in-plane bending kept
+                           // with consistent cells (bond_coeff ... drilling; else 1)
 
   std::string normal_name;    // fix property/atom d2_ array holding shell normals
   int normal_index;

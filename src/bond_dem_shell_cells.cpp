@@ -133,6 +133,18 @@ void BondDEMShell::find_cell_partners()
             cells.push_back({k, l, static_cast<int>(links[ik][2 * r + 1])});
       }
     }
+    if (drilling[type] < 1.0) {
+      // the cells take over the strip's in-plane bending only where they cover the strip
+      size_t consistent_cells = 0;
+      for (const Cell &cell : cells) consistent_cells += cell_consistent[cell.type] != 0;
+      if (cells.empty() || cells.size() > 2 || consistent_cells != cells.size())
+        error->one(FLERR,
+                   "bond_coeff dem/shell {} drilling {}: bond {}-{} lies in {} cell(s), {} of "
+                   "them of types with 'cells consistent'; the cells carry its strip's in-plane "
+                   "bending only when it lies in one or two cells, all consistent: give it a type "
+                   "with drilling 1",
+                   type, drilling[type], tag[a], tag[b], cells.size(), consistent_cells);
+    }
     double *row = history->row(p) + cell_slot;
     row[CELL_SEARCHED] = 1.0;
     if (cells.size() > 2) {

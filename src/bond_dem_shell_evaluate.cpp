@@ -118,8 +118,11 @@ FirstPassInputs BondDEMShell::first_pass_inputs() const
   // the offsets only where a type has one: the others' first pass does not stage them
   bool offsets = false;
   for (int t = 1; t <= atom->nbondtypes; t++) offsets = offsets || offset[t] != 0.0;
+  const bool symmetric =
+      poisson_fix && poisson_fix->transverse == DEMShell::PoissonTransverse::SYMMETRIC;
   return {atom->x, atom->quat, neighbor->bondlist, order.bonds.data(), history->data(),
-          history->history_size(), frame_normal, offsets ? offset : nullptr};
+          history->history_size(), frame_normal, offsets ? offset : nullptr,
+          symmetric ? width : nullptr};
 }
 
 /* ---------------------------------------------------------------------- */

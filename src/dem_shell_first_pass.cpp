@@ -13,7 +13,7 @@ namespace {
 
 // what the first pass reads of a block's bonds, lane by lane; acts: not broken
 struct BlockInputs {
-  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset;    // offset: staged with LINKS only
+  Vec4 r[3], qa[4], qb[4], pa[4], pb[4], d0, offset, area;    // offset, area: with LINKS only
   Mask4 acts;
 };
 
@@ -49,6 +49,12 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
         const int type = in.bondlist[in.bonds[positions[l < count ? l : 0]].n][2];
         if (type > 0) out.offset[l] = in.offset[type];
       }
+    out.area = Vec4{1.0, 1.0, 1.0, 1.0};
+    if (in.link_width)
+      for (int l = 0; l < LANES; l++) {
+        const int type = in.bondlist[in.bonds[positions[l < count ? l : 0]].n][2];
+        out.area[l] = type > 0 ? out.d0[l] * in.link_width[type] : 0.0;
+      }
   }
   // the quaternions' rows, one per lane, into components
   transpose4(qa, out.qa);
@@ -60,7 +66,8 @@ DEMSHELL_INLINE void stage_block(const FirstPassInputs &in, const int *positions
 /* ----------------------------------------------------------------------
    a block of bonds, all lanes at once: their kinematics, which the evaluation reads;
    with LINKS (the Poisson coupling) also their link directions and each link's row of
-   products (t t^T with its strain and curvature) that the atoms sum (zero for broken
+   products (t t^T with its strain and curvature, times its area with the symmetric
+   transverse strains) that the atoms sum (zero for broken
    bonds). Not inlined, so that every bond is computed by the same instructions
    wherever its block is staged (the Poisson pipeline's early links and the others).
 ------------------------------------------------------------------------- */
@@ -105,8 +112,12 @@ __attribute__((noinline)) void block_kinematics(const BlockInputs &in, BondBlock
   // the strain of the strip's centroid line, as bond_strains takes it
   const Vec4 eps = select4(in.acts, (kin.len - in.d0 - in.offset * kin.th[2]) * inv_d0, none);
   const Vec4 kappa = select4(in.acts, kin.th[1] * inv_d0, none);
-  const Vec4 diagonal[4] = {t[0] * t[0], t[1] * t[1], t[2] * t[2], eps};
-  const Vec4 off[4] = {t[0] * t[1], t[0] * t[2], t[1] * t[2], kappa};
+  // t t^T weighted by the link's area (a factor of exactly 1 with the mean transverse
+  // strains): the atoms' sums add it times the strain and the curvature
+  const Vec4 &a = in.area, at[3] = {a * t[0], a * t[1], a * t[2]};
+  store4(out.area, a);
+  const Vec4 diagonal[4] = {at[0] * t[0], at[1] * t[1], at[2] * t[2], eps};
+  const Vec4 off[4] = {at[0] * t[1], at[0] * t[2], at[1] * t[2], kappa};
   Vec4 rows[LANES];
   transpose4(diagonal, rows);
   for (int l = 0; l < LANES; l++) store4(out.links[l], rows[l]);

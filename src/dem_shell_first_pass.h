@@ -24,6 +24,9 @@ struct BondBlock {
      xx yy zz eps, xy xz yz kappa of t t^T, its strain and its curvature */
   enum { LINK_EPS = 3, LINK_KAPPA = 7 };
   double t[3][LANES], links[LANES][8];
+  // the weight of each lane's row: its area d0 db (symmetric transverse strains; zero when
+  // broken) or 1
+  double area[LANES];
   /* tangent weights: the reference chord (e1) of the bond's frame as carried by atom a
      (end 0) and by atom b (end 1), see dem_shell_tangent.h */
   double carried_e1[2][3][LANES];
@@ -70,6 +73,9 @@ struct FirstPassInputs {
   // per type the strips' centroid along e2 (bond_coeff ... offset): the links' strains;
   // null when every type's is 0
   const double *offset;
+  // per type the section width db by which, times d0, each link's row is weighted (the
+  // Poisson coupling's symmetric transverse strains); null: rows of weight 1
+  const double *link_width;
 };
 
 // whether bond type `type`'s frames follow the atoms' shell normals (not its own normal):

@@ -47,7 +47,30 @@ struct LinkSums {
     store4(sums + KAPPA_DIRS + OFF_DIAGONAL, kappa_off);
   }
 };
+
+// symmetric transverse strains: 1 / an atom's links' total area, the trace of its first
+// sum (diagonal d), lane by lane; zero for an atom without links
+DEMSHELL_INLINE Vec4 inverse_area(const Vec4 *d)
+{
+  const Vec4 area = d[0] + d[1] + d[2];
+  const Mask4 some = area > 0.0;
+  return select4(some, 1.0 / select4(some, area, Vec4{1.0, 1.0, 1.0, 1.0}), Vec4{});
+}
 }    // namespace
+
+/* ----------------------------------------------------------------------
+   what a bond's weighted sums are scaled by: with the mean, 1 / its transverse weight;
+   with the symmetric strains 1 (the atoms' parts are scaled by their areas); zero where
+   it has no transverse link (no division by zero, also in discarded lanes of trapping
+   builds)
+------------------------------------------------------------------------- */
+
+Vec4 PoissonSchedule::transverse_scale(const Vec4 &weight, const Mask4 &present) const
+{
+  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
+  if (symmetric()) return select4(present, one, none);
+  return select4(present, 1.0 / select4(present, weight, one), none);
+}
 
 /* ----------------------------------------------------------------------
    the evaluation positions of each summing atom's bonds (local atoms; with newton_bond
@@ -336,7 +359,7 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
   const int first = links_first[i], last = links_first[i + 1];
   for (int m0 = first; m0 < last; m0 += LANES) {
     const int count = std::min(LANES, last - m0);
-    Vec4 t[3], c[3], tilt_rows[LANES], tilt[LANES];
+    Vec4 t[3], c[3], tilt_rows[LANES], tilt[LANES], area;
     for (int l = 0; l < LANES; l++) {
       const int m = m0 + std::min(l, count - 1);    // spare lanes repeat the last link
       const BondBlock &block = slot_block(links, links_of_atom[m]);
@@ -345,15 +368,20 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
         t[k][l] = block.t[k][lane];
         c[k][l] = block.carried_e1[end][k][lane];
       }
+      area[l] = block.area[lane];
       tilt_rows[l] = load4(&tilts[(2 * static_cast<size_t>(position_of_link[m]) + end) * LANES]);
     }
     transpose4(tilt_rows, tilt);
     Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
     tangent_direction(t, c, n, TangentTilt<Vec4>{tilt[0], tilt[1], tilt[2]}, u);
-    // per link: u u^T's diagonal and off-diagonal (fourth slots zero)
+    // per link: u u^T's diagonal and off-diagonal (fourth slots zero), with the symmetric
+    // transverse strains times the link's area (its row's strain and curvature are)
     const Vec4 zero = {};
-    const Vec4 columns[2][4] = {{u[0] * u[0], u[1] * u[1], u[2] * u[2], zero},
-                                {u[0] * u[1], u[0] * u[2], u[1] * u[2], zero}};
+    Vec4 au[3] = {u[0], u[1], u[2]};
+    if (symmetric())
+      for (int k = 0; k < 3; k++) au[k] *= area;
+    const Vec4 columns[2][4] = {{au[0] * u[0], au[1] * u[1], au[2] * u[2], zero},
+                                {au[0] * u[1], au[0] * u[2], au[1] * u[2], zero}};
     Vec4 tt[4], tt_off[4];
     transpose4(columns[0], tt);
     transpose4(columns[1], tt_off);
@@ -368,6 +396,12 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
 
   const Vec4 sum_blocks[3][2] = {{sum.dirs, sum.dirs_off}, {sum.eps, sum.eps_off},
                                  {sum.kappa, sum.kappa_off}};
+  // symmetric transverse strains: each atom's part over its links' total area
+  double atom_scale = 1.0;
+  if (symmetric()) {
+    const double area = sum.dirs[0] + sum.dirs[1] + sum.dirs[2];
+    atom_scale = area > 0.0 ? 1.0 / area : 0.0;
+  }
   for (int m0 = first; m0 < last; m0 += LANES) {
     const Vec4 *u = &link_directions[3 * ((m0 - first) / LANES)];
     Vec4 columns[4];
@@ -376,6 +410,7 @@ __attribute__((noinline)) void PoissonSchedule::gather_tangent(int i, const Bond
       const Vec4 diagonal[3] = {splat4(d[0]), splat4(d[1]), splat4(d[2])};
       const Vec4 off[3] = {splat4(o[0]), splat4(o[1]), splat4(o[2])};
       columns[q] = tangent_weighted(u, diagonal, off);
+      if (symmetric()) columns[q] *= atom_scale;
     }
     columns[3] = Vec4{};
     Vec4 rows[4];
@@ -488,7 +523,17 @@ void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &fir
   for (int l = 0; l < LANES; l++) {
     const int p = (first + l >= lo && first + l < hi) ? first + l : lo;
     const double *sa = sum_rows[in.bonds[p].a], *sb = sum_rows[in.bonds[p].b];
-    for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
+    if (symmetric()) {
+      // each atom's sums over its links' total area
+      const double area_a = sa[DIRS] + sa[DIRS + 1] + sa[DIRS + 2];
+      const double area_b = sb[DIRS] + sb[DIRS + 1] + sb[DIRS + 2];
+      const double scale_a = area_a > 0.0 ? 1.0 / area_a : 0.0;
+      const double scale_b = area_b > 0.0 ? 1.0 / area_b : 0.0;
+      for (int k = 0; k < VECTORS; k++)
+        rows[k][l] = load4(sa + 4 * k) * scale_a + load4(sb + 4 * k) * scale_b;
+    } else {
+      for (int k = 0; k < VECTORS; k++) rows[k][l] = load4(sa + 4 * k) + load4(sb + 4 * k);
+    }
   }
   Vec4 sums[VECTORS][4];
   for (int k = 0; k < VECTORS; k++) transpose4(rows[k], sums[k]);
@@ -505,9 +550,7 @@ void PoissonSchedule::transverse(const FirstPassInputs &in, const FirstPass &fir
   };
   const Vec4 weight = weighted(DIRS);
   const Mask4 present = weight > 1e-6;
-  // no division by zero, also in lanes that are discarded (trapping builds)
-  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
-  const Vec4 inv_weight = select4(present, 1.0 / select4(present, weight, one), none);
+  const Vec4 inv_weight = transverse_scale(weight, present);
   const Vec4 eps = weighted(EPS_DIRS) * inv_weight;
   const Vec4 kappa = weighted(KAPPA_DIRS) * inv_weight;
   for (int l = 0; l < LANES; l++) {
@@ -573,15 +616,21 @@ void PoissonSchedule::transverse_tangent(const FirstPassInputs &in, const FirstP
       auto weighted = [&](int quantity) {
         return tangent_weighted(u, sums[quantity / 4], sums[(quantity + OFF_DIAGONAL) / 4]);
       };
-      weight += weighted(DIRS);
-      eps += weighted(EPS_DIRS);
-      kappa += weighted(KAPPA_DIRS);
+      if (symmetric()) {
+        // the atom's part over its links' total area
+        const Vec4 scale = inverse_area(sums[DIRS / 4]);
+        weight += weighted(DIRS) * scale;
+        eps += weighted(EPS_DIRS) * scale;
+        kappa += weighted(KAPPA_DIRS) * scale;
+      } else {
+        weight += weighted(DIRS);
+        eps += weighted(EPS_DIRS);
+        kappa += weighted(KAPPA_DIRS);
+      }
     }
   }
   const Mask4 present = weight > 1e-6;
-  // no division by zero, also in lanes that are discarded (trapping builds)
-  const Vec4 one = {1.0, 1.0, 1.0, 1.0}, none = {};
-  const Vec4 inv_weight = select4(present, 1.0 / select4(present, weight, one), none);
+  const Vec4 inv_weight = transverse_scale(weight, present);
   eps *= inv_weight;
   kappa *= inv_weight;
   for (int l = 0; l < LANES; l++) {

@@ -26,7 +26,9 @@ namespace DEMShell {
    slot whose content is not used (whole vectors are added), so that they are added four
    at a time; the sums of 1, eps and kappa are the traces (|t_k| = 1, to rounding). With
    the tangent weights t_k is the link's tangent-plane direction at the atom
-   (dem_shell_tangent.h) */
+   (dem_shell_tangent.h). With the symmetric transverse strains each link's terms are
+   times its area A_k = d0 db (zero when broken): the trace of the first is then the
+   atom's links' total area */
 namespace PoissonSums {
   enum { DIRS = 0, EPS_DIRS = 8, KAPPA_DIRS = 16, BLOCK = 8, OFF_DIAGONAL = 4, NSUM = 24 };
   // the six tensor components of a block, which are communicated (3 x 6 values)
@@ -36,6 +38,13 @@ namespace PoissonSums {
 
 // how the coupling weights an atom's links (fix dem/shell/poisson weights)
 enum class PoissonWeights { TANGENT, CHORD };
+/* what a bond's transverse strain and curvature are (fix dem/shell/poisson transverse):
+   MEAN, the sin^2-weighted mean over the links at its two atoms; SYMMETRIC, at each of its
+   atoms the sin^2-weighted sum of the links' values times their areas d0 db over the
+   atom's links' total area, so that link k enters link x's as x enters k's and the
+   coupling is the gradient of an energy (the first pass weights the links' rows by their
+   areas, FirstPassInputs::link_width) */
+enum class PoissonTransverse { MEAN, SYMMETRIC };
 
 class PoissonSchedule {
  public:
@@ -57,6 +66,7 @@ class PoissonSchedule {
                                 const FirstPassInputs &);
   double memory_usage() const;
   PoissonWeights weights = PoissonWeights::TANGENT;
+  PoissonTransverse transverse_form = PoissonTransverse::MEAN;
 
  private:
   bool newton_bond = false;
@@ -93,6 +103,8 @@ class PoissonSchedule {
   std::vector<double *> sum_rows;
   Transverse transverse_slots[CHUNK];
 
+  bool symmetric() const { return transverse_form == PoissonTransverse::SYMMETRIC; }
+  Vec4 transverse_scale(const Vec4 &weight, const Mask4 &present) const;
   void size_rings(const EvaluationOrder &, FirstPass &);
   void gather(int i, const BondBlock *links, double *sums);
   void gather_links(int i, const BondBlock *links, double *sums) const;

@@ -185,13 +185,21 @@ StiffnessOperator::StiffnessOperator(LAMMPS *_lmp, const StiffnessInputs &inputs
     for (int i = 0; i < nlocal; i++) std::fill(strain_sums[i], strain_sums[i] + 6, 0.0);
     for (int p = 0; p < in.nbonds; p++) {
       const auto &[n, a, b] = in.bonds.bonds[p];
-      if (bondlist[n][2] <= 0) continue;
+      const int type = bondlist[n][2];
+      if (type <= 0) continue;
       double t[3];
       unit_bond_vector(x, a, b, t);
-      if (a < nlocal) add_dyad(strain_sums[a], 1.0, direction(p, 0, t));
-      if (b < nlocal) add_dyad(strain_sums[b], 1.0, direction(p, 1, t));
+      const double area = link_area(p, type);
+      if (a < nlocal) add_dyad(strain_sums[a], area, direction(p, 0, t));
+      if (b < nlocal) add_dyad(strain_sums[b], area, direction(p, 1, t));
     }
     lmp->comm->forward_comm_array(6, strain_sums.data());
+    atom_scale.assign(nall, 1.0);
+    if (symmetric())
+      for (int i = 0; i < nall; i++) {
+        const double area = strain_sums[i][0] + strain_sums[i][1] + strain_sums[i][2];
+        atom_scale[i] = area > 0.0 ? 1.0 / area : 0.0;
+      }
     weight.assign(in.nbonds, 0.0);
     link_increment.assign(3 * static_cast<size_t>(in.nbonds), 0.0);
     for (int p = 0; p < in.nbonds; p++) {
@@ -239,9 +247,21 @@ double StiffnessOperator::weighted(int p, const double *t, const std::vector<dou
                                    int offset) const
 {
   const auto &[n, a, b] = in.bonds.bonds[p];
+  if (symmetric())
+    return transverse_one(direction(p, 0, t), sums[a] + offset) * atom_scale[a] +
+        transverse_one(direction(p, 1, t), sums[b] + offset) * atom_scale[b];
   if (!in.tangent) return transverse(t, sums[a] + offset, sums[b] + offset);
   return transverse_one(direction(p, 0, t), sums[a] + offset) +
       transverse_one(direction(p, 1, t), sums[b] + offset);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double StiffnessOperator::link_area(int p, int type) const
+{
+  if (!symmetric()) return 1.0;
+  return in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0] *
+      in.bonds.link_width[type];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -323,11 +343,12 @@ void StiffnessOperator::poisson_passes(double **v)
     link_increment[3 * static_cast<size_t>(p) + 2] = q[5];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
     const double t[3] = {r[0] / kin.len, r[1] / kin.len, r[2] / kin.len};
+    const double area = link_area(p, type);
     for (const int end : {0, 1}) {
       const int i = end ? b : a;
       if (i >= nlocal) continue;
-      add_dyad(strain_sums[i], q[0] / d0, direction(p, end, t));
-      add_dyad(strain_sums[i] + 6, q[4] / d0, direction(p, end, t));
+      add_dyad(strain_sums[i], area * q[0] / d0, direction(p, end, t));
+      add_dyad(strain_sums[i] + 6, area * q[4] / d0, direction(p, end, t));
     }
   });
   lmp->comm->forward_comm_array(12, strain_sums.data());
@@ -345,7 +366,7 @@ void StiffnessOperator::poisson_passes(double **v)
     spring_tangent(p, k);
     const Section &sec = in.sections[type];
     const double d0 = in.bonds.history[static_cast<size_t>(p) * in.bonds.nhistory + REF_D0];
-    const double factor = sec.plane_stress * sec.nu * d0 / weight[p];
+    const double factor = sec.plane_stress * sec.nu * d0 / (symmetric() ? 1.0 : weight[p]);
     const double zeta[2] = {factor * (k[0] * q0 + k[1] * q4 + k[3] * q5),
                             factor * (k[1] * q0 + k[2] * q4 + k[4] * q5)};
     double t[3];
@@ -388,7 +409,7 @@ void StiffnessOperator::apply(double **v, double *y)
       double own = 1.0;
       if (weight[p] > 0.0) {
         own = sec.plane_stress;
-        const double scale = sec.nu * d0 / weight[p];
+        const double scale = sec.nu * d0 / (symmetric() ? 1.0 : weight[p]);
         pq[0] = own * (q[0] + scale * weighted(p, t, strain_sums, 0));
         pq[1] = own * (q[4] + scale * weighted(p, t, strain_sums, 6));
       }
@@ -396,8 +417,9 @@ void StiffnessOperator::apply(double **v, double *y)
       const double dpq[3] = {k[0] * pq[0] + k[1] * pq[1] + k[3] * q[5],
                              k[1] * pq[0] + k[2] * pq[1] + k[4] * q[5],
                              k[3] * pq[0] + k[4] * pq[1] + k[5] * q[5]};
-      const double ptdq[2] = {own * g[0] + weighted(p, t, dual_sums, 0) / d0,
-                              own * g[4] + weighted(p, t, dual_sums, 6) / d0};
+      const double area = link_area(p, type);
+      const double ptdq[2] = {own * g[0] + area * weighted(p, t, dual_sums, 0) / d0,
+                              own * g[4] + area * weighted(p, t, dual_sums, 6) / d0};
       g[0] = 0.5 * (dpq[0] + ptdq[0]);
       g[4] = 0.5 * (dpq[1] + ptdq[1]);
       g[5] = 0.5 * (dpq[2] + g[5]);

@@ -92,6 +92,12 @@ class StiffnessOperator {
   // tangent weights: each link's tangent-plane direction at atom a and at atom b
   std::vector<double> link_dirs;
   std::vector<double *> strain_sums, dual_sums;    // rows of the scratch: 12 values each
+  /* symmetric transverse strains (in.bonds.link_width set): per atom, ghosts too, 1 over
+     its links' total area, by which its sums are scaled; with the mean, 1 */
+  std::vector<double> atom_scale;
+  bool symmetric() const { return in.bonds.link_width != nullptr; }
+  // the weight of bond p's terms in its atoms' sums: its area d0 db, or 1 with the mean
+  double link_area(int p, int type) const;
 
   void spring_tangent(int p, double k[TANGENTS]) const;
   // bond (a, b)'s deformation increments q for the mass-scaled increments v
@@ -104,7 +110,7 @@ class StiffnessOperator {
     return in.tangent ? &link_dirs[6 * static_cast<size_t>(p) + 3 * end] : t;
   }
   // sum over the links of a and b of their sums' values (offset in the rows) weighted
-  // by sin^2 of their angle to bond p
+  // by sin^2 of their angle to bond p, each atom's scaled by atom_scale
   double weighted(int p, const double *t, const std::vector<double *> &sums, int offset) const;
   void poisson_passes(double **v);
   void tangent_directions();

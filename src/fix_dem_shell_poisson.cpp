@@ -25,27 +25,40 @@ constexpr int NORMAL_VALUES = 4;    // a reference normal's three components and
 
 FixDEMShellPoisson::FixDEMShellPoisson(LAMMPS *_lmp, int narg, char **arg) :
     Fix(_lmp, narg, arg), sums(nullptr), reference_normal(nullptr),
-    weights(DEMShell::PoissonWeights::TANGENT),
+    weights(DEMShell::PoissonWeights::TANGENT), transverse(DEMShell::PoissonTransverse::SYMMETRIC),
     comm_mode(Comm::SUMS), nmax_zeroed(0)
 {
   if (igroup != 0)
     error->all(FLERR, "fix dem/shell/poisson couples every dem/shell bond: use group 'all', "
                       "not '{}'", arg[1]);
   for (int iarg = 3; iarg < narg; iarg += 2) {
-    if (strcmp(arg[iarg], "weights") != 0)
+    const bool weights_keyword = strcmp(arg[iarg], "weights") == 0;
+    if (!weights_keyword && strcmp(arg[iarg], "transverse") != 0)
       error->all(FLERR, "Illegal fix dem/shell/poisson command: unexpected argument '{}' (the "
-                        "fix's only keyword is 'weights')", arg[iarg]);
+                        "fix's keywords are 'weights' and 'transverse')", arg[iarg]);
     if (iarg + 1 >= narg)
-      error->all(FLERR, "fix dem/shell/poisson weights: missing value ('tangent' or 'chord')");
-    if (strcmp(arg[iarg + 1], "tangent") == 0)
-      weights = DEMShell::PoissonWeights::TANGENT;
-    else if (strcmp(arg[iarg + 1], "chord") == 0)
-      weights = DEMShell::PoissonWeights::CHORD;
-    else
-      error->all(FLERR, "fix dem/shell/poisson weights must be 'tangent' or 'chord', not '{}'",
-                 arg[iarg + 1]);
+      error->all(FLERR, "fix dem/shell/poisson {}: missing value ({})", arg[iarg],
+                 weights_keyword ? "'tangent' or 'chord'" : "'mean' or 'symmetric'");
+    const char *value = arg[iarg + 1];
+    if (weights_keyword) {
+      if (strcmp(value, "tangent") == 0)
+        weights = DEMShell::PoissonWeights::TANGENT;
+      else if (strcmp(value, "chord") == 0)
+        weights = DEMShell::PoissonWeights::CHORD;
+      else
+        error->all(FLERR, "fix dem/shell/poisson weights must be 'tangent' or 'chord', not '{}'",
+                   value);
+    } else if (strcmp(value, "mean") == 0) {
+      transverse = DEMShell::PoissonTransverse::MEAN;
+    } else if (strcmp(value, "symmetric") == 0) {
+      transverse = DEMShell::PoissonTransverse::SYMMETRIC;
+    } else {
+      error->all(FLERR, "fix dem/shell/poisson transverse must be 'mean' or 'symmetric', not '{}'",
+                 value);
+    }
   }
   schedule.weights = weights;
+  schedule.transverse_form = transverse;
   comm_forward = NCOMM;    // at least the 4 values of a reference normal
   comm_reverse = NCOMM;
   grow_arrays(atom->nmax);

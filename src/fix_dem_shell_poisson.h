@@ -47,7 +47,8 @@ class FixDEMShellPoisson : public Fix {
   // (tangent weights, PoissonSchedule::update_reference_normals)
   double **reference_normal;
   DEMShell::PoissonSchedule schedule;
-  DEMShell::PoissonWeights weights;    // keyword weights (default tangent)
+  DEMShell::PoissonWeights weights;          // keyword weights (default tangent)
+  DEMShell::PoissonTransverse transverse;    // keyword transverse (default mean)
   // what the communication carries: the sums, or the reference normals (forward: made
   // ones to the ghosts; reverse: with newton_bond on, the partial sums they are made of)
   enum class Comm { SUMS, REFERENCE_NORMALS };

@@ -86,6 +86,16 @@ CASES = {
     "consistent cells with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent")(
                                                  text.replace("newton          on off", "newton          on on")),
                                              "cells consistent needs 'newton on off'"),
+    "drilling without consistent cells": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 drilling 0.01"),
+                                          "drilling 0.01 needs 'cells consistent'"),
+    "zero drilling": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent drilling 0"),
+                      "drilling 0 must be > 0 and <= 1"),
+    "drilling above one": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent drilling 1.5"),
+                           "drilling 1.5 must be > 0 and <= 1"),
+    "drilling not a number": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent drilling soft"),
+                              "Expected floating point parameter instead of 'soft'"),
+    "drilling without a value": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 cells consistent drilling"),
+                                 "bond_coeff dem/shell drilling"),
     "negative fracture strain": (coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture -0.1"),
                                  "fracture strain = -0.1 must be finite and > 0"),
     "fracture with newton_bond on": (lambda text: coeff("69.7e9 0.3 0.5e-3 0.5e-3 fracture 0.1")(

@@ -121,7 +121,8 @@ def test_ring_is_the_polygonal_frame(tmp_path, n, figure):
 
 # --- tube under internal pressure: membrane ----------------------------------------------
 
-def tube_prediction(n: int, nu: float, poisson: bool, weights: str | None = None) -> float:
+def tube_prediction(n: int, nu: float, poisson: bool, weights: str | None = None,
+                    transverse: str | None = None) -> float:
     """w / (p R^2 / E h) of the lattice tube: arc/chord (the load on the arc's tributary
     area, the stretch of the chord) and, with the Poisson fix, 1/f with f its hoop
     stiffness factor (see README, Curved shells).
@@ -131,28 +132,32 @@ def tube_prediction(n: int, nu: float, poisson: bool, weights: str | None = None
     axial link's the hoop ones, the flat grid's rule: the open ends' sigma_x = 0 gives
     eps_x = -nu eps_theta and sigma_theta = E/(1-nu^2) (1 - nu^2) eps_theta = E eps_theta,
     f = 1, the value without the fix. Chord weights: the neighbouring chord of the row
-    counts as transverse with weight s = sin^2(2 pi / n), f = [1 + nu (s - 2 nu)/(2 + s)]
-    / (1 - nu^2)."""
+    counts as transverse with weight s = sin^2(2 pi / n); a hoop link's transverse strain
+    is then (s eps_theta + 2 eps_x) / (2 + s) with the mean (transverse mean) and
+    (s eps_theta + 2 eps_x) / 2 with the symmetric strains (the default: each atom's four
+    links of one area, over their total area), so f = [1 + nu (s - 2 nu) / (2 + s)] /
+    (1 - nu^2) or [1 + nu (s - 2 nu) / 2] / (1 - nu^2)."""
     a = 2 * math.pi / n
     ratio = a / (2 * math.sin(a / 2))
     if not poisson or weights in (None, "tangent"):
         return ratio
     s = math.sin(a) ** 2
-    f = (1 + nu * (s - 2 * nu) / (2 + s)) / (1 - nu**2)
+    share = (2 + s) if transverse == "mean" else 2.0
+    f = (1 + nu * (s - 2 * nu) / share) / (1 - nu**2)
     return ratio / f
 
 
-@pytest.mark.parametrize("n,poisson,weights", [
-    (16, False, None), (16, True, None), (16, True, "chord"),
-    (32, False, None), (32, True, None), (32, True, "chord")])
-def test_tube_pressure(tmp_path, n, poisson, weights, figure):
-    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson, weights=weights)
+@pytest.mark.parametrize("n,poisson,weights,transverse", [
+    (16, False, None, None), (16, True, None, None), (16, True, "chord", None), (16, True, "chord", "mean"),
+    (32, False, None, None), (32, True, None, None), (32, True, "chord", None), (32, True, "chord", "mean")])
+def test_tube_pressure(tmp_path, n, poisson, weights, transverse, figure):
+    c = vc.tube_pressure(workdir=tmp_path, n=n, poisson=poisson, weights=weights, transverse=transverse)
     print(c, c.details["last_change"])
     figure(100 * c.rel_error, "%", f"tube {n} around, poisson={poisson}"
-           + (f" weights {weights}" if weights else ""))
+           + (f" weights {weights}" if weights else "") + (f" transverse {transverse}" if transverse else ""))
     assert c.details["converged"] and c.details["last_change"] < 1e-6
     # the lattice's value, to 0.05 % (end rings)
-    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson, weights) - 1) < 5e-4
+    assert abs(c.measured / c.theory / tube_prediction(n, 0.3, poisson, weights, transverse) - 1) < 5e-4
     if weights != "chord" or n >= 32:
         assert abs(c.rel_error) < 0.01           # the issue's 1 % target
 
@@ -186,16 +191,21 @@ def roof_results(tmp_path_factory):
     return {n: vc.scordelis_lo(workdir=work / f"n{n}", n=n) for n in (8, 16)}
 
 
+def _roof_converges_from_below(results, measured):
+    """Each mesh converged and within +-0.3 points of its measured error, the error
+    negative (too stiff) and smaller at 16 x 16 than at 8 x 8."""
+    for n, c in results.items():
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - measured[n]) < 0.003
+    assert results[8].rel_error < results[16].rel_error < 0.0
+
+
 def test_scordelis_lo_converges_from_below(roof_results, figure):
     """Too stiff, error falling with refinement (regression band around the measured
     values; not an accuracy target)."""
-    for n, c in roof_results.items():
-        print(c, c.details["last_change"])
-        assert c.details["converged"] and c.details["last_change"] < 1e-6
-        assert abs(c.rel_error - ROOF_MEASURED[n]) < 0.003
-    e8, e16 = (roof_results[n].rel_error for n in (8, 16))
-    assert e8 < e16 < 0.0
-    figure(100 * e16, "%", "Scordelis-Lo 16x16, free-edge deflection")
+    _roof_converges_from_below(roof_results, ROOF_MEASURED)
+    figure(100 * roof_results[16].rel_error, "%", "Scordelis-Lo 16x16, free-edge deflection")
 
 
 @pytest.mark.xfail(strict=True, reason="measured -8.2 % at 16 x 16 cells (whole roof): the "
@@ -241,19 +251,32 @@ def test_scordelis_lo_with_consistent_cells(roof_consistent, figure):
     roof's sections are integrated as linear elements integrate them: -4.78 % at 8 x 8,
     -2.45 % at 16 x 16 (-1.21 % at 32 x 32, README), against -19.9 % and -8.2 % lumped,
     still from below (too stiff), with the nodal loads where they act."""
-    for n, c in roof_consistent.items():
-        print(c, c.details["last_change"])
-        assert c.details["converged"] and c.details["last_change"] < 1e-6
-        assert abs(c.rel_error - ROOF_CONSISTENT_MEASURED[n]) < 0.003
-    e8, e16 = (roof_consistent[n].rel_error for n in (8, 16))
-    assert e8 < e16 < 0.0
-    figure(100 * e16, "%", "Scordelis-Lo 16x16 with consistent cells, free-edge deflection")
+    _roof_converges_from_below(roof_consistent, ROOF_CONSISTENT_MEASURED)
+    figure(100 * roof_consistent[16].rel_error, "%",
+           "Scordelis-Lo 16x16 with consistent cells, free-edge deflection")
 
 
 def test_scordelis_lo_target_with_consistent_cells(roof_consistent):
     """Issue 16's target, 3 % at 16 x 16 cells on the whole roof, with consistent cells
     (the lumped lattice misses it: test_scordelis_lo_target)."""
     assert abs(roof_consistent[16].rel_error) < 0.03
+
+
+#: measured with consistent cells keeping 1 % of the strips' own in-plane bending
+#: (ShellModel.drilling = 0.01): regression bands, +-0.3 points
+ROOF_DRILLING_MEASURED = {8: +0.02300, 16: -0.00135}
+
+
+def test_scordelis_lo_with_a_drilling_share(tmp_path):
+    """With the cells carrying the strips' in-plane bending and 1 % of the strips' own
+    spring kept as a drilling stiffness: +2.30 % at 8 x 8 (now too flexible), -0.135 % at
+    16 x 16 (-0.494 % at 32 x 32, README), within the issue's 3 % from 8 x 8."""
+    for n, measured in ROOF_DRILLING_MEASURED.items():
+        c = vc.scordelis_lo(workdir=tmp_path / f"n{n}", n=n, cell_coupling="consistent", drilling=0.01)
+        print(c, c.details["last_change"])
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.rel_error - measured) < 0.003
+        assert abs(c.rel_error) < 0.03
 
 
 def test_scordelis_lo_is_linear(tmp_path):
@@ -294,10 +317,11 @@ def test_scordelis_lo_fine_with_edge_strips(tmp_path, figure):
 # --- pinched hemisphere -------------------------------------------------------------------
 
 #: measured radial displacement error with the Poisson fix (regression bands, +-0.5 points),
-#: with its tangent weights (the default) and with `weights chord` (the values before the
-#: tangent weights: 0.28 and 0.51 % less displacement)
-HEMISPHERE_MEASURED = {(4, None): -0.91960, (8, None): -0.22666,
-                       (4, "chord"): -0.91983, (8, "chord"): -0.23057}
+#: with its tangent weights (the default) and with `weights chord` (the weights before the
+#: tangent ones), both with the symmetric transverse strains (the default; with
+#: `transverse mean` -0.91960 / -0.22666, chord -0.91983 / -0.23057)
+HEMISPHERE_MEASURED = {(4, None): -0.91960, (8, None): -0.22654,
+                       (4, "chord"): -0.91971, (8, "chord"): -0.22825}
 
 
 def _hemisphere_checked(workdir, n, weights=None):
@@ -322,6 +346,26 @@ def test_pinched_hemisphere_converges(tmp_path, figure):
     e8 = _hemisphere_checked(tmp_path, 8).rel_error
     assert e4 < e8 < 0.0
     figure(100 * e8, "%", "pinched hemisphere 8 cells along the meridian")
+
+
+#: measured with consistent cells keeping 1 % of the strips' own in-plane bending
+#: (regression bands, +-0.5 points; N = 16: -1.937 %, 226 s, README)
+HEMISPHERE_DRILLING_MEASURED = {4: -0.21081, 8: -0.04617}
+
+
+def test_pinched_hemisphere_with_a_drilling_share(tmp_path, figure):
+    """With consistent cells and drilling 0.01 the hemisphere's membrane locking mostly
+    goes: -21.1 % at N = 4 and -4.62 % at N = 8 (within the issue's 5 %, set for N = 16)
+    against -91.8 % and -22.3 % with the strips' full own in-plane bending."""
+    for n, measured in HEMISPHERE_DRILLING_MEASURED.items():
+        c = vc.pinched_hemisphere(workdir=tmp_path / f"n{n}", n=n, cell_coupling="consistent",
+                                  drilling=0.01)
+        print(c, c.details)
+        assert c.details["converged"] and c.details["last_change"] < 1e-6
+        assert abs(c.details["uout"] / c.details["uin"] - 1) < 1e-4
+        assert abs(c.rel_error - measured) < 0.005
+    assert abs(c.rel_error) < 0.05
+    figure(100 * c.rel_error, "%", "pinched hemisphere 8 cells, consistent cells, drilling 0.01")
 
 
 # --- diagnostic spring overrides -----------------------------------------------------------
@@ -359,16 +403,17 @@ def test_spring_overrides_reject_bad_knobs():
 @pytest.mark.stress
 def test_pinched_hemisphere_target(tmp_path, figure):
     """The issue's target, 5 % at 16 cells along the meridian (full model, 16 x 64 cells),
-    with the Poisson fix. Measured with its tangent weights (the default) -3.195 %
-    (0.0909967, last change 2.0e-9 at tol 1e-7; the run is long: 11 quarter periods of
-    about 1.4 10^5 steps on 1088 nodes), with the former chord weights -3.345 %
-    (0.0908559)."""
+    with the Poisson fix. Measured with its tangent weights and symmetric transverse
+    strains (the defaults) -3.189 % (0.0910021, last change 1.5e-9 at tol 1e-7, 220 s on
+    one rank; the run is long: 11 quarter periods of about 1.4 10^5 steps on 1088 nodes);
+    with `transverse mean` -3.195 % (0.0909967), with the former chord weights and the
+    mean -3.345 % (0.0908559)."""
     c = vc.pinched_hemisphere(workdir=tmp_path, n=16, tol=1e-5)
     print(c, c.details)
     figure(100 * c.rel_error, "%", "pinched hemisphere 16 cells along the meridian")
     assert c.details["converged"]
     assert abs(c.rel_error) < 0.05
-    assert abs(c.rel_error - (-0.03195)) < 0.005      # regression band, as the coarser ones
+    assert abs(c.rel_error - (-0.03189)) < 0.005      # regression band, as the coarser ones
 
 
 def test_verify_report_writes_tables(tmp_path, monkeypatch):

@@ -385,22 +385,25 @@ def test_patch_test_is_exact_on_a_regular_mesh_read_from_arrays(tmp_path, poisso
 
 
 def test_patch_test_on_an_irregular_mesh_measured(tmp_path, figure):
-    """Not exact: nodes moved by up to a quarter spacing leave the interior 2.3 % of eps L
-    off the affine state (with the Poisson coupling), eps_y/eps_x = -0.284 instead of -0.3
-    (-5.2 %) and sigma/eps = 1.007 E. What limits it: the links' springs act along and
+    """Not exact: nodes moved by up to a quarter spacing leave the interior 2.2 % of eps L
+    off the affine state (with the Poisson coupling), eps_y/eps_x = -0.276 instead of -0.3
+    (-7.9 %) and sigma/eps = 1.010 E. What limits it: the links' springs act along and
     across each link, with widths from the dual cell, so a lattice of skewed links is not
     isotropic (without the coupling it contracts by 0.013 eps_x where a square grid does
-    not at all), and the coupling's transverse strain is the sin^2-weighted mean of the
-    other links' strains, exact only for perpendicular links. The figures are asserted
-    as measured (a change shows), not as a bound of correctness."""
+    not at all), and the coupling's transverse strain weights the other links' strains by
+    sin^2 of their angle and by their areas over the atom's total area (the symmetric
+    strains, the default), exact only for perpendicular links of one area; the mean of
+    `transverse mean` gives 2.26 %, -0.284 (-5.2 %) and 1.007 E, but is not the gradient
+    of an energy (test_poisson_symmetry.py). The figures are asserted as measured (a
+    change shows), not as a bound of correctness."""
     model = irregular_plate(11, 11, 10e-3, 10e-3, jitter=0.25)
     deviation = patch_deviation(model, tmp_path / "patch", poisson=True)
     contraction, stiffness = uniaxial_traction(irregular_plate(11, 11, 10e-3, 10e-3, jitter=0.25),
                                                tmp_path / "traction", poisson=True)
     figure(contraction / -0.3 - 1, "", "irregular mesh: eps_y/eps_x against -nu")
-    assert deviation == pytest.approx(0.02257, rel=0.01)
-    assert contraction == pytest.approx(-0.28443, rel=1e-3)
-    assert stiffness == pytest.approx(1.00708, rel=1e-3)
+    assert deviation == pytest.approx(0.02224, rel=0.01)
+    assert contraction == pytest.approx(-0.27626, rel=1e-3)
+    assert stiffness == pytest.approx(1.01010, rel=1e-3)
 
 
 def cantilever_tip(model, workdir, *, poisson):

@@ -70,6 +70,8 @@ def test_references_are_the_closed_forms():
     ({"cell_along": -1e-3}, "cell_along = -0.001 must be finite and > 0"),
     ({"trigger": -1.0}, "trigger = -1.0 must be finite and >= 0"),
     ({"law": "perfect"}, "law = 'perfect': expected 'ludwik' or 'j2'"),
+    ({"poisson_weights": "3d"}, "poisson_weights = '3d': expected None, 'tangent' or 'chord'"),
+    ({"poisson_transverse": "median"}, "poisson_transverse = 'median': expected None, 'mean' or 'symmetric'"),
     ({"timestep": 1e-7, "timestep_fraction": 0.85}, "give timestep or timestep_fraction, not both"),
     ({"timestep_fraction": -0.5}, "timestep_fraction = -0.5 must be finite and > 0"),
 ])

@@ -170,6 +170,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--poisson-weights", choices=["tangent", "chord"],
                        help="cylinder: fix dem/shell/poisson's weights (default tangent; chord: "
                             "the former weighting)")
+    bench.add_argument("--poisson-transverse", choices=["mean", "symmetric"],
+                       help="cylinder: fix dem/shell/poisson's transverse strains (default symmetric; "
+                            "mean: the former rule, not the gradient of an energy on curved meshes)")
     bench.add_argument("--cells", type=float, nargs=2, metavar=("ACROSS", "ALONG"),
                        help="square-tube: cell sizes across the faces and along the tube (m)")
     bench.add_argument("--width-layers", type=int, metavar="M",
@@ -357,6 +360,8 @@ def _bench(args: argparse.Namespace) -> int:
         options["poisson"] = False
     if args.poisson_weights:
         options["poisson_weights"] = args.poisson_weights
+    if args.poisson_transverse:
+        options["poisson_transverse"] = args.poisson_transverse
     if args.width_layers:
         options["width_layers"] = args.width_layers
     options.update(law=args.law, imperfection=args.imperfection,

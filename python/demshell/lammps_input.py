@@ -250,6 +250,8 @@ def _bond_block(model: ShellModel, bond_types: Iterable[BondType], style_options
             line += f" offset {_fmt(t.offset)}"
         if model.cell_coupling == "consistent":
             line += " cells consistent"
+            if model.drilling != 1.0:
+                line += f" drilling {_fmt(model.drilling)}"
         if coeff_suffix is not None:
             line += coeff_suffix(t)
         lines.append(line)

@@ -151,6 +151,12 @@ class ShellModel:
         fields across a section, uniform states unchanged; elastic bonds without fracture
         only; an alternative to `edge_strips`). The bond style finds the cells from the
         bond graph.
+    drilling : float, optional
+        With ``cell_coupling="consistent"``: the share of each link's own in-plane bending
+        spring E h db^3 / (12 d0) kept (``bond_coeff ... drilling``), 0 < drilling <= 1.
+        The cells carry the strip's in-plane bending themselves, so the full spring (the
+        default 1) counts it twice; a small share (for example 0.01) stays as a drilling
+        stiffness. Every link must then lie in one or two cells (README, Curved shells).
     """
 
     positions: np.ndarray
@@ -174,10 +180,16 @@ class ShellModel:
     edge_strips: bool = False
     bond_offsets: np.ndarray | None = None
     cell_coupling: str = "lumped"
+    drilling: float = 1.0
 
     def __post_init__(self) -> None:
         if self.cell_coupling not in ("lumped", "consistent"):
             raise ValueError(f"cell_coupling must be 'lumped' or 'consistent', got {self.cell_coupling!r}")
+        if not (isinstance(self.drilling, (int, float)) and 0.0 < self.drilling <= 1.0):
+            raise ValueError(f"drilling must be a number > 0 and <= 1, got {self.drilling!r}")
+        if self.drilling != 1.0 and self.cell_coupling != "consistent":
+            raise ValueError(f"drilling {self.drilling!r} needs cell_coupling='consistent' (with lumped "
+                             "cells the link's in-plane bending spring is its strip's, which nothing else carries)")
         self.positions = np.asarray(self.positions, dtype=float)
         self.normals = np.asarray(self.normals, dtype=float)
         self.areas = np.asarray(self.areas, dtype=float)

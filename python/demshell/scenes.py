@@ -70,6 +70,7 @@ class CrushLaw:
     fracture: float | None = None
     poisson: bool = True
     poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
+    poisson_transverse: str | None = None  # fix dem/shell/poisson transverse: None (its default, symmetric) or "mean"
     self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
     rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (RANK_BALANCE)
     law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
@@ -80,6 +81,11 @@ class CrushLaw:
                              "the ranks' time) or False (LAMMPS' grid)")
         if self.law not in ("ludwik", "j2"):
             raise ValueError(f"law = {self.law!r}: expected 'ludwik' or 'j2'")
+        if self.poisson_weights not in (None, "tangent", "chord"):
+            raise ValueError(f"poisson_weights = {self.poisson_weights!r}: expected None, 'tangent' or 'chord'")
+        if self.poisson_transverse not in (None, "mean", "symmetric"):
+            raise ValueError(f"poisson_transverse = {self.poisson_transverse!r}: expected None, 'mean' "
+                             "or 'symmetric'")
         _check_width_layers(self)
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
@@ -354,7 +360,8 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
         _timestep_fix(case).replace(" all ", " mobile ", 1),
         "fix             integrate mobile nve/dem/shell",
         ("fix             poisson all dem/shell/poisson"
-         + (f" weights {case.poisson_weights}" if case.poisson_weights else "")) if case.poisson else "",
+         + (f" weights {case.poisson_weights}" if case.poisson_weights else "")
+         + (f" transverse {case.poisson_transverse}" if case.poisson_transverse else "")) if case.poisson else "",
         # a rough wall: the impacted ring keeps its x and y (it starts at rest)
         "fix             stick impacted setforce 0.0 0.0 NULL" if case.top_sticks else "",
         f"fix             wall all dem/shell/wall 0 0 {wall_z!r} 0 0 -1 mass {case.wall_mass!r} "

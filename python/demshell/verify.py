@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -112,10 +112,15 @@ def _cantilever_model(*, nx, ny, length, width, thickness, material):
 POISSON_FIX = "fix             poisson all dem/shell/poisson\n"
 
 
-def poisson_fix(weights: str | None = None) -> str:
-    """The fix dem/shell/poisson line, with ``weights tangent|chord`` when given (default:
-    the fix's own, tangent)."""
-    return POISSON_FIX if weights is None else POISSON_FIX[:-1] + f" weights {weights}\n"
+def poisson_fix(weights: str | None = None, transverse: str | None = None) -> str:
+    """The fix dem/shell/poisson line, with ``weights tangent|chord`` and ``transverse
+    mean|symmetric`` when given (default: the fix's own, tangent and symmetric)."""
+    line = POISSON_FIX[:-1]
+    if weights is not None:
+        line += f" weights {weights}"
+    if transverse is not None:
+        line += f" transverse {transverse}"
+    return line + "\n"
 
 
 def _common_setup(dt: float, groups_integrated: str = "mobile", *, poisson: bool = False) -> str:
@@ -439,21 +444,24 @@ def lumped_lattice_second_moment(ny: int, depth: float, thickness: float) -> flo
     return float(thickness * np.sum(w * y**2 + w**3 / 12.0))
 
 
-def consistent_lattice_second_moment(ny: int, depth: float, thickness: float) -> float:
+def consistent_lattice_second_moment(ny: int, depth: float, thickness: float, *,
+                                     drilling: float = 1.0) -> float:
     """Second moment about its middle of a plate strip's section as a lattice of `ny` rows
     with consistent cells (``bond_coeff ... cells consistent``) integrates it: the cells'
     strains linear across them give h D^3 / 12 exactly, and each strip's own in-plane
-    bending h w_k^3 / 12 (w_k the row spacing, halved on the edge rows) adds
-    (n - 3/4) / n^3 of it for n = ny - 1 cells."""
+    bending h w_k^3 / 12 (w_k the row spacing, halved on the edge rows), times the share
+    `drilling` kept of it (``bond_coeff ... drilling``), adds drilling (n - 3/4) / n^3 of
+    it for n = ny - 1 cells."""
     w = np.full(ny, depth / (ny - 1))
     w[[0, -1]] *= 0.5
-    return float(thickness * depth**3 / 12.0 + thickness * np.sum(w**3) / 12.0)
+    return float(thickness * depth**3 / 12.0 + drilling * thickness * np.sum(w**3) / 12.0)
 
 
 def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across: int = 4,
                            length: float = 40e-3, depth: float = 10e-3, thickness: float = 0.5e-3,
                            load: str = "moment", edge_strips: bool = False,
-                           cell_coupling: str = "lumped", ranks: int = 1) -> Comparison:
+                           cell_coupling: str = "lumped", drilling: float = 1.0,
+                           ranks: int = 1) -> Comparison:
     """A plate strip in the x-y plane clamped at x = 0 (every node of that edge) and bent
     in its plane by a moment M at x = L: tip deflection of the middle row against
     M L^2 / (2 E I), I = h D^3 / 12; with ``load="shear"`` by a tip force P = M / L along
@@ -467,7 +475,8 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     interior node h dy sigma_k, an edge node h dy (2 sigma_edge + sigma_next) / 6), whose
     moment is M exactly. With ``edge_strips`` the edge rows' half strips act at their
     centroids (``bond_coeff ... offset``); with ``cell_coupling="consistent"`` each cell's
-    strain is linear across it (``bond_coeff ... cells consistent``) and the lattice's
+    strain is linear across it (``bond_coeff ... cells consistent``, with ``drilling`` the
+    share of the strips' own in-plane bending kept, ShellModel.drilling) and the lattice's
     section is :func:`consistent_lattice_second_moment` (details: ``consistent_theory``);
     with neither, :func:`lumped_lattice_second_moment` (details: ``lumped_theory``).
     """
@@ -480,8 +489,7 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     dx, dy = length / (nx - 1), depth / (ny - 1)
     model = plate(nx=nx, ny=ny, dx=dx, dy=dy, thickness=thickness, material=material,
                   origin=(0.0, -0.5 * depth, 0.0))
-    model.edge_strips = edge_strips
-    model.cell_coupling = cell_coupling
+    model = replace(model, edge_strips=edge_strips, cell_coupling=cell_coupling, drilling=drilling)
     index = np.arange(nx * ny).reshape(ny, nx)
     inertia = theory.second_moment(thickness, depth)
     moment = 1e-4 * material.E * inertia / (0.5 * depth)    # strain 1e-4 at the edges
@@ -516,7 +524,8 @@ def plate_in_plane_bending(*, workdir: Path, ny: int = 5, cells_along_per_across
     factor = 0.5 if load == "moment" else 1.0 / 3.0
     theory_w = factor * moment * length**2 / (material.E * inertia)
     lumped = factor * moment * length**2 / (material.E * lumped_lattice_second_moment(ny, depth, thickness))
-    consistent = factor * moment * length**2 / (material.E * consistent_lattice_second_moment(ny, depth, thickness))
+    consistent = factor * moment * length**2 / (
+        material.E * consistent_lattice_second_moment(ny, depth, thickness, drilling=drilling))
     return Comparison(name=f"in-plane {load} of a plate strip, tip deflection ({ny} rows, {strips})",
                       measured=w, theory=theory_w, unit="m",
                       details={"timestep": dt, "steps": steps, "last_change": _last_change(thermo["v_w"]),

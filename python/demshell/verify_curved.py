@@ -23,7 +23,7 @@ four knobs span it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -164,7 +164,8 @@ def _static_records(stdout: str) -> tuple[np.ndarray, np.ndarray, bool]:
 def _run_static(model: ShellModel, workdir: Path, *, name: str, loads: str, omega: float,
                 figure: str, group: str = "all", constraints: str = "", poisson: bool,
                 tol: float, max_periods: float, spring_scale: dict | None, ranks: int,
-                final=(), weights: str | None = None) -> tuple[float, dict]:
+                final=(), weights: str | None = None,
+                transverse: str | None = None) -> tuple[float, dict]:
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     info = write_data(model, workdir / f"{name}.data")
@@ -174,7 +175,7 @@ def _run_static(model: ShellModel, workdir: Path, *, name: str, loads: str, omeg
         header, stiffer = spring_overrides(model, info["bond_types"], spring_scale)
     dt = TIMESTEP_SAFETY * critical_timestep(model) / math.sqrt(stiffer)
     # constraints after the loads: setforce must see (and zero) the applied forces
-    run = ((poisson_fix(weights) if poisson else "") + loads + constraints
+    run = ((poisson_fix(weights, transverse) if poisson else "") + loads + constraints
            + _solve_block(dt=dt, omega=omega, node_mass=float(model.masses.max()),
                           diameter=model.diameter, group=group, figure=figure, tol=tol,
                           max_periods=max_periods, final=final))
@@ -199,7 +200,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
                  poisson: bool = False, load_scale: float = 1e-3, tol: float = 1e-7,
                  max_periods: float = 60.0, spring_scale: dict | None = None,
                  ranks: int = 1, edge_strips: bool = False,
-                 cell_coupling: str = "lumped") -> Comparison:
+                 cell_coupling: str = "lumped", drilling: float = 1.0) -> Comparison:
     """Scordelis-Lo roof: vertical deflection at the middle of a free edge under self-weight.
 
     The whole roof, `n` cells around the 80 degree arc and `n_along` (default `n`) along
@@ -210,7 +211,8 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
     the Poisson fix (``poisson``) changes nothing but the cost; it is off by default.
     ``edge_strips``: the free edges' strips at their centroids (ShellModel.edge_strips);
     ``cell_coupling``: the cells' strains lumped or linear across them
-    (ShellModel.cell_coupling).
+    (ShellModel.cell_coupling); ``drilling``: with consistent cells the share of the
+    strips' own in-plane bending kept (ShellModel.drilling).
     """
     c = SCORDELIS_LO
     n_along = n if n_along is None else n_along
@@ -220,8 +222,7 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
     model = roof(n_around=n, n_along=n_along, radius=c["radius"], length=c["length"],
                  half_angle_deg=c["half_angle_deg"], thickness=c["thickness"],
                  material=_material(c["E"], c["nu"]))
-    model.edge_strips = edge_strips
-    model.cell_coupling = cell_coupling
+    model = replace(model, edge_strips=edge_strips, cell_coupling=cell_coupling, drilling=drilling)
     q = c["weight"] * load_scale
     a, b = model.groups["edge_mid"] + 1
     z0 = float(model.positions[a - 1, 2])
@@ -246,8 +247,9 @@ def scordelis_lo(*, workdir: Path, n: int = 16, n_along: int | None = None,
 def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
                        load_scale: float = 1e-3, tol: float = 1e-7, max_periods: float = 60.0,
                        spring_scale: dict | None = None, ranks: int = 1,
-                       weights: str | None = None, edge_strips: bool = False,
-                       cell_coupling: str = "lumped") -> Comparison:
+                       weights: str | None = None, transverse: str | None = None,
+                       edge_strips: bool = False, cell_coupling: str = "lumped",
+                       drilling: float = 1.0) -> Comparison:
     """Pinched hemisphere with an 18 degree hole: radial displacement under a load.
 
     The full hemisphere (no symmetry conditions), `n` cells along the 72 degree meridian
@@ -257,15 +259,14 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     the outward displacement of the x-axis pair and the inward one of the y-axis pair,
     each half the change of the distance between the pair (free of rigid translation);
     both are in ``details``. Reference 0.094 (nu = 0.3, with the Poisson fix by default;
-    ``weights``: its ``weights`` keyword, default the fix's, tangent). ``edge_strips``: the
-    edges' strips at their centroids (ShellModel.edge_strips); ``cell_coupling``:
-    ShellModel.cell_coupling.
+    ``weights``, ``transverse``: its keywords, default the fix's, tangent and symmetric). ``edge_strips``: the
+    edges' strips at their centroids (ShellModel.edge_strips); ``cell_coupling``,
+    ``drilling``: ShellModel.cell_coupling, ShellModel.drilling.
     """
     c = HEMISPHERE
     model = hemisphere(n_meridian=n, radius=c["radius"], hole_deg=c["hole_deg"],
                        thickness=c["thickness"], material=_material(c["E"], c["nu"]))
-    model.edge_strips = edge_strips
-    model.cell_coupling = cell_coupling
+    model = replace(model, edge_strips=edge_strips, cell_coupling=cell_coupling, drilling=drilling)
     p = c["load"] * load_scale
     a, b = model.groups["load_out"] + 1
     d, e = model.groups["load_in"] + 1
@@ -289,7 +290,7 @@ def pinched_hemisphere(*, workdir: Path, n: int = 16, poisson: bool = True,
     w, details = _run_static(model, workdir, name=f"hemisphere_{n}", loads=loads, omega=omega,
                              figure="0.5*(v_uout+v_uin)", poisson=poisson, tol=tol,
                              max_periods=max_periods, spring_scale=spring_scale, ranks=ranks,
-                             final=("uout", "uin"), weights=weights)
+                             final=("uout", "uin"), weights=weights, transverse=transverse)
     details.update(load_scale=load_scale, cells=f"{n}x{4 * n}")
     coupled = "with" if poisson else "without"
     return Comparison(name=f"pinched hemisphere, radial displacement under a load ({n} cells "
@@ -347,15 +348,15 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
                   radius: float = 10.0, thickness: float = 0.1, E: float = 1.0e7,
                   nu: float = 0.3, poisson: bool = True, tol: float = 1e-8,
                   max_periods: float = 60.0, spring_scale: dict | None = None,
-                  ranks: int = 1, weights: str | None = None,
+                  ranks: int = 1, weights: str | None = None, transverse: str | None = None,
                   edge_strips: bool = False, cell_coupling: str = "lumped") -> Comparison:
     """Open-ended tube under internal pressure: radial displacement of the middle ring.
 
     A `cylinder` with `n` nodes around and `n_along` rings (default: nearly square
     cells over a length 2 R), pressure p as the radial nodal force p A_i, free ends. Theory
     (membrane, open ends, either with or without the Poisson coupling): w = p R^2 / (E h).
-    p gives w = 1e-5 R. ``weights``: the Poisson fix's ``weights`` keyword (default the
-    fix's, tangent). ``edge_strips``: the end rings' strips at their centroids
+    p gives w = 1e-5 R. ``weights``, ``transverse``: the Poisson fix's keywords (default
+    the fix's, tangent and symmetric). ``edge_strips``: the end rings' strips at their centroids
     (ShellModel.edge_strips); ``cell_coupling``: ShellModel.cell_coupling.
     """
     n_around = n
@@ -390,7 +391,7 @@ def tube_pressure(*, workdir: Path, n: int = 32, n_along: int | None = None,
     w, details = _run_static(model, workdir, name=f"tube_{n_around}{'_poisson' if poisson else ''}",
                              loads=loads, omega=omega, figure=figure, poisson=poisson, tol=tol,
                              max_periods=max_periods, spring_scale=spring_scale, ranks=ranks,
-                             weights=weights)
+                             weights=weights, transverse=transverse)
     details.update(pressure=p, cells=f"{n_around}x{n_along - 1}")
     coupled = "with" if poisson else "without"
     return Comparison(name=f"tube under internal pressure, radial displacement ({n_around} "

@@ -107,6 +107,10 @@ def _cases() -> dict[str, Case]:
         cases[name] = Case(name, "elastic, cells consistent (each cell's strain linear across "
                            "it)" + (", fix dem/shell/poisson" if poisson else ""),
                            {1: "cells consistent", 2: "cells consistent"}, poisson, cells=True)
+    cases["elastic_cells_drilling_poisson"] = Case(
+        "elastic_cells_drilling_poisson", "elastic, cells consistent with 1 % of the strips' own "
+        "in-plane bending kept (drilling 0.01), fix dem/shell/poisson",
+        {1: "cells consistent drilling 0.01", 2: "cells consistent drilling 0.01"}, True, cells=True)
     cases["mixed"] = Case(
         "mixed",
         "three laws in one lattice, fix dem/shell/poisson, fracture and damping: edge "
