@@ -22,6 +22,7 @@
 
 #include "dem_shell_material.h"
 #include "dem_shell_math.h"
+#include "dem_shell_twist_fibres.h"
 
 namespace DEMShell {
 
@@ -56,7 +57,8 @@ double dissipated_work(const LawSection &sec, const Plasticity &pl, const double
     const double inplane = hist[inplane_slot(pl) + IN_LAST_M];
     twice_stored += inplane * inplane / sec.EIi;
   }
-  return hist[H_WORK] - 0.5 * hist[REF_D0] * twice_stored;
+  const double twist = pl.twist_plastic ? hist[twist_slot(pl) + TW_ENERGY] : 0.0;
+  return hist[H_WORK] - 0.5 * hist[REF_D0] * twice_stored - twist;
 }
 
 // What a particle contributes to the dashpots.
@@ -255,9 +257,10 @@ DEMSHELL_INLINE bool bond_strains(const Section &sec, const Plasticity &pl, doub
       const double kn = sec.EA * inv_d0, ks = sec.GA2 * inv_d0;
       const double kt = sec.GJ * inv_d0, kb = sec.EIb * inv_d0, ki = sec.EIi * inv_d0;
       for (int k = 0; k < 3; ++k) fb[k] = ta[k] = tb[k] = 0.0;
-      // what the bond takes with it: its shear, twist and in-plane bending energy, and
-      // the work done on its normal and bending springs (their energy when elastic)
-      const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
+      // what the bond takes with it: its elastic springs' energy, and the work done on
+      // its law's springs (their energy when elastic)
+      const double others = 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) +
+                                   (pl.twist_plastic ? 0.0 : kt * th[0] * th[0]) +
                                    (inplane_law ? 0.0 : ki * th[2] * th[2]));
       taken = others + (!Law::plastic ? 0.5 * (kn * stretch * stretch + kb * th[1] * th[1])
                                       : ref[H_WORK]);
@@ -341,8 +344,22 @@ DEMSHELL_INLINE double bond_forces(const Section &sec, const Plasticity &pl, dou
   m3 += sec.offset * fn;
   double fl2 = -ks * rl2, fl3 = -ks * rl3;
   double m1 = kt * th[0];
+  bool twist_law = false;
+  if constexpr (Law::plastic) {
+    if (pl.twist_plastic) {
+      twist_law = true;
+      double *tw = ref + twist_slot(pl);
+      const TwistResponse twist = twist_fibres(sec.law, pl, s.d0, inv_d0, th[0], tw);
+      ref[H_WORK] += 0.5 * (tw[TW_LAST_M] + twist.moment) * (th[0] - tw[TW_LAST_THETA]);
+      tw[TW_LAST_M] = twist.moment;
+      tw[TW_LAST_THETA] = th[0];
+      tw[TW_ENERGY] = twist.energy;
+      m1 = twist.moment;
+      energy += twist.energy;
+    }
+  }
   if (ENERGY || Law::plastic)
-    energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + kt * th[0] * th[0] +
+    energy += 0.5 * (ks * (rl2 * rl2 + rl3 * rl3) + (twist_law ? 0.0 : kt * th[0] * th[0]) +
                      (inplane_law ? 0.0 : ki * th[2] * th[2]));
 
   // normal force acts along r, not along e1 of the mid frame

@@ -116,6 +116,14 @@ bool layers_keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
 bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
 {
   if (layers_keyword(key, in, pl)) return true;
+  if (key == "twist") {
+    const std::string kind = in.word("bond_coeff dem/shell twist elastic|plastic");
+    if (kind != "elastic" && kind != "plastic")
+      in.fail(fmt::format("twist '{}': expected 'elastic' (the paper's spring) or 'plastic' "
+                          "(shear points through the thickness)", kind));
+    pl.twist_plastic = kind == "plastic";
+    return true;
+  }
   if (key != "width_layers") return false;
   pl.nwidth = in.integer("bond_coeff dem/shell width_layers");
   if (pl.nwidth != 1 && (pl.nwidth < 3 || pl.nwidth > MAX_WIDTH_LAYERS))
@@ -140,8 +148,9 @@ void LudwikLaw::derive(Plasticity &pl)
 
 std::string LudwikLaw::text(const Plasticity &pl)
 {
-  return fmt::format(" plastic ludwik {:.17g} {:.17g} {:.17g} layers {}{}", pl.sigma_y, pl.K, pl.n,
-                     pl.nlayer, pl.nwidth > 1 ? fmt::format(" width_layers {}", pl.nwidth) : "");
+  return fmt::format(" plastic ludwik {:.17g} {:.17g} {:.17g} layers {}{}{}", pl.sigma_y, pl.K,
+                     pl.n, pl.nlayer, pl.nwidth > 1 ? fmt::format(" width_layers {}", pl.nwidth) : "",
+                     pl.twist_plastic ? " twist plastic" : "");
 }
 
 /* ----------------------------------------------------------------------

@@ -123,22 +123,23 @@ struct PerfectLaw : ElasticLaw {
   }
 };
 
-// 'plastic ludwik sigma_y K n [layers N] [width_layers M]': Ludwik fibres through the
-// thickness (eqs. 14-19), and with M > 1 across the width too (in-plane bending plastic)
+// 'plastic ludwik sigma_y K n [layers N] [width_layers M] [twist elastic|plastic]': Ludwik
+// fibres through the thickness (eqs. 14-19), with M > 1 across the width too (in-plane
+// bending plastic), with twist plastic shear points for the twist moment
 struct LudwikLaw : ElasticLaw {
   static constexpr const char *name = "ludwik";
   static constexpr bool plastic = true;
   static constexpr bool state_tangent = true;
   static constexpr bool inplane_fibres = true;
   static constexpr bool lane_blocks = true;
-  static constexpr const char *keywords = "layers width_layers";
+  static constexpr const char *keywords = "layers width_layers twist";
   static void parse(CoeffReader &in, double E, Plasticity &pl);
   static bool keyword(const std::string &key, CoeffReader &in, Plasticity &pl);
   static void derive(Plasticity &pl);
   static std::string text(const Plasticity &pl);
   static int history_size(const Plasticity &pl)
   {
-    return H_LAYERS + 2 * pl.nlayer * pl.nwidth + (pl.nwidth > 1 ? IN_SLOTS : 0);
+    return twist_slot(pl) + (pl.twist_plastic ? TW_POINTS + 2 * pl.nlayer : 0);
   }
   static DEMSHELL_INLINE Resultants respond_inplane(const LawSection &sec, const Plasticity &pl,
                                                     double d0, double inv_d0, double stretch,

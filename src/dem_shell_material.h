@@ -22,7 +22,11 @@
    LUDWIK with width_layers M > 1: the fibres on an M x N grid over the section, so that
    in-plane bending is plastic too (dem_shell_width_fibres.h).
 
-   Shear, twist and (without width_layers) in-plane bending stay elastic (paper).
+   LUDWIK with twist plastic: the twist moment from shear points through the thickness
+   (dem_shell_twist_fibres.h).
+
+   Shear, and unless these options say otherwise twist and in-plane bending, stay elastic
+   (paper).
    Fracture, in every law with a fracture strain, when the most stretched fibre reaches
    it: (|r| - d0 + |theta_b| h/2 [+ |theta_i| db/2 with width_layers]) / d0 >= eps_f,
    which is eq. 9 without bending and eq. 11 without stretch.
@@ -60,11 +64,13 @@ struct Plasticity {
   int nwidth = 1;                // Ludwik: points across the width (1: in-plane bending elastic)
   double fibre_y[MAX_WIDTH_LAYERS];    // their positions y/db in [-1/2, 1/2]
   double weight_y[MAX_WIDTH_LAYERS];   // and weights, summing to 1
+  bool twist_plastic = false;    // Ludwik: the twist moment from shear points (else the spring)
 };
 
 // Plastic history after the 9 reference values (see dem_shell_kernel.h).
 enum {
-  H_WORK = 9,          // work done on the bond by its normal force and bending moment
+  H_WORK = 9,          // work done on the bond by its law's resultants (normal force,
+                       // bending moment; in-plane and twist moments when plastic)
   H_MAXSTRAIN = 10,    // largest fibre strain reached
   H_LAST_N = 11,       // normal force, bending moment, stretch and rotation of the last
   H_LAST_M = 12,       // evaluation, for the work increment
@@ -82,6 +88,15 @@ enum {
 // rotation of the last evaluation (for the work increment)
 enum { IN_LAST_M = 0, IN_LAST_THETA = 1, IN_SLOTS = 2 };
 inline int inplane_slot(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer * pl.nwidth; }
+
+// LUDWIK with twist plastic: after those, the twist moment and rotation of the last
+// evaluation, the energy its shear points store, and per point the plastic strain and
+// flow stress (dem_shell_twist_fibres.h)
+enum { TW_LAST_M = 0, TW_LAST_THETA = 1, TW_ENERGY = 2, TW_POINTS = 3 };
+inline int twist_slot(const Plasticity &pl)
+{
+  return inplane_slot(pl) + (pl.nwidth > 1 ? IN_SLOTS : 0);
+}
 
 // J2: values per through-thickness point: the plastic strains along the link and across
 // it, the equivalent plastic strain and the current flow stress. The first two slots are

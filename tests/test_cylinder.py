@@ -338,6 +338,8 @@ def test_a_short_tube_folds_progressively_from_the_impacted_end(tmp_path):
     # the earlier thermo column left 1.2-1.3 % open in every coupled crush)
     print("energy residual", report["energy_residual"])
     assert abs(report["energy_residual"]) < 1e-4
+    assert report["stored_elastic_fraction"] == pytest.approx(
+        report["energy_J"]["elastic"] / report["initial_kinetic_J"], rel=1e-12)
     c = report["cost"]
     assert c["ranks"] == 1 and c["steps"] == report["steps"]
     assert c["ns_per_bond_step"] > 0 and c["ns_per_particle_step"] > 0

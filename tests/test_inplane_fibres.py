@@ -39,24 +39,26 @@ class DrivenBond:
         deck.write_text(text.replace(line, f"{driven} {law}"))
         self.lmp = lmp_factory()
         self.lmp.file(str(deck))
-        self.lmp.command("compute bl all bond/local b1 b5 b6 b7 b9 b10 b11 b12 b13 engpot b2")
+        self.lmp.command("compute bl all bond/local b1 b5 b6 b7 b9 b10 b11 b12 b13 engpot b2 b4 b8")
         self.lmp.command("run 0 post no")
         self.increment = 0
 
-    def set(self, strain: float = 0.0, inplane: float = 0.0, bending: float = 0.0) -> dict:
+    def set(self, strain: float = 0.0, inplane: float = 0.0, bending: float = 0.0,
+            twist: float = 0.0) -> dict:
         from lammps import LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
 
         tag = self.lmp.numpy.extract_atom("id")
         j = int(np.nonzero(tag == 2)[0][0])
         self.lmp.numpy.extract_atom("x")[j] = [D0 * (1 + strain), 0.0, 0.0]
-        q = quat_mul(axis_angle_quat([0, 0, 1], inplane), axis_angle_quat([0, 1, 0], bending))
+        q = quat_mul(quat_mul(axis_angle_quat([0, 0, 1], inplane), axis_angle_quat([0, 1, 0], bending)),
+                     axis_angle_quat([1, 0, 0], twist))
         self.lmp.numpy.extract_atom("quat")[j] = q
         self.increment += 1
         self.lmp.command(f"reset_timestep {self.increment}")
         self.lmp.command("run 0 post no")
         rows = np.array(self.lmp.numpy.extract_compute("bl", LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)).ravel()
         names = ("strain", "bending", "inplane", "normal", "moment", "inplane_moment", "dissipated",
-                 "max_strain", "plastic_strain", "energy", "shear")
+                 "max_strain", "plastic_strain", "energy", "shear", "twist", "twist_moment")
         return dict(zip(names, rows))
 
 
@@ -290,7 +292,7 @@ def test_restart_history_has_the_width_points(tmp_path, lammps_instance):
     lmp.command(f"read_restart {restart}")
     lmp.command("fix normals all property/atom d2_normal 3 ghost yes")
     lmp.command("comm_modify vel yes cutoff 0.005")
-    lmp.command("compute bl all bond/local b1 b5 b6 b7 b9 b10 b11 b12 b13 engpot b2")
+    lmp.command("compute bl all bond/local b1 b5 b6 b7 b9 b10 b11 b12 b13 engpot b2 b4 b8")
     lmp.command("run 0 post no")
     continued = DrivenBond.__new__(DrivenBond)
     continued.lmp, continued.increment = lmp, bond.increment - 1

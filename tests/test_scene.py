@@ -252,6 +252,8 @@ BAD_SCENES = {
                          "parts[0].material = 'steel' is not a material: define it in [materials.NAME]"),
     "unknown law": (edit('law = "ludwik"', 'law = "johnson_cook"'),
                     "materials.al.law = 'johnson_cook' must be one of ['elastic', 'perfect', 'ludwik']"),
+    "unknown twist": (edit('law = "ludwik"', 'law = "ludwik"\ntwist = "stiff"'),
+                      "materials.al.twist = 'stiff' must be one of ['elastic', 'plastic']"),
     "fracture below yield": (edit("fracture = 0.15", "fracture = 0.001"),
                              "materials.al: fracture = 0.001 must exceed the yield strain"),
     "negative thickness": (edit("thickness = 0.5e-3", "thickness = -0.5e-3"),
@@ -285,6 +287,14 @@ def test_bad_scene_is_refused_with_a_clear_message(tmp_path, case):
     with pytest.raises(SceneError) as err:
         write_scene_case(parse_scene(text, folder=tmp_path), tmp_path)
     assert message in str(err.value)
+
+
+def test_scene_twist_plastic_reaches_the_deck(tmp_path):
+    case = write_scene_case(parse_scene(edit('law = "ludwik"', 'law = "ludwik"\ntwist = "plastic"'),
+                                        folder=tmp_path), tmp_path)
+    assert re.search(r"(?m)^bond_coeff .* plastic ludwik .* twist plastic fracture 0.15$", case.deck.read_text())
+    plain = write_scene_case(parse_scene(GOOD, folder=tmp_path), tmp_path / "plain")
+    assert "twist" not in plain.deck.read_text()
 
 
 def test_generate_refuses_a_thickness_above_the_spacing(tmp_path):

@@ -8,7 +8,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from demshell.impact_square import SquareTubeImpact, square_crush_theory, square_folds
+from demshell.impact_square import (CONVERGENCE_MESHES, SquareTubeImpact, square_crush_theory, square_folds,
+                                    square_tube_mesh_summary)
 from demshell.lobes import find_lobes
 from demshell.runner import venv_bin
 
@@ -80,6 +81,52 @@ def test_square_tube_case_refuses_bad_input(options, message):
         SquareTubeImpact(**options)
 
 
+def test_mesh_summary_extrapolates_the_folding_meshes(tmp_path):
+    """The study's summary: Richardson over the three finest folding meshes of the uniform
+    series (F = 4300 N + 300 N (d / mm)^2 gives back 4300 N and order 2), ratios to the
+    references of the report, a mesh without folds left out, both files written."""
+    def row(along, force, folds=4):
+        return {"mesh": f"{along * 1e3:g}mm", "ring_spacing_mm": [along * 1e3], "nodes": 1, "cells_across": 1,
+                "cells_along": 1, "cells_per_half_fold": 1.0, "folds": folds, "fold_centres_mm": [50.0],
+                "progressive": True, "half_fold_length_mm": 5.0, "mean_force_N": force, "peak_force_N": force,
+                "crush_mm": 15.0, "energy_residual": 1e-6, "wall_time_s": 1.0}
+
+    stopped = {"mesh": "3mm", "ring_spacing_mm": [3.0], "folds": 0,
+               "failed": "ERROR on proc 0: bond_style dem/shell: the bond between atoms 1 and 2 has turned"}
+    rows = [stopped, row(4e-3, 9000.0, folds=0)] + [row(along, 4300.0 + 300.0 * (along * 1e3) ** 2)
+                                                    for along, _ in CONVERGENCE_MESHES]
+    case = SquareTubeImpact()
+    summary = square_tube_mesh_summary(rows, case=case, out=tmp_path)
+    ex = summary["extrapolation"]
+    assert ex["method"] == "richardson" and ex["order"] == pytest.approx(2.0, abs=1e-6)
+    assert ex["value_N"] == pytest.approx(4300.0, abs=1e-6) and not {"3mm", "4mm"} & set(ex["meshes"])
+    assert ex["used"] == ["1mm", "0.7mm", "0.5mm"]    # uncertainty 1.25 x (4375 - 4300) N
+    reference = case.theory(case.mean_flow_stress)["abramowicz_jones_N"]
+    assert summary["over_abramowicz_jones_mean_flow_stress"] == pytest.approx(4300.0 / reference)
+    assert summary["within_30_percent_of_range"] is False    # 1.3 x 2613 N at the proof stress
+    assert json.loads((tmp_path / "mesh_study.json").read_text())["extrapolation"]["value_N"] == pytest.approx(4300.0)
+    text = (tmp_path / "mesh_study.md").read_text()
+    assert "Converged mean force 4300 +- 94 N (Richardson, observed order 2.00" in text
+    assert "| 3mm | stopped: ERROR on proc 0: bond_style dem/shell: the bond between atoms 1 and 2" in text
+
+
+def test_mesh_study_records_a_mesh_that_stops(tmp_path, monkeypatch):
+    """A mesh whose run stops with a LAMMPS error is a row that says so, not the end of
+    the study."""
+    from demshell import impact_square
+    from demshell.runner import LammpsError
+
+    def stops(case, **_):
+        raise LammpsError("LAMMPS run failed", returncode=1, stdout="", stderr="",
+                          error_line="ERROR on proc 0: bond_style dem/shell: turned by more than 4 pi/3")
+
+    monkeypatch.setattr(impact_square, "run_square_tube", stops)
+    summary = impact_square.square_tube_mesh_study(((2e-3, 2e-3),), out=tmp_path, progress=False)
+    assert summary["rows"] == [{"mesh": "2x2mm", "ring_spacing_mm": [2.0], "folds": 0,
+                                "failed": "ERROR on proc 0: bond_style dem/shell: turned by more than 4 pi/3"}]
+    assert "stopped: ERROR on proc 0" in (tmp_path / "mesh_study.md").read_text()
+
+
 def test_quick_bench_writes_its_report(tmp_path):
     out = tmp_path / "square"
     proc = subprocess.run([str(venv_bin() / "demshell"), "bench", "square-tube", "--quick", "--np", "1",
@@ -90,6 +137,10 @@ def test_quick_bench_writes_its_report(tmp_path):
     assert report["nodes"] == 140 and report["case_parameters"]["width_layers"] == 3
     assert "width_layers 3" in (out / "case" / "square_tube.in").read_text()
     assert report["mean_force_N"] > 0 and abs(report["energy_residual"]) < 0.05
+    # the share of the impact the bonds still hold elastically, in the report and its text
+    fraction = report["energy_J"]["elastic"] / report["initial_kinetic_J"]
+    assert 0 < report["stored_elastic_fraction"] == pytest.approx(fraction, rel=1e-12)
+    assert f"Elastic energy left in the bonds: {fraction:.1%}" in (out / "report.md").read_text()
     assert set(report["lobes_per_face"]) == {"+x", "+y", "-x", "-y"}
     assert math.isfinite(report["theory"]["abramowicz_jones_N"])
     for name in ("report.md", "force_displacement.png", "energy.png", "shapes.png", "fold_profile.png"):

@@ -140,7 +140,9 @@ def _build_parser() -> argparse.ArgumentParser:
                             "(the default; near-square 80 x 156, 105 x 203, 136 x 300, 17 around x 156, "
                             "203, 250, 300 rings, the graded 136 x 165, the paper's 39 x 68; 4.4e9 "
                             "element-steps) or quick (without 136 x 300, the graded mesh and 17 x 300: a "
-                            "third of that); square-tube: the meshes of the README's convergence table")
+                            "third of that); square-tube: uniform cells of 2, 1, 0.7 and 0.5 mm with the other "
+                            "options given (README's series: --trigger 1 --self-contact --timestep-fraction "
+                            "0.6), extrapolated, table in OUT_mesh/mesh_study.md")
     bench.add_argument("--reuse", action="store_true",
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
@@ -178,6 +180,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--width-layers", type=int, metavar="M",
                        help="square-tube, cylinder: Ludwik points across the section width (3..16; "
                             "in-plane bending plastic too); default 1, in-plane bending elastic")
+    bench.add_argument("--twist", choices=["elastic", "plastic"],
+                       help="square-tube, cylinder: the twist moment, elastic (the paper's spring, the "
+                            "default) or plastic (Ludwik shear points through the thickness)")
     bench.add_argument("--trigger", type=float,
                        help="square-tube: dent of the symmetric folding mode at the impacted end, in wall "
                             "thicknesses (0: none)")
@@ -283,7 +288,7 @@ def _bench_aircraft(args: argparse.Namespace, out: Path) -> int:
 
 
 def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
-    from demshell.impact_square import (README_MESHES, SquareTubeImpact, run_square_tube,
+    from demshell.impact_square import (CONVERGENCE_MESHES, SquareTubeImpact, run_square_tube,
                                         square_tube_mesh_study)
 
     options = {}
@@ -294,7 +299,8 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
         options["cell"], options["cell_along"] = args.cells
     for name, value in (("self_contact", args.self_contact or None), ("trigger", args.trigger),
                         ("poisson", False if args.no_poisson else None),
-                        ("top_sticks", args.top_sticks or None), ("width_layers", args.width_layers)):
+                        ("top_sticks", args.top_sticks or None), ("width_layers", args.width_layers),
+                        ("twist", args.twist)):
         if value is not None:
             options[name] = value
     if args.imperfection:
@@ -302,10 +308,11 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
     options["law"] = args.law
     options.update(_timestep_options(args, follows_by_default=False))
     if args.mesh_study:
-        rows = square_tube_mesh_study(README_MESHES, case=SquareTubeImpact(**options), ranks=args.np,
-                                      out=out.with_name(out.name + "_mesh"), progress=not args.no_progress)
-        for r in rows:
-            print(r)
+        folder = out.with_name(out.name + "_mesh")
+        square_tube_mesh_study(CONVERGENCE_MESHES, case=SquareTubeImpact(**options), ranks=args.np,
+                               out=folder, progress=not args.no_progress)
+        print((folder / "mesh_study.md").read_text())
+        print(f"report: {folder / 'mesh_study.md'}")
         return 0
     report = run_square_tube(SquareTubeImpact(**options), ranks=args.np, out=out,
                              progress=not args.no_progress)
@@ -332,7 +339,7 @@ def _bench(args: argparse.Namespace) -> int:
         return _bench_square_tube(args, out)
     if args.mesh_study:
         folder = out.with_name(out.name + "_mesh")
-        extra = {"width_layers": args.width_layers} if args.width_layers else {}
+        extra = {k: v for k, v in (("width_layers", args.width_layers), ("twist", args.twist)) if v}
         study = cylinder_mesh_study(**STUDY_SETS[args.mesh_study], ranks=args.np, out=folder,
                                     progress=not args.no_progress, reuse=args.reuse,
                                     **_timestep_options(args, follows_by_default=True), **extra)
@@ -364,6 +371,8 @@ def _bench(args: argparse.Namespace) -> int:
         options["poisson_transverse"] = args.poisson_transverse
     if args.width_layers:
         options["width_layers"] = args.width_layers
+    if args.twist:
+        options["twist"] = args.twist
     options.update(law=args.law, imperfection=args.imperfection,
                    imperfection_mode=args.imperfection_mode,
                    imperfection_wavelength=args.imperfection_wavelength,

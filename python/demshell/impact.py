@@ -465,6 +465,7 @@ def cylinder_report(case: CylinderImpact, files, log: str, *, wall_time: float, 
         "initial_kinetic_J": ke0,
         "energy_J": stored,
         "energy_residual": residual,
+        "stored_elastic_fraction": stored["elastic"] / ke0,
         "alexander_N": theory["alexander_N"],
         "abramowicz_jones_N": theory["abramowicz_jones_N"],
         "guillow_N": theory["guillow_N"],
@@ -526,7 +527,7 @@ def wall_crush_balance(thermo: dict, *, kinetic_energy: float):
 
 def energy_balance_lines(r: dict) -> list[str]:
     """The report's energy-balance section (Markdown lines) of an impact report with
-    ``initial_kinetic_J``, ``energy_J`` and ``energy_residual``."""
+    ``initial_kinetic_J``, ``energy_J``, ``energy_residual`` and ``stored_elastic_fraction``."""
     return [
         "## Energy balance",
         "",
@@ -536,6 +537,10 @@ def energy_balance_lines(r: dict) -> list[str]:
         "|---|---|",
         *[f"| {k} | {v:.4f} |" for k, v in r["energy_J"].items()],
         f"| residual (fraction of initial) | {r['energy_residual']:+.2e} |",
+        "",
+        f"Elastic energy left in the bonds: {r['stored_elastic_fraction']:.1%} of the "
+        "initial kinetic energy. A crushed metal tube springs back by little: a large share is "
+        "energy held by springs that do not yield (README, Square-tube crash box).",
         "",
     ]
 

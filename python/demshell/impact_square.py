@@ -35,15 +35,17 @@ from .generate import square_tube
 from .impact import (_read_dumps, _step_times, _thermo_table, clear_run_outputs, energy_balance_lines,
                      wall_crush_balance)
 from .lobes import find_lobes
-from .runner import run_lammps_streaming
+from .runner import LammpsError, run_lammps_streaming
 from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, CrushLaw, _check_timestep_rule,
                      write_impact_case)
 
-#: the (across, along) cell sizes of the README's convergence table (m)
-README_MESHES = ((2e-3, 2e-3), (2e-3, 1e-3), (1e-3, 2e-3), (1e-3, 1e-3))
+#: the (across, along) cell sizes of the uniform convergence series (m), README's
+#: Square-tube crash box: run with a trigger, self-contact and 0.6 of the estimated step
+CONVERGENCE_MESHES = ((2e-3, 2e-3), (1e-3, 1e-3), (0.7e-3, 0.7e-3), (0.5e-3, 0.5e-3))
 
-__all__ = ["MEAN_FLOW_STRAIN", "README_MESHES", "SquareFolds", "SquareTubeImpact", "face_profiles", "run_square_tube",
-           "square_crush_theory", "square_folds", "square_tube_mesh_study", "write_square_tube_case"]
+__all__ = ["CONVERGENCE_MESHES", "MEAN_FLOW_STRAIN", "SquareFolds", "SquareTubeImpact", "face_profiles", "run_square_tube",
+           "square_crush_theory", "square_folds", "square_tube_mesh_study", "square_tube_mesh_summary",
+           "write_square_tube_case"]
 
 
 def square_crush_theory(*, width: float, thickness: float, flow_stress: float) -> dict[str, float]:
@@ -226,6 +228,7 @@ def _inplane_overrides(case: SquareTubeImpact, bond_types) -> str:
                      f"plastic {case.law} {case.sigma_y / root!r} {case.hardening_K / root!r} "
                      f"{case.hardening_n!r} layers {case.layers}"
                      + (f" width_layers {case.width_layers}" if case.width_layers > 1 else "")
+                     + (" twist plastic" if case.twist == "plastic" else "")
                      + f" fracture {fracture}")
     return "# diagnostic: in-plane bending spring x " + repr(f) + "\n" + "\n".join(lines) + "\n"
 
@@ -382,6 +385,7 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
         "initial_kinetic_J": ke0,
         "energy_J": stored,
         "energy_residual": residual,
+        "stored_elastic_fraction": stored["elastic"] / ke0,
         "flow_stress_Pa": case.proof_stress,
         "theory": theory,
         "theory_sigma_y": theory_y,
@@ -541,6 +545,7 @@ def _markdown(r: dict) -> str:
         f"{r['cell_across_mm']:.2f} mm across each face, {r['cells_along']} of {r['cell_along_mm']:.2f} mm along: "
         f"{r['cells_per_half_fold']:.1f} per half fold); Ludwik fibres ({c['layers']} through the thickness"
         + (f", {c['width_layers']} across the width" if c["width_layers"] > 1 else ", in-plane bending elastic")
+        + (", twist plastic" if c.get("twist") == "plastic" else "")
         + "), "
         f"{'Poisson coupling' if c['poisson'] else 'no Poisson coupling'}, "
         f"{'self-contact' if c['self_contact'] else 'no self-contact'}"
@@ -581,10 +586,30 @@ def _markdown(r: dict) -> str:
     return "\n".join(lines)
 
 
-def square_tube_mesh_study(meshes=((2e-3, 2e-3), (2e-3, 1e-3), (1e-3, 2e-3), (1e-3, 1e-3)), *,
-                           case: SquareTubeImpact | None = None, ranks: int = 1,
-                           out: Path = Path("results/square_tube_mesh"), progress: bool = True) -> list[dict]:
-    """The square tube at several (across, along) cell sizes: folds, forces, run time."""
+def square_tube_mesh_study(meshes=CONVERGENCE_MESHES, *, case: SquareTubeImpact | None = None,
+                           ranks: int = 1, out: Path = Path("results/square_tube_mesh"),
+                           progress: bool = True) -> dict:
+    """The square tube at several (across, along) cell sizes, coarsest first: folds, forces,
+    run time, and the converged mean force (see :func:`square_tube_mesh_summary`).
+
+    Parameters
+    ----------
+    meshes : sequence of (float, float)
+        Cell sizes across the faces and along the tube (m).
+    case : SquareTubeImpact, optional
+        Everything but the cell sizes (default: the default case).
+    ranks : int
+        MPI ranks of each run.
+    out : pathlib.Path
+        One subfolder per mesh; ``mesh_study.json`` and ``mesh_study.md``.
+    progress : bool
+        Show each run's progress.
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per mesh) and ``extrapolation``.
+    """
     from dataclasses import replace
 
     case = case or SquareTubeImpact()
@@ -592,27 +617,80 @@ def square_tube_mesh_study(meshes=((2e-3, 2e-3), (2e-3, 1e-3), (1e-3, 2e-3), (1e
     rows = []
     for across, along in meshes:
         name = f"{across * 1e3:g}x{along * 1e3:g}mm"
-        report = run_square_tube(replace(case, cell=across, cell_along=along), ranks=ranks,
-                                 out=out / name, progress=progress)
-        rows.append({"mesh": name, **{k: report[k] for k in (
+        try:
+            report = run_square_tube(replace(case, cell=across, cell_along=along), ranks=ranks,
+                                     out=out / name, progress=progress)
+        except LammpsError as error:
+            # a mesh the model cannot run (a bond overturned, say) is a row of the study
+            # that says so; the extrapolation uses the meshes that fold
+            rows.append({"mesh": name, "ring_spacing_mm": [along * 1e3], "folds": 0,
+                         "failed": (error.error_line or str(error)).splitlines()[0].strip()})
+            continue
+        rows.append({"mesh": name, "ring_spacing_mm": [along * 1e3], **{k: report[k] for k in (
             "nodes", "cells_across", "cells_along", "cells_per_half_fold", "folds", "fold_centres_mm",
             "progressive", "half_fold_length_mm", "mean_force_N", "peak_force_N", "crush_mm",
-            "energy_residual", "wall_time_s")}})
-    (out / "mesh_study.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "mesh_study.md").write_text(mesh_table(rows))
-    return rows
+            "energy_residual", "stored_elastic_fraction", "wall_time_s")}})
+    return square_tube_mesh_summary(rows, case=case, out=out)
+
+
+def square_tube_mesh_summary(rows: list[dict], *, case: SquareTubeImpact, out: Path) -> dict:
+    """The converged mean force of a square-tube mesh study and its table.
+
+    The extrapolation is the cylinder study's (:func:`demshell.impact_study.extrapolate_mean_force`)
+    in the cell size along the tube (``ring_spacing_mm``): Richardson's over the three
+    finest meshes that fold when their observed order lies in [0.5, 4], else the finest
+    mesh with its two-mesh index, else the band of the folding meshes. Its ratios to the
+    references are with sigma0 = the 0.2 % proof stress (Wierzbicki-Abramowicz) and the
+    energy-equivalent flow stress (Abramowicz-Jones), as in the report.
+
+    Writes ``mesh_study.json`` (rows, extrapolation, references) and ``mesh_study.md``
+    into `out`; returns what the json holds.
+    """
+    from .impact_study import extrapolate_mean_force
+
+    extrapolation = extrapolate_mean_force(rows)
+    proof, mean = case.theory(), case.theory(case.mean_flow_stress)
+    value = extrapolation["value_N"]
+    summary = {"rows": rows, "extrapolation": extrapolation,
+               "wierzbicki_abramowicz_proof_N": proof["wierzbicki_abramowicz_N"],
+               "abramowicz_jones_proof_N": proof["abramowicz_jones_N"],
+               "abramowicz_jones_mean_flow_stress_N": mean["abramowicz_jones_N"],
+               "over_abramowicz_jones_mean_flow_stress": value / mean["abramowicz_jones_N"],
+               "over_wierzbicki_abramowicz_proof": value / proof["wierzbicki_abramowicz_N"],
+               "within_30_percent_of_range": bool(0.7 * proof["wierzbicki_abramowicz_N"] <= value
+                                                  <= 1.3 * proof["abramowicz_jones_N"])}
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "mesh_study.json").write_text(json.dumps(summary, indent=2) + "\n")
+    method = extrapolation["method"]
+    how = {"richardson": f"Richardson, observed order {extrapolation['order']:.2f}" if extrapolation["order"] else "",
+           "finest": "the finest mesh, with its two-mesh index", "band": "the band of the folding meshes"}[method]
+    lines = [mesh_table(rows), f"Converged mean force {value:.0f} +- {extrapolation['uncertainty_N']:.0f} N "
+             f"({how}, over {', '.join(extrapolation.get('used', extrapolation['meshes']))}): "
+             f"{summary['over_abramowicz_jones_mean_flow_stress']:.2f} x Abramowicz-Jones at the "
+             f"energy-equivalent flow stress ({mean['abramowicz_jones_N']:.0f} N), "
+             f"{summary['over_wierzbicki_abramowicz_proof']:.2f} x Wierzbicki-Abramowicz at the 0.2 % proof "
+             f"stress ({proof['wierzbicki_abramowicz_N']:.0f} N); within +-30 % of the W-A to A-J range at the "
+             f"proof stress: {'yes' if summary['within_30_percent_of_range'] else 'no'}.\n"]
+    (out / "mesh_study.md").write_text("\n".join(lines))
+    return summary
 
 
 def mesh_table(rows: list[dict]) -> str:
     """Markdown table of mesh-study rows."""
     header = ("| cells across x along (mm) | nodes | cells per half fold | folds (heights, mm) | progressive "
-              "| half fold length | mean force | peak force | crush | energy residual | wall time |")
-    table = [header, "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| half fold length | mean force | peak force | crush | energy residual | elastic energy left "
+              "| wall time |")
+    table = [header, "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        if "failed" in r:
+            table.append(f"| {r['mesh']} | stopped: {r['failed']} |" + " |" * 10)
+            continue
         half = f"{r['half_fold_length_mm']:.2f} mm" if math.isfinite(r["half_fold_length_mm"]) else "–"
         where = ", ".join(f"{z:.0f}" for z in r["fold_centres_mm"])
+        elastic = r.get("stored_elastic_fraction")
         table.append(f"| {r['mesh']} | {r['nodes']} | {r['cells_per_half_fold']:.1f} | {r['folds']} ({where}) "
                      f"| {'yes' if r['progressive'] else 'no'} | {half} | {r['mean_force_N']:.0f} N "
                      f"| {r['peak_force_N']:.0f} N | {r['crush_mm']:.1f} mm | {r['energy_residual']:+.2%} "
-                     f"| {r['wall_time_s']:.0f} s |")
+                     f"| {'–' if elastic is None else f'{elastic:.1%}'} | {r['wall_time_s']:.0f} s |")
     return "\n".join(table) + "\n"

@@ -49,7 +49,8 @@ class Law:
 
     kind : ``"elastic"``, ``"perfect"`` (elastic-perfectly-plastic, yield_stress or
     yield_strain) or ``"ludwik"`` (yield_stress + hardening_K eps_p^hardening_n through
-    ``layers`` points); fracture: strain or None; damping: ratio of critical.
+    ``layers`` points; ``twist`` "elastic", the paper's spring, or "plastic", shear
+    points); fracture: strain or None; damping: ratio of critical.
     """
 
     kind: str = "elastic"
@@ -58,6 +59,7 @@ class Law:
     hardening_K: float | None = None
     hardening_n: float | None = None
     layers: int | None = None
+    twist: str = "elastic"
     fracture: float | None = None
     damping: float = 0.0
 
@@ -72,7 +74,8 @@ class Law:
             text += f" plastic perfect {kind} {_fmt(value)} fracture {fracture}"
         elif self.kind == "ludwik":
             text += (f" plastic ludwik {_fmt(self.yield_stress)} {_fmt(self.hardening_K)} "
-                     f"{_fmt(self.hardening_n)} layers {self.layers or 9} fracture {fracture}")
+                     f"{_fmt(self.hardening_n)} layers {self.layers or 9}"
+                     f"{' twist plastic' if self.twist == 'plastic' else ''} fracture {fracture}")
         elif self.fracture is not None:
             text += f" fracture {fracture}"
         return text
@@ -355,6 +358,7 @@ def _materials(table: _Table):
         elif kind == "ludwik":
             law = Law(kind=kind, yield_stress=t.positive("yield_stress"), hardening_K=t.number("hardening_K"),
                       hardening_n=t.positive("hardening_n"), layers=t.integer("layers", 9, minimum=3),
+                      twist=t.choice("twist", ("elastic", "plastic"), "elastic"),
                       fracture=law.fracture, damping=law.damping)
             if law.hardening_K < 0 or law.hardening_n > 1 or law.layers > 64:
                 raise SceneError(f"materials.{name}: hardening_K must be >= 0, hardening_n in (0, 1] and "

@@ -58,8 +58,9 @@ class CrushLaw:
     """The tubes' material law and its options (:class:`CylinderImpact`,
     :class:`demshell.impact_square.SquareTubeImpact`): Ludwik hardening sigma~ = sigma_y
     + K eps_p^n (A6063-T6 by default) through ``layers`` points of the thickness and
-    ``width_layers`` across the width, optional fracture, the Poisson coupling and its
-    weights, self-contact and the ranks' balancing; keyword-only."""
+    ``width_layers`` across the width, the twist moment elastic or from plastic shear
+    points (``twist``), optional fracture, the Poisson coupling and its weights,
+    self-contact and the ranks' balancing; keyword-only."""
 
     material: Material = ALUMINIUM_A6063_T6
     sigma_y: float = 195e6
@@ -67,6 +68,7 @@ class CrushLaw:
     hardening_n: float = 0.2
     layers: int = 9
     width_layers: int = 1              # Ludwik points across the width: 1 (in-plane bending elastic) or 3..16
+    twist: str = "elastic"             # the twist moment: "elastic" (the paper's spring) or "plastic" (shear points)
     fracture: float | None = None
     poisson: bool = True
     poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
@@ -87,6 +89,11 @@ class CrushLaw:
             raise ValueError(f"poisson_transverse = {self.poisson_transverse!r}: expected None, 'mean' "
                              "or 'symmetric'")
         _check_width_layers(self)
+        if self.twist not in ("elastic", "plastic"):
+            raise ValueError(f"twist = {self.twist!r}: expected 'elastic' (the paper's spring) or "
+                             "'plastic' (shear points through the thickness)")
+        if self.twist == "plastic" and self.law != "ludwik":
+            raise ValueError(f"twist = 'plastic' applies to law 'ludwik' only, not {self.law!r}")
         if self.fracture is not None and not (self.fracture > self.sigma_y / self.material.E):
             raise ValueError(f"fracture = {self.fracture!r} must exceed the yield strain "
                              f"{self.sigma_y / self.material.E!r}")
@@ -268,8 +275,10 @@ def _law(case: CylinderImpact) -> str:
     fracture = "no" if case.fracture is None else repr(case.fracture)
     # Ludwik fibres across the width too: in-plane bending plastic
     across = f" width_layers {case.width_layers}" if case.width_layers > 1 else ""
+    # and shear points for the twist moment: twisting plastic
+    twist = " twist plastic" if case.twist == "plastic" else ""
     return (f"plastic {case.law} {case.sigma_y!r} {case.hardening_K!r} {case.hardening_n!r} "
-            f"layers {case.layers}{across} fracture {fracture}")
+            f"layers {case.layers}{across}{twist} fracture {fracture}")
 
 
 def _imperfect(model, case: CylinderImpact) -> None:

@@ -111,6 +111,10 @@ def _cases() -> dict[str, Case]:
         "elastic_cells_drilling_poisson", "elastic, cells consistent with 1 % of the strips' own "
         "in-plane bending kept (drilling 0.01), fix dem/shell/poisson",
         {1: "cells consistent drilling 0.01", 2: "cells consistent drilling 0.01"}, True, cells=True)
+    twist = LUDWIK.replace(" fracture no", " twist plastic fracture no")
+    cases["ludwik_twist_poisson"] = Case(
+        "ludwik_twist_poisson", "Ludwik hardening, 5 layers, twist plastic (shear points "
+        "through the thickness), fix dem/shell/poisson", {1: twist, 2: twist}, True)
     cases["mixed"] = Case(
         "mixed",
         "three laws in one lattice, fix dem/shell/poisson, fracture and damping: edge "
