@@ -57,7 +57,8 @@ add_library(demshellplugin MODULE
   src/fix_dem_shell_history.cpp
   src/fix_dem_shell_poisson.cpp
   src/fix_dem_shell_wall.cpp
-  src/fix_nve_dem_shell.cpp)
+  src/fix_nve_dem_shell.cpp
+  src/pair_dem_shell_contact.cpp)
 target_include_directories(demshellplugin PRIVATE src)
 target_link_libraries(demshellplugin PRIVATE demshell::lammps)
 target_compile_definitions(demshellplugin PRIVATE

@@ -90,7 +90,8 @@ const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupb
 /* ----------------------------------------------------------------------
    the translational contact stiffness of the local atoms in contact: every fix
    dem/shell/wall's stiffness along its normal on the atoms that touch it (a fix
-   dem/shell/timestep estimates again when more touch), and pair_style bpm/spring's per
+   dem/shell/timestep estimates again when more touch), and pair_style dem/shell/contact's
+   (or bpm/spring's) per
    pair contact within its cutoff plus the neighbour skin (the pairs that may touch
    before the next neighbour-list build; bonded pairs that its special factor excludes
    left out), bounded by 2 k t t^T on each of the two atoms (the pair's block
@@ -122,17 +123,21 @@ std::vector<ContactBlock> BondDEMShell::contact_blocks(int groupbit, TimestepEst
     found.walls.emplace_back(wall, all);
   }
 
-  // pair_style bpm/spring: per type pair stiffness and cutoff from its coefficients
+  // pair_style dem/shell/contact or bpm/spring (the same force): per type pair stiffness
+  // and cutoff from its coefficients
   Pair *pair = force->pair;
   std::vector<double> pair_k, pair_cut, pair_gamma;
   const int ntypes = atom->ntypes;
-  if (pair && !utils::strmatch(force->pair_style, "^bpm/spring") &&
-      !utils::strmatch(force->pair_style, "^zero") && comm->me == 0 && report_pending)
+  const bool spring_contact = pair && (utils::strmatch(force->pair_style, "^bpm/spring$") ||
+                                       utils::strmatch(force->pair_style, "^dem/shell/contact$"));
+  if (pair && !spring_contact && !utils::strmatch(force->pair_style, "^zero") &&
+      comm->me == 0 && report_pending)
     error->warning(FLERR,
                    "bond_style dem/shell: the contact stiffness of pair_style {} is not in the "
-                   "estimate of the critical time step (only pair_style bpm/spring's is)",
+                   "estimate of the critical time step (only dem/shell/contact's and "
+                   "bpm/spring's are)",
                    force->pair_style);
-  if (pair && utils::strmatch(force->pair_style, "^bpm/spring") && pair->list) {
+  if (spring_contact && pair->list) {
     pair_k.assign((ntypes + 1) * (ntypes + 1), 0.0);
     pair_cut = pair_gamma = pair_k;
     char *text = nullptr;
@@ -185,7 +190,10 @@ std::vector<ContactBlock> BondDEMShell::contact_blocks(int groupbit, TimestepEst
     double k, gamma, t[3];
   };
   std::vector<PairContact> pairs;
-  const bool newton_pair = force->newton_pair != 0;
+  // on the second atom too, unless the list is full (dem/shell/contact: each atom meets
+  // each of its pairs itself) or the second is a ghost without newton
+  const bool full_list = utils::strmatch(force->pair_style, "^dem/shell/contact$");
+  auto to_second = [&](int j) { return !full_list && (j < nlocal || force->newton_pair); };
   if (!pair_k.empty()) {
     NeighList *list = pair->list;
     const int *type = atom->type;
@@ -208,7 +216,7 @@ std::vector<ContactBlock> BondDEMShell::contact_blocks(int groupbit, TimestepEst
     for (const int i : wall.atoms) add(i, wall.fix->contact_stiffness(), wall.fix->plane_normal());
   for (const auto &c : pairs) {
     add(c.i, 2.0 * c.k, c.t);
-    if (c.j < nlocal || newton_pair) add(c.j, 2.0 * c.k, c.t);
+    if (to_second(c.j)) add(c.j, 2.0 * c.k, c.t);
   }
 
   /* the contacts' dashpots over mass per atom: the wall's 2 zeta sqrt(k m), the pair's
@@ -234,9 +242,9 @@ std::vector<ContactBlock> BondDEMShell::contact_blocks(int groupbit, TimestepEst
     for (const int i : wall.atoms) dash(i, wall_dashpot(wall, i));
   for (const auto &c : pairs) {
     dash(c.i, 2.0 * c.gamma / rmass[c.i]);
-    if (c.j < nlocal || newton_pair) dash(c.j, 2.0 * c.gamma / rmass[c.j]);
+    if (to_second(c.j)) dash(c.j, 2.0 * c.gamma / rmass[c.j]);
   }
-  if (!pair_k.empty() && newton_pair) comm->reverse_comm(this, 7);
+  if (!pair_k.empty() && force->newton_pair && !full_list) comm->reverse_comm(this, 7);
   std::vector<double> dashpot(nlocal);
   for (int i = 0; i < nlocal; i++) dashpot[i] = contact_scratch[i][6];
 

@@ -10,6 +10,7 @@
 #include "fix_dem_shell_timestep.h"
 #include "fix_dem_shell_wall.h"
 #include "fix_nve_dem_shell.h"
+#include "pair_dem_shell_contact.h"
 #include "lammps.h"
 
 using namespace LAMMPS_NS;
@@ -22,6 +23,11 @@ namespace {
 void *bond_dem_shell_creator(void *lmp)
 {
   return new BondDEMShell(static_cast<LAMMPS *>(lmp));
+}
+
+void *pair_dem_shell_contact_creator(void *lmp)
+{
+  return new PairDEMShellContact(static_cast<LAMMPS *>(lmp));
 }
 
 void *fix_dem_shell_poisson_creator(void *lmp, int argc, char **argv)
@@ -64,6 +70,12 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "dem/shell";
   plugin.info = "bonded-DEM thin shell bond: normal, shear, twist and bending springs";
   plugin.creator.v1 = &bond_dem_shell_creator;
+  register_plugin(&plugin, lmp);
+
+  plugin.style = "pair";
+  plugin.name = "dem/shell/contact";
+  plugin.info = "repulsion of touching shell parts, summed per atom in partner-ID order";
+  plugin.creator.v1 = &pair_dem_shell_contact_creator;
   register_plugin(&plugin, lmp);
 
   plugin.style = "fix";

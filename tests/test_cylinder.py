@@ -304,7 +304,7 @@ def test_self_contact_option_adds_a_pair_style_that_runs(tmp_path):
     case = CylinderImpact(n_around=16, n_along=24, duration=2e-5, self_contact=True)
     files = write_cylinder_case(case, tmp_path)
     deck = files.deck.read_text()
-    assert "pair_style      bpm/spring" in deck and "special_bonds   lj 0 1 1 coul 1 1 1" in deck
+    assert "pair_style      dem/shell/contact" in deck and "special_bonds   lj 0 1 1 coul 1 1 1" in deck
     assert "pair_style" not in write_cylinder_case(CylinderImpact(n_around=16, n_along=24),
                                                    tmp_path / "plain").deck.read_text()
     out = run_lammps(files.deck, cwd=files.folder).stdout

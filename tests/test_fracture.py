@@ -168,7 +168,7 @@ def test_contact_after_break_is_optional(tmp_path, lammps_instance, contact):
     text = text.replace("neigh_modify    every 1 delay 0 check yes",
                         "neigh_modify    every 1 delay 0 check no")
     text = text.replace("neighbor        0.0005 bin", "neighbor        0.0005 nsq")
-    deck.write_text(text + "special_bonds lj 0 1 1 coul 1 1 1\npair_style bpm/spring\n"
+    deck.write_text(text + "special_bonds lj 0 1 1 coul 1 1 1\npair_style dem/shell/contact\n"
                            "pair_coeff * * 1e5 1e-3 0\n")
     lmp = lammps_instance()
     lmp.file(str(deck))

@@ -358,15 +358,23 @@ def test_estimate_of_a_plate_bent_in_its_plane_past_yield(tmp_path, lammps_insta
 TUBE_STEPS, TUBE_RESTART_AT = 1200, 700
 
 
-def tube_decks(folder, steps: int, *, restart_at: int | None = None):
-    """A coarse square tube with width fibres (M = 3) hit by an undamped wall at 10 m/s
+#: the coarse tube of tube_decks with width fibres, and with the twist plastic, the
+#: trigger and the self-contact (the square tube's defaults) instead
+TUBE_VARIANTS = {
+    "width fibres": dict(width_layers=3, twist="elastic", self_contact=False, trigger=0.0),
+    "twist plastic, self-contact": dict(width_layers=1, twist="plastic", self_contact=True, trigger=1.0),
+}
+
+
+def tube_decks(folder, steps: int, *, restart_at: int | None = None, variant: str = "width fibres"):
+    """A coarse square tube (TUBE_VARIANTS) hit by an undamped wall at 10 m/s
     (its impacted end folds and yields within 1000 steps), run for `steps`; with
     `restart_at`, the same as a run to that step writing a restart file and its
     continuation. Returns the decks to run in order."""
     from demshell.impact_square import SquareTubeImpact, write_square_tube_case
 
-    case = SquareTubeImpact(cell=4e-3, cell_along=4e-3, length=24e-3, wall_mass=0.2, width_layers=3,
-                            timestep=2.5e-7)
+    case = SquareTubeImpact(cell=4e-3, cell_along=4e-3, length=24e-3, wall_mass=0.2,
+                            timestep=2.5e-7, timestep_fraction=None, **TUBE_VARIANTS[variant])
     files = write_square_tube_case(case, folder)
     text = files.deck.read_text()
     setup = text[:text.index("compute         ekin")].splitlines()
@@ -402,11 +410,14 @@ def run_decks(decks, ranks: int = 1):
 
 
 @pytest.mark.mpi
-def test_crushing_tube_is_the_same_on_one_and_two_ranks(tmp_path):
-    """Every atom sums its bonds in its own order: with width fibres too, the trajectory
-    of a crushing tube is the same bit for bit on 1 and 2 ranks."""
-    serial_rows, serial = run_decks(tube_decks(tmp_path / "one", TUBE_STEPS))
-    parallel_rows, parallel = run_decks(tube_decks(tmp_path / "two", TUBE_STEPS), ranks=2)
+@pytest.mark.parametrize("variant", TUBE_VARIANTS)
+def test_crushing_tube_is_the_same_on_one_and_two_ranks(tmp_path, variant):
+    """Every atom sums its bonds (and contacts) in its own order: with width fibres, or
+    the twist plastic and self-contact, the trajectory of a crushing tube is the same bit
+    for bit on 1 and 2 ranks."""
+    serial_rows, serial = run_decks(tube_decks(tmp_path / "one", TUBE_STEPS, variant=variant))
+    parallel_rows, parallel = run_decks(tube_decks(tmp_path / "two", TUBE_STEPS, variant=variant),
+                                        ranks=2)
     assert serial_rows["c_work"][-1] > 1e-3          # it yields: over 1 mJ dissipated
     assert serial_rows["c_strain"][-1] > 0.01
     assert np.array_equal(serial, parallel)

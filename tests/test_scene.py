@@ -116,7 +116,7 @@ def test_square_tube_scene_runs_end_to_end(tmp_path):
     assert report["largest_energy_excess_J"] < 0.05 * 25.0
     assert (tmp_path / "results" / "vtk" / "square_tube.pvd").is_file()
     deck = (tmp_path / "results" / "case" / "square_tube.in").read_text()
-    assert "pair_style      bpm/spring" in deck and "fix             stop all halt" in deck
+    assert "pair_style      dem/shell/contact" in deck and "fix             stop all halt" in deck
 
 
 def test_every_example_scene_writes_its_case(tmp_path):

@@ -236,12 +236,14 @@ def finite_difference_lambda(lmp, n: int) -> tuple[float, float]:
     return float(np.linalg.eigvalsh(0.5 * (a + a.T)).max()), float(np.linalg.eigvals(a).real.max())
 
 
-#: a free particle 0.4 mm above the middle of a 6 x 5 plate, pressed on it by
-#: pair_style bpm/spring 100 times as stiff as a bond's normal spring
-PAIR_CONTACT = ["atom_modify sort 0 0.0", "create_atoms 1 single 0.002 0.002 0.0004",
-                "set atom 31 diameter 0.001 density 2568.7607815031906",
-                "special_bonds lj 0 1 1 coul 1 1 1", "neighbor 0.0005 nsq",
-                "pair_style bpm/spring", "pair_coeff * * 3.485e9 0.0005 0.0"]
+#: a free particle 0.4 mm above the middle of a 6 x 5 plate, pressed on it by a contact
+#: pair style (the scenes' dem/shell/contact, a full list; bpm/spring, a half list) 100
+#: times as stiff as a bond's normal spring
+def pair_contact(style: str) -> list[str]:
+    return ["atom_modify sort 0 0.0", "create_atoms 1 single 0.002 0.002 0.0004",
+            "set atom 31 diameter 0.001 density 2568.7607815031906",
+            "special_bonds lj 0 1 1 coul 1 1 1", "neighbor 0.0005 nsq",
+            f"pair_style {style}", "pair_coeff * * 3.485e9 0.0005 0.0"]
 
 STATES = {
     # law, Poisson coupling, deformation, commands, bounds of estimate / exact
@@ -256,7 +258,8 @@ STATES = {
     # bent to 0.25 rad per link: the bonds' stress stiffness, left out, is 0.5 % of it
     "bent": ("", False, "bend", [], (0.99, 1.002)),
     # the contact's bound 2 k t t^T on both atoms lies above its exact block
-    "pair contact": ("", False, None, PAIR_CONTACT, (1.0, 1.02)),
+    "pair contact": ("", False, None, pair_contact("dem/shell/contact"), (1.0, 1.02)),
+    "pair contact, bpm/spring": ("", False, None, pair_contact("bpm/spring"), (1.0, 1.02)),
     # a curved reference (a tube of 8 around, 3 rings), both weightings of the coupling
     "tube, Poisson coupling, tangent weights": ("", "tangent", "tube", [], (1.0, 1.002)),
     "tube, Poisson coupling, chord weights": ("", "chord", "tube", [], (1.0, 1.002)),

@@ -128,7 +128,7 @@ def _build_parser() -> argparse.ArgumentParser:
                             "critical step, aircraft half the Gershgorin bound (the paper's is 1e-5)")
     bench.add_argument("--timestep-fraction", type=float, metavar="F",
                        help="F times LAMMPS' estimate of the critical step (fix dem/shell/timestep); "
-                            "cylinder default 0.85")
+                            "default cylinder 0.85, square-tube 0.6")
     bench.add_argument("--gershgorin-step", action="store_true",
                        help="cylinder: the fixed step of half the Gershgorin bound (the default before "
                             "the mesh study)")
@@ -147,7 +147,10 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
     bench.add_argument("--self-contact", action="store_true",
-                       help="cylinder: folds repel each other (pair_style bpm/spring); off as in the paper")
+                       help="cylinder: folds repel each other (pair_style dem/shell/contact); off as in the "
+                            "paper (square-tube: on by default)")
+    bench.add_argument("--no-self-contact", action="store_true",
+                       help="square-tube: without the self-contact")
     bench.add_argument("--law", choices=["ludwik", "j2"], default="ludwik",
                        help="cylinder: plastic law of the links (j2: prototype plane-stress J2 fibres)")
     bench.add_argument("--imperfection", type=float, default=0.0,
@@ -176,16 +179,17 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="cylinder: fix dem/shell/poisson's transverse strains (default symmetric; "
                             "mean: the former rule, not the gradient of an energy on curved meshes)")
     bench.add_argument("--cells", type=float, nargs=2, metavar=("ACROSS", "ALONG"),
-                       help="square-tube: cell sizes across the faces and along the tube (m)")
+                       help="square-tube: cell sizes across the faces and along the tube (m; default 1e-3 1e-3)")
     bench.add_argument("--width-layers", type=int, metavar="M",
                        help="square-tube, cylinder: Ludwik points across the section width (3..16; "
                             "in-plane bending plastic too); default 1, in-plane bending elastic")
     bench.add_argument("--twist", choices=["elastic", "plastic"],
-                       help="square-tube, cylinder: the twist moment, elastic (the paper's spring, the "
-                            "default) or plastic (Ludwik shear points through the thickness)")
+                       help="square-tube, cylinder: the twist moment, elastic (the paper's spring; the "
+                            "cylinder's default) or plastic (Ludwik shear points through the thickness; the "
+                            "square tube's default)")
     bench.add_argument("--trigger", type=float,
                        help="square-tube: dent of the symmetric folding mode at the impacted end, in wall "
-                            "thicknesses (0: none)")
+                            "thicknesses (default 1; 0: none)")
     bench.add_argument("--out", type=Path, help="output folder (default results/<case>)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.set_defaults(func=_bench)
@@ -297,7 +301,8 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
                        snapshot_interval=0.1e-3)
     if args.cells:
         options["cell"], options["cell_along"] = args.cells
-    for name, value in (("self_contact", args.self_contact or None), ("trigger", args.trigger),
+    self_contact = False if args.no_self_contact else (args.self_contact or None)
+    for name, value in (("self_contact", self_contact), ("trigger", args.trigger),
                         ("poisson", False if args.no_poisson else None),
                         ("top_sticks", args.top_sticks or None), ("width_layers", args.width_layers),
                         ("twist", args.twist)):
@@ -306,7 +311,7 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
     if args.imperfection:
         options.update(imperfection=args.imperfection, imperfection_seed=args.imperfection_seed)
     options["law"] = args.law
-    options.update(_timestep_options(args, follows_by_default=False))
+    options.update(_timestep_options(args, follows_by_default=True))
     if args.mesh_study:
         folder = out.with_name(out.name + "_mesh")
         square_tube_mesh_study(CONVERGENCE_MESHES, case=SquareTubeImpact(**options), ranks=args.np,

@@ -78,13 +78,13 @@ class SquareTubeImpact(CrushLaw):
     the 2.0-2.6 kN of the references; 10 m/s is below the speed sigma_y / (rho c)
     = 14 m/s at which the impact alone yields the tube (no plastic wave), as in a drop
     test. ``self_contact``: non-bonded particles repel within one wall thickness
-    (``pair_style bpm/spring``), so that touching folds do not pass through each other.
+    (``pair_style dem/shell/contact``), so that touching folds do not pass through each other.
 
     Trigger: ``trigger`` > 0 dents the faces near the impacted end in the symmetric
     folding mode (faces +-x out, +-y in), amplitude ``trigger`` wall thicknesses at the
     middle of each face, sin(pi s/a) across the face and one half sine over the top
     ``trigger_length`` (default two Wierzbicki-Abramowicz half fold lengths), as the dent
-    of a crush initiator. ``imperfection`` > 0 moves every node but the clamped ring along
+    of a crush initiator (default 1; 0: none). ``imperfection`` > 0 moves every node but the clamped ring along
     its face normal by ``imperfection`` x t x U(-1, 1) (seeded), corners stay.
 
     ``inplane_scale`` multiplies the in-plane bending spring k_i of every link (a
@@ -92,13 +92,17 @@ class SquareTubeImpact(CrushLaw):
     k_n, k_s, k_t, k_b and the plastic resultants stay the same).
     """
 
+    # the defaults are the converged series' (README, Square-tube crash box): 1 mm cells,
+    # the twist plastic, self-contact, the trigger, 0.6 of the estimated critical step
+    twist: str = "plastic"
+    self_contact: bool = True
     width: float = 20e-3
     thickness: float = 0.5e-3
     length: float = 60e-3
-    cell: float = 2e-3
+    cell: float = 1e-3
     cell_along: float | None = None
     top_sticks: bool = False
-    trigger: float = 0.0
+    trigger: float = 1.0
     trigger_length: float | None = None
     imperfection: float = 0.0
     imperfection_seed: int = 1
@@ -106,7 +110,7 @@ class SquareTubeImpact(CrushLaw):
     wall_mass: float = 1.4
     wall_speed: float = 10.0
     timestep: float | None = None
-    timestep_fraction: float | None = None   # instead: this fraction of LAMMPS' estimate
+    timestep_fraction: float | None = 0.6    # of LAMMPS' estimate (None: the fixed step)
     reestimate_every: int = REESTIMATE_EVERY  # ... estimated again every this many steps
     duration: float = 20e-3            # upper bound; the run stops when the wall does
     snapshot_interval: float = 0.25e-3

@@ -280,7 +280,7 @@ def write_scene_case(scene: Scene, folder: str | Path) -> SceneCase:
         E = float(model.bond_E.max())
         add("# self-contact: non-bonded particles repel within one wall thickness (bonded pairs excluded)")
         add("special_bonds   lj 0 1 1 coul 1 1 1")
-        add("pair_style      bpm/spring")
+        add("pair_style      dem/shell/contact")
         add(f"pair_coeff      * * {_fmt(E * h)} {_fmt(h)} 0.0")
     else:
         add("# no pair style, so no bins to sort atoms by (LAMMPS would warn that sorting is off)")

@@ -73,7 +73,7 @@ class CrushLaw:
     poisson: bool = True
     poisson_weights: str | None = None   # fix dem/shell/poisson weights: None (its default, tangent) or "chord"
     poisson_transverse: str | None = None  # fix dem/shell/poisson transverse: None (its default, symmetric) or "mean"
-    self_contact: bool = False         # folds touching: pair_style bpm/spring, bonded pairs excluded
+    self_contact: bool = False         # folds touching: pair_style dem/shell/contact, bonded pairs excluded
     rank_balance: bool = True          # on several ranks: cuts that follow the ranks' time (RANK_BALANCE)
     law: str = "ludwik"               # "ludwik" (per-link 1-D fibres) or "j2" (prototype, plane-stress J2 fibres)
 
@@ -109,7 +109,7 @@ class CylinderImpact(CrushLaw):
     ``layers`` points through the thickness and Poisson coupling; the paper gives no
     fracture strain for this tube, so fracture is off unless ``fracture`` is set.
     ``self_contact`` makes non-bonded particles repel within one wall thickness
-    (``pair_style bpm/spring``, ``special_bonds lj 0 1 1``: bonded neighbours excluded),
+    (``pair_style dem/shell/contact``, ``special_bonds lj 0 1 1``: bonded neighbours excluded),
     so that folds touching do not pass through each other; off by default, as in the paper.
 
     Time step: by default ``timestep_fraction`` (:data:`CYLINDER_TIMESTEP_FRACTION`) of
@@ -217,10 +217,10 @@ def _check_timestep_rule(case) -> None:
             raise ValueError(f"timestep_fraction = {fraction!r} must be finite and > 0 "
                              "(or None for a fixed step)")
         if case.timestep is not None:
+            default = type(case).__dataclass_fields__["timestep_fraction"].default
             raise ValueError("give timestep or timestep_fraction, not both"
-                             + (f" (the tube's timestep_fraction defaults to {CYLINDER_TIMESTEP_FRACTION}: "
-                                "a fixed timestep needs timestep_fraction=None)"
-                                if isinstance(case, CylinderImpact) else ""))
+                             + (f" (timestep_fraction defaults to {default} here: "
+                                "a fixed timestep needs timestep_fraction=None)" if default else ""))
     every = case.reestimate_every
     if not (isinstance(every, int) and every >= 0):
         raise ValueError(f"reestimate_every = {every!r} must be an integer >= 0 (0: at the start only)")
@@ -356,8 +356,8 @@ def _cylinder_deck(case: CylinderImpact, model, info, deck: Path, name: str, dt:
     wall_z = top + half               # touching the top ring's contact surface
     contact = [
         "special_bonds   lj 0 1 1 coul 1 1 1",
-        "pair_style      bpm/spring",
-        # stiffness of a normal spring; contact within one wall thickness, damped lightly
+        "pair_style      dem/shell/contact",
+        # stiffness of a normal spring; contact within one wall thickness, undamped
         f"pair_coeff      * * {case.material.E * case.thickness!r} {case.thickness!r} 0.0",
     ] if case.self_contact else []
     run = "\n".join([
