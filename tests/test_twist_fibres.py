@@ -131,6 +131,9 @@ def test_scenes_refuse_bad_twist(options, message):
 def test_scene_deck_carries_the_option(tmp_path):
     from demshell.impact_square import SquareTubeImpact, write_square_tube_case
 
-    files = write_square_tube_case(SquareTubeImpact(cell=4e-3, cell_along=4e-3, length=24e-3, twist="plastic",
-                                                    timestep=1e-8), tmp_path)
+    # the square tube's default since session 15; the paper's spring on request
+    files = write_square_tube_case(SquareTubeImpact(cell=4e-3, cell_along=4e-3, length=24e-3), tmp_path / "a")
     assert "layers 9 twist plastic fracture no" in files.deck.read_text()
+    files = write_square_tube_case(SquareTubeImpact(cell=4e-3, cell_along=4e-3, length=24e-3, twist="elastic"),
+                                   tmp_path / "b")
+    assert "layers 9 fracture no" in files.deck.read_text()
