@@ -145,3 +145,15 @@ def test_quick_bench_writes_its_report(tmp_path):
     assert math.isfinite(report["theory"]["abramowicz_jones_N"])
     for name in ("report.md", "force_displacement.png", "energy.png", "shapes.png", "fold_profile.png"):
         assert (out / name).exists(), name
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bench", "square-tube", "--self-contact", "--no-self-contact"],
+     "give --self-contact or --no-self-contact, not both"),
+    (["bench", "cylinder", "--no-self-contact"], "--no-self-contact is an option of the square-tube scene"),
+])
+def test_bench_refuses_contradictory_contact_options(argv, message, capsys):
+    from demshell.cli import main
+
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err

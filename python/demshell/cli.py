@@ -141,8 +141,8 @@ def _build_parser() -> argparse.ArgumentParser:
                             "203, 250, 300 rings, the graded 136 x 165, the paper's 39 x 68; 4.4e9 "
                             "element-steps) or quick (without 136 x 300, the graded mesh and 17 x 300: a "
                             "third of that); square-tube: uniform cells of 2, 1, 0.7 and 0.5 mm with the other "
-                            "options given (README's series: --trigger 1 --self-contact --timestep-fraction "
-                            "0.6), extrapolated, table in OUT_mesh/mesh_study.md")
+                            "options given (the defaults are the README's series), extrapolated, table in "
+                            "OUT_mesh/mesh_study.md")
     bench.add_argument("--reuse", action="store_true",
                        help="with --mesh-study: analyse again, instead of running again, finished runs whose "
                             "deck and data file are unchanged")
@@ -301,6 +301,8 @@ def _bench_square_tube(args: argparse.Namespace, out: Path) -> int:
                        snapshot_interval=0.1e-3)
     if args.cells:
         options["cell"], options["cell_along"] = args.cells
+    if args.self_contact and args.no_self_contact:
+        raise ValueError("give --self-contact or --no-self-contact, not both")
     self_contact = False if args.no_self_contact else (args.self_contact or None)
     for name, value in (("self_contact", self_contact), ("trigger", args.trigger),
                         ("poisson", False if args.no_poisson else None),
@@ -338,6 +340,9 @@ def _bench(args: argparse.Namespace) -> int:
     from demshell.scenes import CylinderImpact
 
     out = args.out or Path("results") / args.case.replace("-", "_")
+    if args.no_self_contact and args.case != "square-tube":
+        raise ValueError("--no-self-contact is an option of the square-tube scene (the others have "
+                         "no self-contact unless --self-contact is given)")
     if args.case == "aircraft":
         return _bench_aircraft(args, out)
     if args.case == "square-tube":
