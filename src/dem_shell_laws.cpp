@@ -137,6 +137,11 @@ bool LudwikLaw::keyword(const std::string &key, CoeffReader &in, Plasticity &pl)
 void LudwikLaw::derive(Plasticity &pl)
 {
   lobatto_rule(pl.nlayer, pl.fibre_z, pl.weight);
+  pl.fibre_z2 = 0.0;
+  for (int k = 0; k < pl.nlayer; k++) {
+    pl.fibre_z2 += pl.weight[k] * pl.fibre_z[k] * pl.fibre_z[k];
+    pl.fibre_inv_z[k] = pl.fibre_z[k] != 0.0 ? 1.0 / pl.fibre_z[k] : 0.0;
+  }
   pl.ludwik_power = ludwik_integer_power(pl.n);
   if (pl.nwidth > 1) {
     lobatto_rule(pl.nwidth, pl.fibre_y, pl.weight_y);

@@ -61,6 +61,8 @@ struct Plasticity {
   int ludwik_power;              // Ludwik: 1/n when an integer (ludwik_integer_power), else 0
   double fibre_z[MAX_LAYERS];    // fibre positions z/h in [-1/2, 1/2]
   double weight[MAX_LAYERS];     // weights, summing to 1
+  double fibre_inv_z[MAX_LAYERS];    // 1 / fibre_z, 0 at the mid-plane
+  double fibre_z2;               // sum_k weight_k fibre_z_k^2 (1/12 with Lobatto's points)
   int nwidth = 1;                // Ludwik: points across the width (1: in-plane bending elastic)
   double fibre_y[MAX_WIDTH_LAYERS];    // their positions y/db in [-1/2, 1/2]
   double weight_y[MAX_WIDTH_LAYERS];   // and weights, summing to 1
@@ -90,9 +92,20 @@ enum { IN_LAST_M = 0, IN_LAST_THETA = 1, IN_SLOTS = 2 };
 inline int inplane_slot(const Plasticity &pl) { return H_LAYERS + 2 * pl.nlayer * pl.nwidth; }
 
 // LUDWIK with twist plastic: after those, the twist moment and rotation of the last
-// evaluation, the energy its shear points store, and per point the plastic strain and
+// evaluation, the energy its shear points store, the range of the shear in which every
+// point stays elastic and the points' sums sum_k w_k e_p,k zeta_k and sum_k w_k e_p,k^2
+// (the elastic moment and energy in closed form), and per point the plastic strain and
 // flow stress (dem_shell_twist_fibres.h)
-enum { TW_LAST_M = 0, TW_LAST_THETA = 1, TW_ENERGY = 2, TW_POINTS = 3 };
+enum {
+  TW_LAST_M = 0,
+  TW_LAST_THETA = 1,
+  TW_ENERGY = 2,
+  TW_SHEAR_LO = 3,
+  TW_SHEAR_HI = 4,
+  TW_PLASTIC_Z = 5,
+  TW_PLASTIC_SQ = 6,
+  TW_POINTS = 7
+};
 inline int twist_slot(const Plasticity &pl)
 {
   return inplane_slot(pl) + (pl.nwidth > 1 ? IN_SLOTS : 0);
@@ -408,6 +421,40 @@ constexpr double CRUSH_STRAIN = -0.5;
 #define DEMSHELL_SHUFFLE2(a, b, i, j, k, l) __builtin_shuffle(a, b, Mask4{i, j, k, l})
 #endif
 
+/* The states of `count` (<= 4) consecutive points of one section, a lane each: a
+   section's history holds them in turn (eps_p, flow of point 0, of point 1, ...); lanes
+   beyond count are 0 (virgin). */
+DEMSHELL_INLINE void load_point_states(const double *state, int count, Vec4 &eps_p, Vec4 &flow)
+{
+  if (count == LANES) {
+    const Vec4 lo = load4(state), hi = load4(state + 4);
+    eps_p = DEMSHELL_SHUFFLE2(lo, hi, 0, 2, 4, 6);
+    flow = DEMSHELL_SHUFFLE2(lo, hi, 1, 3, 5, 7);
+  } else {
+    eps_p = flow = splat4(0.0);
+    for (int l = 0; l < count; l++) {
+      eps_p[l] = state[2 * l];
+      flow[l] = state[2 * l + 1];
+    }
+  }
+}
+
+DEMSHELL_INLINE void store_point_states(double *state, int count, const Vec4 &eps_p,
+                                        const Vec4 &flow)
+{
+  if (count == LANES) {
+    store4(state, DEMSHELL_SHUFFLE2(eps_p, flow, 0, 4, 1, 5));
+    store4(state + 4, DEMSHELL_SHUFFLE2(eps_p, flow, 2, 6, 3, 7));
+  } else {
+    for (int l = 0; l < count; l++) {
+      state[2 * l] = eps_p[l];
+      state[2 * l + 1] = flow[l];
+    }
+  }
+}
+
+#undef DEMSHELL_SHUFFLE2
+
 /* Fibres k .. k + 4 W - 1 of the layered section (those below nlayer), W groups of four
    side by side: their stresses, updated states, and their weighted sums added to
    normal4 and moment4 (lane by lane, the groups in order). */
@@ -427,18 +474,7 @@ DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, 
     valid[w] = Mask4{0, 1, 2, 3} < count[w];
     z[w] = load_part4(pl.fibre_z + first, count[w]) * sec.h;
     weight[w] = load_part4(pl.weight + first, count[w]);
-    double *state = layer + 2 * first;    // eps_p and flow in turn
-    if (count[w] == LANES) {
-      const Vec4 lo = load4(state), hi = load4(state + 4);
-      eps_p[w] = DEMSHELL_SHUFFLE2(lo, hi, 0, 2, 4, 6);
-      flow[w] = DEMSHELL_SHUFFLE2(lo, hi, 1, 3, 5, 7);
-    } else {
-      eps_p[w] = flow[w] = splat4(0.0);
-      for (int l = 0; l < count[w]; l++) {
-        eps_p[w][l] = state[2 * l];
-        flow[w][l] = state[2 * l + 1];
-      }
-    }
+    load_point_states(layer + 2 * first, count[w], eps_p[w], flow[w]);
     eps[w] = (stretch + z[w] * theta) * inv_d0;
     eps[w] = blend4(eps[w] < crush, crush, eps[w]);
     eps_true[w] = log1p4(eps[w]);
@@ -451,17 +487,7 @@ DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, 
     const Vec4 nominal = sigma[w] * stretched[w];
     normal4 += weight[w] * nominal;
     moment4 += weight[w] * nominal * z[w];
-    if (!yielded) continue;
-    double *state = layer + 2 * (k + LANES * w);
-    if (count[w] == LANES) {
-      store4(state, DEMSHELL_SHUFFLE2(eps_p[w], flow[w], 0, 4, 1, 5));
-      store4(state + 4, DEMSHELL_SHUFFLE2(eps_p[w], flow[w], 2, 6, 3, 7));
-    } else {
-      for (int l = 0; l < count[w]; l++) {
-        state[2 * l] = eps_p[w][l];
-        state[2 * l + 1] = flow[w][l];
-      }
-    }
+    if (yielded) store_point_states(layer + 2 * (k + LANES * w), count[w], eps_p[w], flow[w]);
   }
 }
 
@@ -530,7 +556,6 @@ inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double
   }
 }
 
-#undef DEMSHELL_SHUFFLE2
 
 /* J2 (von Mises) plane-stress return mapping of one point, normal components only.
 

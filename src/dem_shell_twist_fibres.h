@@ -15,16 +15,18 @@
    Each point yields by von Mises in pure shear, sqrt3 |tau| = sigma_y + K alpha^n, with the
    equivalent plastic strain alpha accumulating |d gamma_p| / sqrt3. In the variables
    s = sqrt3 tau and e = gamma / sqrt3 this is the 1-D Ludwik fibre with modulus 3 G,
-   s = 3 G (e - e_p), the same flow stress and the same return (ludwik_return_general, small
-   strain: shear has no logarithmic measure here). The shear points harden apart from the
+   s = 3 G (e - e_p), the same flow stress and the same return in small strain (shear has
+   no logarithmic measure here): with 1/n an integer the normal fibres' Halley return,
+   four points at a time, else ludwik_return_general. The shear points harden apart from the
    normal fibres at the same depth: the yield surface in (sigma, tau) is a box, as between
    a link's normal fibres and the transverse links. Fully plastic, M_t = db h^2 tau_y
    sum_k w_k |z_k| / h (1/4 for the exact section; 0.244 with 9 points), 1.5 times the
    moment at first yield, as for bending.
 
    State per point (plastic e_p and flow stress, 0 = virgin) after the last evaluation's
-   twist moment and rotation (for the work increment) and stored energy, at
-   twist_slot(pl) of the bond's history (dem_shell_material.h).
+   twist moment and rotation (for the work increment), stored energy, and the elastic
+   range with its sums (below), at twist_slot(pl) of the bond's history
+   (dem_shell_material.h).
 ------------------------------------------------------------------------- */
 
 #ifndef DEMSHELL_TWIST_FIBRES_H
@@ -41,22 +43,128 @@ struct TwistResponse {
   double energy;    // elastic energy the shear points store
 };
 
-// The twist moment of the shear points at twist rotation theta_t (updates their state).
+// Lane by lane, over the points: sum w s zeta, sum w s^2 (s = sqrt3 tau), sum w e_p zeta,
+// sum w e_p^2, and the elastic range of the shear (twist_points)
+struct TwistSums {
+  Vec4 moment, energy, plastic_z, plastic_sq, lo, hi;
+};
+
+/* Points k .. k + 4 W - 1 (those below nlayer), W groups of four side by side, at the
+   shear `shear` (a point's strain e = shear zeta, zeta = z/h): their returns (with 1/n an
+   integer M the normal fibres' ludwik_return_groups, else ludwik_return_general point by
+   point), states, sums, and the range of the shear in which every point stays inside its
+   yield surface (with the return's tolerance; each bound pulled in by 1e-12 of its
+   point's range, far more than the rounding of the return's own check, so that a shear
+   inside is elastic there too). */
+template <int M, int W>
+DEMSHELL_INLINE void twist_points(const Plasticity &pl, double modulus, double inv_modulus,
+                                  double shear, int k, double *point, TwistSums &sums)
+{
+  Vec4 zeta[W], inv_zeta[W], weight[W], e[W], eps_p[W], flow[W], s[W];
+  Mask4 valid[W];
+  int count[W];
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    const int first = k + LANES * w;
+    count[w] = std::max(0, std::min(LANES, pl.nlayer - first));
+    valid[w] = Mask4{0, 1, 2, 3} < count[w];
+    zeta[w] = load_part4(pl.fibre_z + first, count[w]);
+    inv_zeta[w] = load_part4(pl.fibre_inv_z + first, count[w]);
+    weight[w] = load_part4(pl.weight + first, count[w]);
+    load_point_states(point + 2 * first, count[w], eps_p[w], flow[w]);
+    e[w] = shear * zeta[w];
+  }
+  if constexpr (M == 0) {
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++) {
+      double *state = point + 2 * (k + LANES * w);
+      for (int l = 0; l < count[w]; l++)
+        s[w][l] = ludwik_return_general(modulus, pl, e[w][l], state + 2 * l);
+      load_point_states(state, count[w], eps_p[w], flow[w]);
+    }
+  } else if (ludwik_return_groups<M, W>(modulus, pl, e, eps_p, flow, valid, s)) {
+    DEMSHELL_UNROLL
+    for (int w = 0; w < W; w++)
+      store_point_states(point + 2 * (k + LANES * w), count[w], eps_p[w], flow[w]);
+  }
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    sums.moment += weight[w] * s[w] * zeta[w];
+    sums.energy += weight[w] * s[w] * s[w];
+    sums.plastic_z += weight[w] * eps_p[w] * zeta[w];
+    sums.plastic_sq += weight[w] * eps_p[w] * eps_p[w];
+    const Vec4 current = blend4(flow[w] > 0.0, flow[w], splat4(pl.sigma_y));
+    const Vec4 reach = ((1.0 + YIELD_TOLERANCE) * inv_modulus) * current;
+    const Vec4 a = (eps_p[w] - reach) * inv_zeta[w], b = (eps_p[w] + reach) * inv_zeta[w];
+    const Mask4 below = zeta[w] < 0.0;
+    const Vec4 lo = blend4(below, b, a), hi = blend4(below, a, b), margin = 1e-12 * (hi - lo);
+    // the mid-plane point (e = 0 there: its stress -modulus e_p is within its surface)
+    // and the lanes that are no point bound nothing
+    const Mask4 bounds = valid[w] & (zeta[w] != 0.0);
+    sums.lo = blend4(bounds & (lo + margin > sums.lo), lo + margin, sums.lo);
+    sums.hi = blend4(bounds & (hi - margin < sums.hi), hi - margin, sums.hi);
+  }
+}
+
+template <int M>
+DEMSHELL_INLINE void twist_sums(const Plasticity &pl, double modulus, double inv_modulus,
+                                double shear, double *point, TwistSums &sums)
+{
+  for (int k = 0; k < pl.nlayer; k += 3 * LANES) {
+    const int left = pl.nlayer - k;
+    if (left > 2 * LANES)
+      twist_points<M, 3>(pl, modulus, inv_modulus, shear, k, point, sums);
+    else if (left > LANES)
+      twist_points<M, 2>(pl, modulus, inv_modulus, shear, k, point, sums);
+    else
+      twist_points<M, 1>(pl, modulus, inv_modulus, shear, k, point, sums);
+  }
+}
+
+DEMSHELL_INLINE double lane_sum(const Vec4 &v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
+/* The twist moment of the shear points at twist rotation theta_t (updates their state).
+   Inside the elastic range the last full evaluation recorded, the stresses
+   s_k = modulus (shear zeta_k - e_p,k) are linear in the shear and their sums are closed
+   forms in three per-bond numbers; outside it every point's return, and the range anew.
+   (A bond starts with the range [0, 0] and the sums 0: the virgin state at rest.) */
 inline TwistResponse twist_fibres(const LawSection &sec, const Plasticity &pl, double d0,
-                                  double inv_d0, double theta_t, double *twist_hist)
+                                  double inv_d0, double theta_t, double *tw)
 {
   const double G = sec.E / (2.0 * (1.0 + sec.nu));
-  const double rate = 2.0 * theta_t * inv_d0 / SQRT3;    // e = rate z
-  double moment = 0.0, energy = 0.0;
-  double *point = twist_hist + TW_POINTS;
-  for (int k = 0; k < pl.nlayer; k++) {
-    const double z = pl.fibre_z[k] * sec.h;
-    const double tau = ludwik_return_general(3.0 * G, pl, rate * z, point + 2 * k) / SQRT3;
-    moment += pl.weight[k] * tau * z;
-    energy += pl.weight[k] * tau * tau;
+  const double shear = 2.0 * theta_t * inv_d0 * sec.h / SQRT3;    // e = shear zeta
+  const double modulus = 3.0 * G;
+  double moment, energy;    // sums of w s zeta and w s^2, s = sqrt3 tau
+  if (shear >= tw[TW_SHEAR_LO] && shear <= tw[TW_SHEAR_HI]) {
+    const double plastic_z = tw[TW_PLASTIC_Z];
+    moment = modulus * (shear * pl.fibre_z2 - plastic_z);
+    energy = modulus * modulus * (shear * (shear * pl.fibre_z2 - 2.0 * plastic_z) + tw[TW_PLASTIC_SQ]);
+  } else {
+    const Vec4 zero = splat4(0.0);
+    TwistSums sums{zero, zero, zero, zero, splat4(-HUGE_VAL), splat4(HUGE_VAL)};
+    double *point = tw + TW_POINTS;
+    const double inv_modulus = 1.0 / modulus;
+    switch (pl.ludwik_power) {
+      case 1: twist_sums<1>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 2: twist_sums<2>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 3: twist_sums<3>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 4: twist_sums<4>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 5: twist_sums<5>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 6: twist_sums<6>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 7: twist_sums<7>(pl, modulus, inv_modulus, shear, point, sums); break;
+      case 8: twist_sums<8>(pl, modulus, inv_modulus, shear, point, sums); break;
+      default: twist_sums<0>(pl, modulus, inv_modulus, shear, point, sums);
+    }
+    moment = lane_sum(sums.moment);
+    energy = lane_sum(sums.energy);
+    tw[TW_SHEAR_LO] = std::max(std::max(sums.lo[0], sums.lo[1]), std::max(sums.lo[2], sums.lo[3]));
+    tw[TW_SHEAR_HI] = std::min(std::min(sums.hi[0], sums.hi[1]), std::min(sums.hi[2], sums.hi[3]));
+    tw[TW_PLASTIC_Z] = lane_sum(sums.plastic_z);
+    tw[TW_PLASTIC_SQ] = lane_sum(sums.plastic_sq);
   }
-  // the link's half of the strip's energy density tau^2 / 2G (its half of the torque)
-  return {moment * sec.area, energy * sec.area * d0 / (4.0 * G)};
+  // tau = s / sqrt3, z = zeta h; the link's half of the strip's energy density tau^2 / 2G
+  // (its half of the torque)
+  return {moment * sec.h / SQRT3 * sec.area, energy / 3.0 * sec.area * d0 / (4.0 * G)};
 }
 
 }    // namespace DEMShell

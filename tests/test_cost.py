@@ -56,17 +56,40 @@ def test_flow_variants_yield_every_step(tmp_path):
     variants = (cost.Variant("dem/shell", "perfect", keywords=cost.PERFECT, motion="flow"),
                 cost.Variant("dem/shell", "ludwik5", poisson=True, keywords=cost.LUDWIK5,
                              motion="flow"),
+                cost.Variant("dem/shell", "ludwik9-twist", keywords=cost.LUDWIK9_TWIST,
+                             motion="twist flow"),
                 cost.Variant("bpm/rotational"))
     records = cost.measure(workdir=tmp_path / "runs", sizes=(16,), ranks=(1, 2), repeats=1,
                            variants=variants, particle_steps=5_000, progress=False)
     for r in records:
-        if r.motion == "flow":
+        if r.motion != "elastic":
             assert r.yielding_fraction == 1.0, r
             assert r.label.endswith(" flow") and r.steps == cost.steps_for(256, particle_steps=5_000)
         else:
             assert r.yielding_fraction is None
+        # every bond's twist points yield too in the twist flow (their moment's tangent
+        # below its secant), and no twist is asked of the others
+        assert r.twist_yielding_fraction == (1.0 if r.motion == "twist flow" else None), r
     cost.write_perf_report(records, tmp_path / "out")
-    assert "| dem/shell:perfect flow | 256 | 1 |" in (tmp_path / "out" / "perf.md").read_text()
+    table = (tmp_path / "out" / "perf.md").read_text()
+    assert "| dem/shell:perfect flow | 256 | 1 |" in table
+    assert "| dem/shell:ludwik9-twist twist flow | 256 | 2 |" in table and "100.0 %, twist 100.0 % |" in table
+
+
+def test_twist_yielding_fraction_reads_the_tangent(tmp_path):
+    """A bond counts as yielding in twist when its moment grew by less than its secant
+    stiffness times the increment: elastic bonds (tangent = secant) do not count."""
+    head = "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ENTRIES c_yieldstate[1] c_yieldstate[2] c_yieldstate[3]\n"
+    frames = [head.format(0) + "0.1 0.01 5.0\n0.1 0.02 9.0\n",
+              head.format(1) + "0.2 0.011 5.5\n0.2 0.021 9.2\n"]
+    path = tmp_path / "check.dump"
+    path.write_text("".join(frames))
+    # bond 1: 0.5 / 0.001 = 500 = its secant 5 / 0.01 (elastic); bond 2: 200 < 450 (yields)
+    assert cost.twist_yielding_fraction(path) == 0.5
+    assert cost.yielding_fraction(path) == 1.0
+    with pytest.raises(ValueError, match="no twist"):
+        path.write_text(frames[0].replace("0.01 5.0", "0.0 0.0") + frames[1])
+        cost.twist_yielding_fraction(path)
 
 
 #: a timing table as LAMMPS prints it (2 ranks)

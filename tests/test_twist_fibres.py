@@ -106,6 +106,56 @@ def test_twist_unloads_with_the_spring_and_the_energy_closes(tmp_path, lammps_in
     assert rows[-1]["dissipated"] > rows[100]["dissipated"] > 0.0
 
 
+def shear_points_path(thetas, points):
+    """Twist moments along a path of rotations, each Lobatto shear point integrated on its
+    own in s = sqrt3 tau, e = gamma / sqrt3 (radial return of the Ludwik curve by
+    bisection, isotropic hardening in alpha = sum |d e_p|): independent of the plugin's
+    returns and of its elastic range in closed form."""
+    z, w = lobatto(points)
+    z = z * H
+    eps_p, alpha = np.zeros_like(z), np.zeros_like(z)
+    moments = []
+    for theta in thetas:
+        e = 2.0 * z * theta / (np.sqrt(3.0) * D0)
+        s = 3 * G * (e - eps_p)
+        for i in np.flatnonzero(np.abs(s) > SY + K * alpha**N):
+            lo, hi = 0.0, abs(e[i] - eps_p[i])     # the increment d: 3 G (|trial| / 3G - d) = flow(alpha + d)
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                if 3 * G * (abs(e[i] - eps_p[i]) - mid) > SY + K * (alpha[i] + mid)**N:
+                    lo = mid
+                else:
+                    hi = mid
+            d = 0.5 * (lo + hi)
+            eps_p[i] += np.sign(s[i]) * d
+            alpha[i] += d
+            s[i] = 3 * G * (e[i] - eps_p[i])
+        moments.append(float(np.sum(w * s / np.sqrt(3.0) * z)) * WIDTH * H)
+    return np.array(moments)
+
+
+@pytest.mark.parametrize("points", [5, 9])
+def test_twist_cycle_is_the_shear_point_integration(tmp_path, lammps_instance, points):
+    """A cycle with elastic unloading, reversed flow and reloading past the old peak, and
+    small oscillations inside the elastic range after it: every moment is the independent
+    integration's (the plugin's elastic range in closed form after a full evaluation, its
+    returns outside it)."""
+    law = f"plastic ludwik {SY} {K} {N} layers {points} twist plastic fracture no"
+    bond = DrivenBond(lammps_instance, tmp_path, law)
+    path = np.concatenate([np.linspace(0, 8, 41), np.linspace(8, -5, 66)[1:],
+                           np.linspace(-5, 12, 86)[1:], 11.9 - 0.5 * (1 - np.cos(np.linspace(0, 6 * np.pi, 61)))])
+    thetas, moments = [], []
+    for t in path * THETA_Y:
+        out = bond.set(twist=t)
+        thetas.append(out["twist"])
+        moments.append(out["twist_moment"])
+    expected = shear_points_path(thetas, points)
+    assert np.array(moments) == pytest.approx(expected, rel=1e-9, abs=1e-9 * KT * THETA_Y)
+    # the oscillations after the last peak stay elastic: slope k_t throughout
+    tail = np.diff(moments[-61:]) / np.diff(thetas[-61:])
+    assert tail == pytest.approx(np.full(60, KT), rel=1e-9)
+
+
 def test_twist_keyword_text_and_bad_input(tmp_path, lammps_instance):
     """write_coeff / restarts carry the option; a bad value names itself."""
     bond = DrivenBond(lammps_instance, tmp_path / "ok", f"{LAW} width_layers 3 twist plastic fracture no")

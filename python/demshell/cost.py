@@ -48,7 +48,8 @@ from .model import ALUMINIUM_A6063_T6, ShellModel
 from .runner import run_lammps, timing_figures
 from .section import bond_stiffness, critical_timestep
 
-__all__ = ["PERFECT", "LUDWIK5", "LUDWIK9", "PerfRecord", "yielding_fraction", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
+__all__ = ["PERFECT", "LUDWIK5", "LUDWIK9", "LUDWIK9_TWIST", "PerfRecord", "yielding_fraction",
+           "twist_yielding_fraction", "QUICK_SIZES", "SIZES", "VARIANTS", "Variant",
            "describe_builds", "measure", "peak_rss_bytes", "peer_bond_block",
            "plugin_provenance", "steps_for", "write_perf_report"]
 
@@ -68,6 +69,8 @@ BASELINE_N = 10
 PERFECT = "plastic perfect stress 195e6 fracture no"
 LUDWIK5 = "plastic ludwik 195e6 142e6 0.2 layers 5 fracture no"
 LUDWIK9 = "plastic ludwik 195e6 142e6 0.2 layers 9 fracture no"
+#: the square tube's law: the twist moment from Ludwik shear points too
+LUDWIK9_TWIST = "plastic ludwik 195e6 142e6 0.2 layers 9 twist plastic fracture no"
 
 #: the plastic-flow motion (``Variant.motion == "flow"``): nominal membrane strain per
 #: step of every bond (biaxial stretching about the plate's centre), in the warm-up and
@@ -75,9 +78,17 @@ LUDWIK9 = "plastic ludwik 195e6 142e6 0.2 layers 9 fracture no"
 FLOW_WARMUP_STRAIN = 1.5e-3
 FLOW_STRAIN = 2e-4
 FLOW_BENDING = 0.5
+#: the twist of ``motion="twist flow"``: the shear points' e = gamma / sqrt3 at the surface
+#: grows by FLOW_TWIST of the membrane strain per step (past the first yield in the warm-up)
+FLOW_TWIST = 0.5
 #: density factor of the flow decks: the bonds' forces change the prescribed motion by
 #: about 1e-6 of itself per step, so that the motion is kinematic
 FLOW_DENSITY_FACTOR = 1e6
+
+
+#: ``Variant.motion``: the elastic range, sustained flow, and the flow with every bond
+#: twisting as well
+MOTIONS = ("elastic", "flow", "twist flow")
 
 
 def _default_integrator(style: str) -> str:
@@ -101,8 +112,13 @@ class Variant:
     def __post_init__(self) -> None:
         if not self.integrator:
             object.__setattr__(self, "integrator", _default_integrator(self.style))
-        if self.motion not in ("elastic", "flow"):
-            raise ValueError(f"motion = {self.motion!r}: expected 'elastic' or 'flow'")
+        if self.motion not in MOTIONS:
+            raise ValueError(f"motion = {self.motion!r}: expected one of {', '.join(map(repr, MOTIONS))}")
+
+    @property
+    def flows(self) -> bool:
+        """Whether the motion is a sustained plastic flow (see `_flow_run`)."""
+        return self.motion != "elastic"
 
     @property
     def label(self) -> str:
@@ -111,7 +127,7 @@ class Variant:
         return (f"{self.style}:{self.mode}" + ("+poisson" if self.poisson else "")
                 + ("" if self.integrator == _default_integrator(self.style)
                    else f"@{self.integrator}")
-                + (" flow" if self.motion == "flow" else ""))
+                + ("" if self.motion == "elastic" else f" {self.motion}"))
 
 
 #: what ``demshell perf`` times: the plastic modes in their elastic range (small motion:
@@ -133,6 +149,7 @@ VARIANTS = (
     Variant("dem/shell", "ludwik5", poisson=True, keywords=LUDWIK5, motion="flow"),
     Variant("dem/shell", "ludwik9", keywords=LUDWIK9, motion="flow"),
     Variant("dem/shell", "ludwik9", poisson=True, keywords=LUDWIK9, motion="flow"),
+    Variant("dem/shell", "ludwik9-twist", poisson=True, keywords=LUDWIK9_TWIST, motion="twist flow"),
     Variant("bpm/rotational"),
     Variant("harmonic"),
 )
@@ -166,6 +183,8 @@ class PerfRecord:
     #: flow variants: the smallest fraction of bonds that yielded in the step before and
     #: the step after the timed run (over the repetitions); None for the elastic motion
     yielding_fraction: float | None = None
+    #: twist flow: the same for the bonds whose twist moment yielded
+    twist_yielding_fraction: float | None = None
 
 
 def steps_for(particles: int, *, particle_steps: int = PARTICLE_STEPS_PER_RUN) -> int:
@@ -272,27 +291,30 @@ def _timed_run(steps: int, dt: float, integrator: str) -> str:
 YIELD_DUMPS = ("yield_start", "yield_end")
 
 
-def _flow_rates(strain: float, dt: float, n: int, dx: float, thickness: float) -> list[str]:
+def _flow_rates(strain: float, dt: float, n: int, dx: float, thickness: float, *,
+                twist: bool = False) -> list[str]:
     """Velocity and spin of the flow motion at `strain` per step (see `_flow_run`)."""
     centre = 0.5 * (n - 1) * dx
     rate = strain / dt                                   # homogeneous stretching
     spin = FLOW_BENDING * strain * dx / (thickness * dt)   # +-spin: bending 2 spin dt per step
+    # +-twist_spin: twist 2 twist_spin dt per step, e = h theta_t / (sqrt3 d0) at the surface
+    twist_spin = float(np.sqrt(3.0) * FLOW_TWIST * strain * dx / (2.0 * thickness * dt)) if twist else 0.0
     return [
         f"variable        vx atom {rate!r}*(x-{centre!r})",
         f"variable        vy atom {rate!r}*(y-{centre!r})",
-        f"variable        wx atom {spin!r}*v_row",
-        f"variable        wy atom {spin!r}*v_column",
+        f"variable        wx atom ({spin!r}+{twist_spin!r}*v_column)*v_row",
+        f"variable        wy atom ({spin!r}+{twist_spin!r}*v_row)*v_column",
         "velocity        all set v_vx v_vy 0.0",
         "set             group all omega v_wx v_wy 0.0",
     ]
 
 
 def _yield_check(name: str, label: str) -> list[str]:
-    """One step with the per-bond plastic strain (b13) dumped before and after it (two
-    frames of one file)."""
+    """One step with the per-bond plastic strain, twist and twist moment (b13, b4, b8)
+    dumped before and after it (two frames of one file)."""
     path = f"{name}_{label}.dump"
     return [
-        f"dump            {name} all local 1 {path} c_yieldstate",
+        f"dump            {name} all local 1 {path} c_yieldstate[*]",
         f"dump_modify     {name} format float %.17g",
         "run             1",
         f"undump          {name}",
@@ -300,7 +322,7 @@ def _yield_check(name: str, label: str) -> list[str]:
 
 
 def _flow_run(steps: int, dt: float, integrator: str, *, n: int, dx: float, thickness: float,
-              label: str) -> str:
+              label: str, twist: bool = False) -> str:
     """Sustained plastic flow of every bond: the n x n plate (node IDs row by row) is
     stretched biaxially about its centre at FLOW_STRAIN per step (v = rate (x - centre),
     the same nominal strain increment for every bond) and bent by spins of alternating
@@ -308,7 +330,10 @@ def _flow_run(steps: int, dt: float, integrator: str, *, n: int, dx: float, thic
     by 2 spin dt per step, FLOW_BENDING of the stretch at the outer fibres; no mean
     rotation, so no shear). The fibres' strains all grow monotonically: after the warm-up
     at FLOW_WARMUP_STRAIN per step every fibre of every bond is past yield and stays on
-    its yield surface. The heavy particles (FLOW_DENSITY_FACTOR) keep the motion as set.
+    its yield surface. With `twist`, the spins of each row (column) alternate in size
+    along it, spin +- twist_spin, which twists every x (y) bond by 2 twist_spin dt per step
+    with still no mean rotation across a bond (see `_flow_rates`): the shear points'
+    strains grow monotonically too, the surface points past yield from the warm-up. The heavy particles (FLOW_DENSITY_FACTOR) keep the motion as set.
     A step before and after the timed run dumps b13 (mean plastic strain) before and
     after it, to count the bonds that yield (see `yielding_fraction`); the timed run is
     the last but one."""
@@ -317,13 +342,13 @@ def _flow_run(steps: int, dt: float, integrator: str, *, n: int, dx: float, thic
         f"variable        row atom 1-2*(floor((id-1)/{n})%2)",
         # the bonds are the same all run: no rebuild of the lists during a run
         "neigh_modify    once yes",
-        "compute         yieldstate all bond/local b13",
+        "compute         yieldstate all bond/local b13 b4 b8",
         f"timestep        {dt!r}",
         f"fix             integrate all {integrator}",
         "thermo          0",
-        *_flow_rates(FLOW_WARMUP_STRAIN, dt, n, dx, thickness),
+        *_flow_rates(FLOW_WARMUP_STRAIN, dt, n, dx, thickness, twist=twist),
         f"run             {WARMUP_STEPS}",
-        *_flow_rates(FLOW_STRAIN, dt, n, dx, thickness),
+        *_flow_rates(FLOW_STRAIN, dt, n, dx, thickness, twist=twist),
         *_yield_check(YIELD_DUMPS[0], label),
         f"run             {steps}",
         *_yield_check(YIELD_DUMPS[1], label),
@@ -345,7 +370,7 @@ def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
     model = plate(nx=n, ny=n, dx=dx, thickness=thickness, material=ALUMINIUM_A6063_T6)
     info = write_data(model, folder / "plate.data")
     dt = 0.5 * critical_timestep(model)
-    if any(v.motion == "flow" for v in variants):
+    if any(v.flows for v in variants):
         heavy = dataclasses.replace(ALUMINIUM_A6063_T6,
                                     rho=ALUMINIUM_A6063_T6.rho * FLOW_DENSITY_FACTOR)
         write_data(plate(nx=n, ny=n, dx=dx, thickness=thickness, material=heavy),
@@ -357,9 +382,9 @@ def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
             header += "fix             poisson all dem/shell/poisson\n"
         tag = _deck_tag(variant)
         deck = folder / f"perf_{tag}.in"
-        if variant.motion == "flow":
+        if variant.flows:
             run = _flow_run(steps, dt, variant.integrator, n=n, dx=dx, thickness=thickness,
-                            label=tag)
+                            label=tag, twist=variant.motion == "twist flow")
             data = "plate_flow.data"
         else:
             run, data = _timed_run(steps, dt, variant.integrator), "plate.data"
@@ -374,7 +399,7 @@ def _write_decks(n: int, folder: Path, variants: tuple[Variant, ...],
 
 
 def _local_frames(path: Path) -> list[np.ndarray]:
-    """The last column of every frame of a LAMMPS local dump."""
+    """Every frame of a LAMMPS local dump: a row per bond, its columns."""
     frames = []
     lines = Path(path).read_text().splitlines()
     k = 0
@@ -383,20 +408,38 @@ def _local_frames(path: Path) -> list[np.ndarray]:
             raise ValueError(f"{path}: line {k + 1} is not a frame header: {lines[k]!r}")
         count = int(lines[k + 3])
         rows = lines[k + 9:k + 9 + count]
-        frames.append(np.array([float(row.split()[-1]) for row in rows]))
+        frames.append(np.array([[float(v) for v in row.split()] for row in rows]).reshape(count, -1))
         k += 9 + count
     return frames
 
 
-def yielding_fraction(path: Path) -> float:
-    """Fraction of the bonds whose mean plastic strain (b13) changed between the two
-    frames of a local dump one step apart (see `_yield_check`): the bonds in which some
-    fibre yielded in that step."""
+def _check_frames(path: Path) -> list[np.ndarray]:
     frames = _local_frames(path)
     if len(frames) != 2 or frames[0].shape != frames[1].shape or frames[0].size == 0:
         raise ValueError(f"{path}: expected two frames of the same bonds, got "
-                         f"{[f.size for f in frames]}")
-    return float(np.count_nonzero(frames[1] != frames[0])) / frames[0].size
+                         f"{[f.shape[0] for f in frames]}")
+    return frames
+
+
+def yielding_fraction(path: Path) -> float:
+    """Fraction of the bonds whose mean plastic strain (b13, the first column) changed
+    between the two frames of a local dump one step apart (see `_yield_check`): the bonds
+    in which some fibre yielded in that step."""
+    before, after = _check_frames(path)
+    return float(np.count_nonzero(after[:, 0] != before[:, 0])) / before.shape[0]
+
+
+def twist_yielding_fraction(path: Path) -> float:
+    """Fraction of the bonds whose twist moment (b8) grew by less than its secant
+    stiffness times the twist increment (b4) in that step, (1 - 1e-6) M dtheta / theta:
+    under a twist growing from zero, the bonds whose shear points yielded (elastic, the
+    tangent is the secant k_t; past yield the hardening curve is concave)."""
+    before, after = _check_frames(path)
+    theta, moment = before[:, 1], before[:, 2]
+    if np.any(theta == 0.0):
+        raise ValueError(f"{path}: a bond has no twist: not a twist flow")
+    grew = (after[:, 2] - moment) / (after[:, 1] - theta)
+    return float(np.count_nonzero(grew < (1.0 - 1e-6) * moment / theta)) / before.shape[0]
 
 
 # not anchored: mpirun may forward the ranks' lines without the newline between them
@@ -495,11 +538,12 @@ def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, 
                         out, rss, plugin = _run(decks[v], r)
                         figures = timing_figures(
                             out, bonds=info["nbonds"], particles=info["natoms"], steps=steps,
-                            ranks=r, run=-2 if v.motion == "flow" else -1)
-                        if v.motion == "flow":
-                            figures["yielding_fraction"] = min(
-                                yielding_fraction(decks[v].parent / f"{name}_{_deck_tag(v)}.dump")
-                                for name in YIELD_DUMPS)
+                            ranks=r, run=-2 if v.flows else -1)
+                        dumps = [decks[v].parent / f"{name}_{_deck_tag(v)}.dump" for name in YIELD_DUMPS]
+                        if v.flows:
+                            figures["yielding_fraction"] = min(map(yielding_fraction, dumps))
+                        if v.motion == "twist flow":
+                            figures["twist_yielding_fraction"] = min(map(twist_yielding_fraction, dumps))
                         samples[v, r].append((figures, rss, plugin))
                         bar.update()
             for r in ranks:
@@ -540,7 +584,9 @@ def _records(samples: dict, r: int, variants: tuple[Variant, ...], info: dict, s
             plugin="; ".join(sorted({p for _, _, p in samples[v, r]})),
             motion=v.motion,
             yielding_fraction=(min(f["yielding_fraction"] for f in figures)
-                               if v.motion == "flow" else None)))
+                               if v.flows else None),
+            twist_yielding_fraction=(min(f["twist_yielding_fraction"] for f in figures)
+                                     if v.motion == "twist flow" else None)))
     return out
 
 
@@ -576,6 +622,14 @@ def _fmt_ratio(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
 
+def _fmt_yielding(r: PerfRecord) -> str:
+    if r.yielding_fraction is None:
+        return "–"
+    twist = ("" if r.twist_yielding_fraction is None
+             else f", twist {100 * r.twist_yielding_fraction:.1f} %")
+    return f"{100 * r.yielding_fraction:.1f} %{twist}"
+
+
 def _markdown(records: list[PerfRecord]) -> str:
     lines = [
         "# Cost per bond-step: dem/shell beside bpm/rotational and harmonic",
@@ -598,7 +652,7 @@ def _markdown(records: list[PerfRecord]) -> str:
             f"| {r.particle_steps_per_s:.3g} ({r.particle_steps_spread[0]:.3g}–"
             f"{r.particle_steps_spread[1]:.3g}) | {_fmt_ratio(r.whole_step_ratio_to_bpm)} "
             f"| {100 * r.integrator_share:.0f} % | {r.memory_per_particle_bytes:.0f} B "
-            f"| {'–' if r.yielding_fraction is None else f'{100 * r.yielding_fraction:.1f} %'} |")
+            f"| {_fmt_yielding(r)} |")
     serial = {(r.label, r.particles): r for r in records if r.ranks == 1}
     speedups = [(r, serial[r.label, r.particles]) for r in records
                 if r.ranks > 1 and (r.label, r.particles) in serial]
@@ -616,8 +670,11 @@ def _markdown(records: list[PerfRecord]) -> str:
         "Integrator share: Modify row / loop time (includes fix dem/shell/poisson when on). "
         "Variants marked flow: sustained plastic flow (biaxial stretching at "
         f"{FLOW_STRAIN:g} per step and bending of alternating sign, every fibre loading, "
-        "after a warm-up past yield); yielding: the smallest fraction of bonds whose mean "
-        "plastic strain (b13) changed in the step before and the step after the timed run. "
+        "after a warm-up past yield); twist flow: the same with every bond twisting too "
+        f"(the shear points' surface strain growing by {FLOW_TWIST:g} of the stretch per step); "
+        "yielding: the smallest fraction of bonds whose mean "
+        "plastic strain (b13) changed in the step before and the step after the timed run, "
+        "twist: whose twist moment (b8) grew by less than its secant stiffness in those steps. "
         "Memory per particle: peak RSS of the LAMMPS processes summed over ranks, less the "
         f"same variant's on a {BASELINE_N} × {BASELINE_N} plate, per particle added.",
         "",
