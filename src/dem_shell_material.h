@@ -455,6 +455,30 @@ DEMSHELL_INLINE void store_point_states(double *state, int count, const Vec4 &ep
 
 #undef DEMSHELL_SHUFFLE2
 
+/* W groups of four consecutive points of a section from point k (those below nlayer), a
+   lane each: how many in each group, their lanes, depths z/h, weights and states (the
+   section's history from `state`); lanes beyond are 0. */
+template <int W> struct PointGroups {
+  int count[W];
+  Mask4 valid[W];
+  Vec4 zeta[W], weight[W], eps_p[W], flow[W];
+};
+
+template <int W>
+DEMSHELL_INLINE void load_point_groups(const Plasticity &pl, int k, const double *state,
+                                       PointGroups<W> &g)
+{
+  DEMSHELL_UNROLL
+  for (int w = 0; w < W; w++) {
+    const int first = k + LANES * w;
+    g.count[w] = std::max(0, std::min(LANES, pl.nlayer - first));
+    g.valid[w] = Mask4{0, 1, 2, 3} < g.count[w];
+    g.zeta[w] = load_part4(pl.fibre_z + first, g.count[w]);
+    g.weight[w] = load_part4(pl.weight + first, g.count[w]);
+    load_point_states(state + 2 * first, g.count[w], g.eps_p[w], g.flow[w]);
+  }
+}
+
 /* Fibres k .. k + 4 W - 1 of the layered section (those below nlayer), W groups of four
    side by side: their stresses, updated states, and their weighted sums added to
    normal4 and moment4 (lane by lane, the groups in order). */
@@ -464,30 +488,26 @@ DEMSHELL_INLINE void ludwik_fibres(const LawSection &sec, const Plasticity &pl, 
                                    Vec4 &normal4, Vec4 &moment4)
 {
   const Vec4 crush = splat4(CRUSH_STRAIN), one = splat4(1.0);
-  Vec4 z[W], weight[W], eps[W], eps_true[W], eps_p[W], flow[W], sigma[W], stretched[W];
-  Mask4 valid[W];
-  int count[W];
+  PointGroups<W> g;
+  load_point_groups(pl, k, layer, g);
+  Vec4 z[W], eps[W], eps_true[W], sigma[W], stretched[W];
   DEMSHELL_UNROLL
   for (int w = 0; w < W; w++) {
-    const int first = k + LANES * w;
-    count[w] = std::max(0, std::min(LANES, pl.nlayer - first));
-    valid[w] = Mask4{0, 1, 2, 3} < count[w];
-    z[w] = load_part4(pl.fibre_z + first, count[w]) * sec.h;
-    weight[w] = load_part4(pl.weight + first, count[w]);
-    load_point_states(layer + 2 * first, count[w], eps_p[w], flow[w]);
+    z[w] = g.zeta[w] * sec.h;
     eps[w] = (stretch + z[w] * theta) * inv_d0;
     eps[w] = blend4(eps[w] < crush, crush, eps[w]);
     eps_true[w] = log1p4(eps[w]);
     stretched[w] = one / (one + eps[w]);    // off the return's path
   }
   // when no fibre yields, the states stay as they are: nothing to write back
-  const bool yielded = ludwik_return_groups<M, W>(sec.E, pl, eps_true, eps_p, flow, valid, sigma);
+  const bool yielded =
+      ludwik_return_groups<M, W>(sec.E, pl, eps_true, g.eps_p, g.flow, g.valid, sigma);
   DEMSHELL_UNROLL
   for (int w = 0; w < W; w++) {
     const Vec4 nominal = sigma[w] * stretched[w];
-    normal4 += weight[w] * nominal;
-    moment4 += weight[w] * nominal * z[w];
-    if (yielded) store_point_states(layer + 2 * (k + LANES * w), count[w], eps_p[w], flow[w]);
+    normal4 += g.weight[w] * nominal;
+    moment4 += g.weight[w] * nominal * z[w];
+    if (yielded) store_point_states(layer + 2 * (k + LANES * w), g.count[w], g.eps_p[w], g.flow[w]);
   }
 }
 

@@ -60,47 +60,42 @@ template <int M, int W>
 DEMSHELL_INLINE void twist_points(const Plasticity &pl, double modulus, double inv_modulus,
                                   double shear, int k, double *point, TwistSums &sums)
 {
-  Vec4 zeta[W], inv_zeta[W], weight[W], e[W], eps_p[W], flow[W], s[W];
-  Mask4 valid[W];
-  int count[W];
+  PointGroups<W> g;
+  load_point_groups(pl, k, point, g);
+  Vec4 inv_zeta[W], e[W], s[W];
   DEMSHELL_UNROLL
   for (int w = 0; w < W; w++) {
-    const int first = k + LANES * w;
-    count[w] = std::max(0, std::min(LANES, pl.nlayer - first));
-    valid[w] = Mask4{0, 1, 2, 3} < count[w];
-    zeta[w] = load_part4(pl.fibre_z + first, count[w]);
-    inv_zeta[w] = load_part4(pl.fibre_inv_z + first, count[w]);
-    weight[w] = load_part4(pl.weight + first, count[w]);
-    load_point_states(point + 2 * first, count[w], eps_p[w], flow[w]);
-    e[w] = shear * zeta[w];
+    inv_zeta[w] = load_part4(pl.fibre_inv_z + k + LANES * w, g.count[w]);
+    e[w] = shear * g.zeta[w];
   }
   if constexpr (M == 0) {
     DEMSHELL_UNROLL
     for (int w = 0; w < W; w++) {
       double *state = point + 2 * (k + LANES * w);
-      for (int l = 0; l < count[w]; l++)
+      for (int l = 0; l < g.count[w]; l++)
         s[w][l] = ludwik_return_general(modulus, pl, e[w][l], state + 2 * l);
-      load_point_states(state, count[w], eps_p[w], flow[w]);
+      load_point_states(state, g.count[w], g.eps_p[w], g.flow[w]);
     }
-  } else if (ludwik_return_groups<M, W>(modulus, pl, e, eps_p, flow, valid, s)) {
+  } else if (ludwik_return_groups<M, W>(modulus, pl, e, g.eps_p, g.flow, g.valid, s)) {
     DEMSHELL_UNROLL
     for (int w = 0; w < W; w++)
-      store_point_states(point + 2 * (k + LANES * w), count[w], eps_p[w], flow[w]);
+      store_point_states(point + 2 * (k + LANES * w), g.count[w], g.eps_p[w], g.flow[w]);
   }
   DEMSHELL_UNROLL
   for (int w = 0; w < W; w++) {
-    sums.moment += weight[w] * s[w] * zeta[w];
-    sums.energy += weight[w] * s[w] * s[w];
-    sums.plastic_z += weight[w] * eps_p[w] * zeta[w];
-    sums.plastic_sq += weight[w] * eps_p[w] * eps_p[w];
-    const Vec4 current = blend4(flow[w] > 0.0, flow[w], splat4(pl.sigma_y));
+    const Vec4 &zeta = g.zeta[w], &weight = g.weight[w], &eps_p = g.eps_p[w];
+    sums.moment += weight * s[w] * zeta;
+    sums.energy += weight * s[w] * s[w];
+    sums.plastic_z += weight * eps_p * zeta;
+    sums.plastic_sq += weight * eps_p * eps_p;
+    const Vec4 current = blend4(g.flow[w] > 0.0, g.flow[w], splat4(pl.sigma_y));
     const Vec4 reach = ((1.0 + YIELD_TOLERANCE) * inv_modulus) * current;
-    const Vec4 a = (eps_p[w] - reach) * inv_zeta[w], b = (eps_p[w] + reach) * inv_zeta[w];
-    const Mask4 below = zeta[w] < 0.0;
+    const Vec4 a = (eps_p - reach) * inv_zeta[w], b = (eps_p + reach) * inv_zeta[w];
+    const Mask4 below = zeta < 0.0;
     const Vec4 lo = blend4(below, b, a), hi = blend4(below, a, b), margin = 1e-12 * (hi - lo);
     // the mid-plane point (e = 0 there: its stress -modulus e_p is within its surface)
     // and the lanes that are no point bound nothing
-    const Mask4 bounds = valid[w] & (zeta[w] != 0.0);
+    const Mask4 bounds = g.valid[w] & (zeta != 0.0);
     sums.lo = blend4(bounds & (lo + margin > sums.lo), lo + margin, sums.lo);
     sums.hi = blend4(bounds & (hi - margin < sums.hi), hi - margin, sums.hi);
   }
