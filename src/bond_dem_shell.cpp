@@ -398,6 +398,11 @@ void BondDEMShell::update_section(int i)
   s.law.inv_EA = 1.0 / s.EA;
   s.law.inv_EIb = 1.0 / s.EIb;
   s.law.EIi = s.EIi;
+  s.law.G3 = 3.0 * G;
+  s.law.inv_G3 = 1.0 / s.law.G3;
+  s.law.twist_shear = 2.0 * h / SQRT3;
+  s.law.twist_moment = h * s.law.area / SQRT3;
+  s.law.twist_energy = s.law.area / (12.0 * G);
   s.offset = offset[i];
   s.damping_ratio = damping[i];
 }

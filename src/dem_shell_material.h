@@ -43,6 +43,7 @@
 namespace DEMShell {
 
 constexpr int MAX_LAYERS = 64;
+constexpr double SQRT3 = 1.7320508075688772;
 constexpr int MAX_WIDTH_LAYERS = 16;
 
 // A state returned to the yield surface sits on it to round-off; re-evaluating the same
@@ -167,6 +168,10 @@ struct LawSection {
   double inv_EA, inv_EIb;    // 1 / (E area), 1 / (E db h^3 / 12)
   double EIi;                // E h db^3 / 12, the in-plane spring's ki d0
   double yield_curvature;    // perfect: 2 sigma_y / (E h), theta_y = yield_curvature d0
+  // twist plastic (dem_shell_twist_fibres.h): the points' modulus 3 G and its inverse, the
+  // shear per twist rate 2 h / sqrt3, the moment per sum_k w_k s_k zeta_k, h db h / sqrt3,
+  // and the energy per d0 sum_k w_k s_k^2, db h / (12 G)
+  double G3, inv_G3, twist_shear, twist_moment, twist_energy;
 };
 
 // rotation on the backbone less its elastic part, at backbone rotation t >= theta_y:

@@ -36,7 +36,6 @@
 
 namespace DEMShell {
 
-constexpr double SQRT3 = 1.7320508075688772;
 
 struct TwistResponse {
   double moment;    // twist moment M_t
@@ -126,9 +125,8 @@ DEMSHELL_INLINE double lane_sum(const Vec4 &v) { return (v[0] + v[1]) + (v[2] + 
 inline TwistResponse twist_fibres(const LawSection &sec, const Plasticity &pl, double d0,
                                   double inv_d0, double theta_t, double *tw)
 {
-  const double G = sec.E / (2.0 * (1.0 + sec.nu));
-  const double shear = 2.0 * theta_t * inv_d0 * sec.h / SQRT3;    // e = shear zeta
-  const double modulus = 3.0 * G;
+  const double shear = sec.twist_shear * theta_t * inv_d0;    // e = shear zeta
+  const double modulus = sec.G3;
   double moment, energy;    // sums of w s zeta and w s^2, s = sqrt3 tau
   if (shear >= tw[TW_SHEAR_LO] && shear <= tw[TW_SHEAR_HI]) {
     const double plastic_z = tw[TW_PLASTIC_Z];
@@ -138,7 +136,7 @@ inline TwistResponse twist_fibres(const LawSection &sec, const Plasticity &pl, d
     const Vec4 zero = splat4(0.0);
     TwistSums sums{zero, zero, zero, zero, splat4(-HUGE_VAL), splat4(HUGE_VAL)};
     double *point = tw + TW_POINTS;
-    const double inv_modulus = 1.0 / modulus;
+    const double inv_modulus = sec.inv_G3;
     switch (pl.ludwik_power) {
       case 1: twist_sums<1>(pl, modulus, inv_modulus, shear, point, sums); break;
       case 2: twist_sums<2>(pl, modulus, inv_modulus, shear, point, sums); break;
@@ -157,9 +155,9 @@ inline TwistResponse twist_fibres(const LawSection &sec, const Plasticity &pl, d
     tw[TW_PLASTIC_Z] = lane_sum(sums.plastic_z);
     tw[TW_PLASTIC_SQ] = lane_sum(sums.plastic_sq);
   }
-  // tau = s / sqrt3, z = zeta h; the link's half of the strip's energy density tau^2 / 2G
-  // (its half of the torque)
-  return {moment * sec.h / SQRT3 * sec.area, energy / 3.0 * sec.area * d0 / (4.0 * G)};
+  // M_t = db h sum w tau z, tau = s / sqrt3, z = zeta h; the energy, the link's half of
+  // the strip's density tau^2 / 2G (its half of the torque), d0 db h sum w s^2 / (12 G)
+  return {moment * sec.twist_moment, energy * d0 * sec.twist_energy};
 }
 
 }    // namespace DEMShell
