@@ -143,6 +143,12 @@ def test_quick_bench_writes_its_report(tmp_path):
     assert f"Elastic energy left in the bonds: {fraction:.1%}" in (out / "report.md").read_text()
     assert set(report["lobes_per_face"]) == {"+x", "+y", "-x", "-y"}
     assert math.isfinite(report["theory"]["abramowicz_jones_N"])
+    # the crush's own cost, from LAMMPS' timing breakdown: its steps, and shares of a loop
+    cost = report["cost"]
+    assert cost["steps"] == report["steps"] and cost["ranks"] == 1 and cost["ns_per_bond_step"] > 0
+    assert 0 < cost["bond_share"] < 1 and cost["bond_share"] + cost["comm_share"] + cost["modify_share"] <= 1
+    assert f"Cost (LAMMPS' timing breakdown): {cost['ns_per_bond_step']:.0f} ns per bond-step" in (
+        out / "report.md").read_text()
     for name in ("report.md", "force_displacement.png", "energy.png", "shapes.png", "fold_profile.png"):
         assert (out / name).exists(), name
 

@@ -32,10 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from .generate import square_tube
-from .impact import (_read_dumps, _step_times, _thermo_table, clear_run_outputs, energy_balance_lines,
-                     wall_crush_balance)
+from .impact import (_cost_text, _read_dumps, _step_times, _thermo_table, clear_run_outputs,
+                     energy_balance_lines, wall_crush_balance)
 from .lobes import find_lobes
-from .runner import LammpsError, run_lammps_streaming
+from .runner import LammpsError, run_lammps_streaming, scene_cost
 from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, CrushLaw, _check_timestep_rule,
                      write_impact_case)
 
@@ -373,6 +373,7 @@ def square_tube_report(case: SquareTubeImpact, files: CaseFiles, log: str, *, wa
         "steps": int(thermo["step"][-1]),
         "simulated_time_s": float(thermo["time"][-1]),
         "wall_time_s": wall_time,
+        "cost": scene_cost(log, particles=int(len(model.positions))),
         "folds": folds.folds,
         "lobes_per_face": {face: len(lobes) for face, lobes in zip(("+x", "+y", "-x", "-y"), folds.lobes)},
         "fold_centres_mm": [float(c * 1e3) for c in folds.centres],
@@ -560,6 +561,8 @@ def _markdown(r: dict) -> str:
         f"{r['ranks']} MPI rank(s), time step {r['timestep_s']:.3g} s ({r['timestep_rule']}; estimated critical "
         f"{r['critical_timestep_estimate_s']:.3g} s, mean step {r['mean_timestep_s']:.3g} s), {r['steps']} steps, {r['simulated_time_s'] * 1e3:.3f} ms "
         f"simulated in {r['wall_time_s']:.1f} s.",
+        "",
+        _cost_text(r["cost"]),
         "",
         "| quantity | model | reference |",
         "|---|---|---|",
