@@ -155,16 +155,9 @@ DEMSHELL_INLINE void ludwik_lanes_power(const LawSection &sec, const Plasticity 
 inline void ludwik_lanes(const LawSection &sec, const Plasticity &pl, const LudwikLanes &in,
                          Vec4 &normal, Vec4 &moment)
 {
-  switch (pl.ludwik_power) {
-    case 1: ludwik_lanes_power<1>(sec, pl, in, normal, moment); break;
-    case 2: ludwik_lanes_power<2>(sec, pl, in, normal, moment); break;
-    case 3: ludwik_lanes_power<3>(sec, pl, in, normal, moment); break;
-    case 4: ludwik_lanes_power<4>(sec, pl, in, normal, moment); break;
-    case 5: ludwik_lanes_power<5>(sec, pl, in, normal, moment); break;
-    case 6: ludwik_lanes_power<6>(sec, pl, in, normal, moment); break;
-    case 7: ludwik_lanes_power<7>(sec, pl, in, normal, moment); break;
-    default: ludwik_lanes_power<8>(sec, pl, in, normal, moment);
-  }
+  with_ludwik_power(pl.ludwik_power, [&](auto m) {
+    if constexpr (m() > 0) ludwik_lanes_power<m()>(sec, pl, in, normal, moment);
+  });
 }
 
 }    // namespace DEMShell

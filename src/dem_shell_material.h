@@ -39,12 +39,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace DEMShell {
 
 constexpr int MAX_LAYERS = 64;
-constexpr double SQRT3 = 1.7320508075688772;
 constexpr int MAX_WIDTH_LAYERS = 16;
+constexpr double SQRT3 = 1.7320508075688772;
 
 // A state returned to the yield surface sits on it to round-off; re-evaluating the same
 // configuration (the setup of a continued run evaluates the step a restart was written
@@ -235,6 +236,25 @@ inline Resultants perfect_law(const LawSection &sec, const Plasticity &pl, doubl
    Newton iteration on the plastic increment, one pow() per iteration and one for alpha
    (ludwik_return_general). */
 constexpr int LUDWIK_MAX_POWER = 8;
+
+/* f(std::integral_constant<int, M>{}) with M = power for 1 .. LUDWIK_MAX_POWER, M = 0
+   (the general exponent) otherwise: the instantiations of the Ludwik kernels, one per
+   integer 1/n (ludwik_integer_power). */
+template <class F> DEMSHELL_INLINE decltype(auto) with_ludwik_power(int power, F &&f)
+{
+  static_assert(LUDWIK_MAX_POWER == 8, "one case per integer power");
+  switch (power) {
+    case 1: return f(std::integral_constant<int, 1>{});
+    case 2: return f(std::integral_constant<int, 2>{});
+    case 3: return f(std::integral_constant<int, 3>{});
+    case 4: return f(std::integral_constant<int, 4>{});
+    case 5: return f(std::integral_constant<int, 5>{});
+    case 6: return f(std::integral_constant<int, 6>{});
+    case 7: return f(std::integral_constant<int, 7>{});
+    case 8: return f(std::integral_constant<int, 8>{});
+    default: return f(std::integral_constant<int, 0>{});
+  }
+}
 
 // m = 1/n if that is an integer 1..LUDWIK_MAX_POWER and m n rounds to 1 (n is 1/m to
 // within an ulp, which changes the hardening by less than an ulp), else 0
@@ -559,8 +579,8 @@ DEMSHELL_INLINE Resultants ludwik_law_power(const LawSection &sec, const Plastic
       else
         ludwik_fibres<M, 1>(sec, pl, inv_d0, stretch, theta, k, layer, normal4, moment4);
     }
-    normal = (normal4[0] + normal4[1]) + (normal4[2] + normal4[3]);
-    moment = (moment4[0] + moment4[1]) + (moment4[2] + moment4[3]);
+    normal = lane_sum(normal4);
+    moment = lane_sum(moment4);
   }
   return ludwik_section_resultants(sec, d0, normal, moment);
 }
@@ -568,19 +588,10 @@ DEMSHELL_INLINE Resultants ludwik_law_power(const LawSection &sec, const Plastic
 inline Resultants ludwik_law(const LawSection &sec, const Plasticity &pl, double d0,
                              double inv_d0, double stretch, double theta, double *hist)
 {
-  switch (pl.ludwik_power) {
-    case 1: return ludwik_law_power<1>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 2: return ludwik_law_power<2>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 3: return ludwik_law_power<3>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 4: return ludwik_law_power<4>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 5: return ludwik_law_power<5>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 6: return ludwik_law_power<6>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 7: return ludwik_law_power<7>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    case 8: return ludwik_law_power<8>(sec, pl, d0, inv_d0, stretch, theta, hist);
-    default: return ludwik_law_power<0>(sec, pl, d0, inv_d0, stretch, theta, hist);
-  }
+  return with_ludwik_power(pl.ludwik_power, [&](auto m) {
+    return ludwik_law_power<m()>(sec, pl, d0, inv_d0, stretch, theta, hist);
+  });
 }
-
 
 /* J2 (von Mises) plane-stress return mapping of one point, normal components only.
 

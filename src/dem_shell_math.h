@@ -210,6 +210,9 @@ DEMSHELL_INLINE Vec4 log1p4(const Vec4 &x)
   return s * (hfsq + (t2 + t1)) + (dk * ln2_lo + correction) - hfsq + f + dk * ln2_hi;
 }
 
+// the sum of the four lanes, in a fixed order
+DEMSHELL_INLINE double lane_sum(const Vec4 &v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
 // the first `count` values of p (count <= 4), zero beyond
 DEMSHELL_INLINE Vec4 load_part4(const double *p, int count)
 {

@@ -36,7 +36,6 @@
 
 namespace DEMShell {
 
-
 struct TwistResponse {
   double moment;    // twist moment M_t
   double energy;    // elastic energy the shear points store
@@ -115,8 +114,6 @@ DEMSHELL_INLINE void twist_sums(const Plasticity &pl, double modulus, double inv
   }
 }
 
-DEMSHELL_INLINE double lane_sum(const Vec4 &v) { return (v[0] + v[1]) + (v[2] + v[3]); }
-
 /* The twist moment of the shear points at twist rotation theta_t (updates their state).
    Inside the elastic range the last full evaluation recorded, the stresses
    s_k = modulus (shear zeta_k - e_p,k) are linear in the shear and their sums are closed
@@ -137,17 +134,9 @@ inline TwistResponse twist_fibres(const LawSection &sec, const Plasticity &pl, d
     TwistSums sums{zero, zero, zero, zero, splat4(-HUGE_VAL), splat4(HUGE_VAL)};
     double *point = tw + TW_POINTS;
     const double inv_modulus = sec.inv_G3;
-    switch (pl.ludwik_power) {
-      case 1: twist_sums<1>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 2: twist_sums<2>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 3: twist_sums<3>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 4: twist_sums<4>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 5: twist_sums<5>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 6: twist_sums<6>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 7: twist_sums<7>(pl, modulus, inv_modulus, shear, point, sums); break;
-      case 8: twist_sums<8>(pl, modulus, inv_modulus, shear, point, sums); break;
-      default: twist_sums<0>(pl, modulus, inv_modulus, shear, point, sums);
-    }
+    with_ludwik_power(pl.ludwik_power, [&](auto m) {
+      twist_sums<m()>(pl, modulus, inv_modulus, shear, point, sums);
+    });
     moment = lane_sum(sums.moment);
     energy = lane_sum(sums.energy);
     tw[TW_SHEAR_LO] = std::max(std::max(sums.lo[0], sums.lo[1]), std::max(sums.lo[2], sums.lo[3]));

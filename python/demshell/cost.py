@@ -113,7 +113,8 @@ class Variant:
         if not self.integrator:
             object.__setattr__(self, "integrator", _default_integrator(self.style))
         if self.motion not in MOTIONS:
-            raise ValueError(f"motion = {self.motion!r}: expected one of {', '.join(map(repr, MOTIONS))}")
+            raise ValueError(f"motion = {self.motion!r}: expected one of "
+                             f"{', '.join(map(repr, MOTIONS))}")
 
     @property
     def flows(self) -> bool:
@@ -298,7 +299,8 @@ def _flow_rates(strain: float, dt: float, n: int, dx: float, thickness: float, *
     rate = strain / dt                                   # homogeneous stretching
     spin = FLOW_BENDING * strain * dx / (thickness * dt)   # +-spin: bending 2 spin dt per step
     # +-twist_spin: twist 2 twist_spin dt per step, e = h theta_t / (sqrt3 d0) at the surface
-    twist_spin = float(np.sqrt(3.0) * FLOW_TWIST * strain * dx / (2.0 * thickness * dt)) if twist else 0.0
+    twist_spin = (float(np.sqrt(3.0) * FLOW_TWIST * strain * dx / (2.0 * thickness * dt))
+                  if twist else 0.0)
     return [
         f"variable        vx atom {rate!r}*(x-{centre!r})",
         f"variable        vy atom {rate!r}*(y-{centre!r})",
@@ -333,10 +335,11 @@ def _flow_run(steps: int, dt: float, integrator: str, *, n: int, dx: float, thic
     its yield surface. With `twist`, the spins of each row (column) alternate in size
     along it, spin +- twist_spin, which twists every x (y) bond by 2 twist_spin dt per step
     with still no mean rotation across a bond (see `_flow_rates`): the shear points'
-    strains grow monotonically too, the surface points past yield from the warm-up. The heavy particles (FLOW_DENSITY_FACTOR) keep the motion as set.
-    A step before and after the timed run dumps b13 (mean plastic strain) before and
-    after it, to count the bonds that yield (see `yielding_fraction`); the timed run is
-    the last but one."""
+    strains grow monotonically too, the surface points past yield from the warm-up. The
+    heavy particles (FLOW_DENSITY_FACTOR) keep the motion as set. A step before and after
+    the timed run dumps b13 (mean plastic strain), b4 and b8 (twist and twist moment)
+    before and after it, to count the bonds that yield (see `yielding_fraction`,
+    `twist_yielding_fraction`); the timed run is the last but one."""
     return "\n".join([
         f"variable        column atom 1-2*(((id-1)%{n})%2)",
         f"variable        row atom 1-2*(floor((id-1)/{n})%2)",
@@ -408,7 +411,8 @@ def _local_frames(path: Path) -> list[np.ndarray]:
             raise ValueError(f"{path}: line {k + 1} is not a frame header: {lines[k]!r}")
         count = int(lines[k + 3])
         rows = lines[k + 9:k + 9 + count]
-        frames.append(np.array([[float(v) for v in row.split()] for row in rows]).reshape(count, -1))
+        frames.append(np.array([[float(v) for v in row.split()] for row in rows])
+                      .reshape(count, -1))
         k += 9 + count
     return frames
 
@@ -539,7 +543,8 @@ def measure(*, workdir: Path, sizes: tuple[int, ...] = SIZES, ranks: tuple[int, 
                         figures = timing_figures(
                             out, bonds=info["nbonds"], particles=info["natoms"], steps=steps,
                             ranks=r, run=-2 if v.flows else -1)
-                        dumps = [decks[v].parent / f"{name}_{_deck_tag(v)}.dump" for name in YIELD_DUMPS]
+                        dumps = [decks[v].parent / f"{name}_{_deck_tag(v)}.dump"
+                                 for name in YIELD_DUMPS]
                         if v.flows:
                             figures["yielding_fraction"] = min(map(yielding_fraction, dumps))
                         if v.motion == "twist flow":
