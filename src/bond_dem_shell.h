@@ -68,9 +68,12 @@ class BondDEMShell : public Bond {
     // each fix dem/shell/wall and the atoms of its group touching it that were counted
     std::vector<std::pair<class FixDEMShellWall *, bigint>> walls;
     double contact_dashpot = 0.0;    // largest dashpot over mass of an atom's contacts
+    double stiffening = 1.0;         // the bonds' stiffening then (bond_stiffening)
   };
   const TimestepEstimate &estimate_timestep(int groupbit, double **warm = nullptr);
   const TimestepEstimate &last_estimate() const { return estimate; }
+  // the bonds' stiffening now (dem_shell_timestep.h), the same on every rank
+  double stiffening();
 
  protected:
   // per type input

@@ -40,6 +40,14 @@ constexpr int LANCZOS_ITERATIONS = 300;
 constexpr double LANCZOS_TOLERANCE = 1e-3;
 }    // namespace
 
+/* ---------------------------------------------------------------------- */
+
+double BondDEMShell::stiffening()
+{
+  if (history->stale()) map_bonds();
+  return bond_stiffening(lmp, order, history->data(), history->history_size());
+}
+
 /* ----------------------------------------------------------------------
    the stable time step now: the largest eigenvalue of the linearised, mass-scaled
    stiffness (bonds, Poisson coupling, contacts) by Lanczos iteration, and the bonds'
@@ -66,6 +74,7 @@ const BondDEMShell::TimestepEstimate &BondDEMShell::estimate_timestep(int groupb
   StiffnessOperator stiffness(lmp, in, first_pass, std::move(blocks));
   const LanczosResult found = lanczos_largest(lmp, stiffness, LANCZOS_ITERATIONS, LANCZOS_TOLERANCE, warm);
   estimate.gershgorin = gershgorin_dt;
+  estimate.stiffening = bond_stiffening(lmp, order, history->data(), history->history_size());
   estimate.lambda = found.lambda;
   estimate.residual = found.ritz > 0.0 ? found.residual / found.ritz : 0.0;
   estimate.iterations = found.iterations;

@@ -34,18 +34,29 @@ inline void inverse_jacobian(const Kinematics &k, const double *in, double *out)
   for (int c = 0; c < 3; c++) out[c] = k.arc * in[c] - along * k.th[c];
 }
 
+// tan(|theta|/4) theta/|theta| in space: the mid frame turns with the particles' mean
+// rotation plus half the relative one crossed with it (exact at any |theta|, see the
+// shear torques of bond_forces)
+inline void mid_frame_skew(const Kinematics &k, double *c)
+{
+  for (int a = 0; a < 3; a++) c[a] = k.R[a][0] * k.tan4[0] + k.R[a][1] * k.tan4[1] + k.R[a][2] * k.tan4[2];
+}
+
 /* a bond's deformation increments for particle increments (ua, wa), (ub, wb): stretch
-   along r, shear along e2, e3 of the mid frame (which turns with the particles' mean
-   rotation), twist, bending, in-plane bending */
+   along r, shear along e2, e3 of the mid frame (which turns by (wa + wb)/2 +
+   (wb - wa) x c/2, c = tan(|theta|/4) n: the mean rotation when theta is small), twist,
+   bending, in-plane bending */
 inline void increments(const Kinematics &k, const double *r, const double *ua,
                        const double *wa, const double *ub, const double *wb, double *q)
 {
-  double du[3], wm[3], dpsi[3];
-  for (int c = 0; c < 3; c++) {
-    du[c] = ub[c] - ua[c];
-    wm[c] = 0.5 * (wa[c] + wb[c]);
-    dpsi[c] = wb[c] - wa[c];
+  double du[3], dpsi[3], c[3], skew[3], wm[3];
+  for (int i = 0; i < 3; i++) {
+    du[i] = ub[i] - ua[i];
+    dpsi[i] = wb[i] - wa[i];
   }
+  mid_frame_skew(k, c);
+  cross3(dpsi, c, skew);
+  for (int i = 0; i < 3; i++) wm[i] = 0.5 * (wa[i] + wb[i] + skew[i]);
   q[0] = dot3(r, du) / k.len;
   double wxr[3];
   cross3(wm, r, wxr);
@@ -69,14 +80,17 @@ inline void scatter(const Kinematics &k, const double *r, const double *g, doubl
     fs[c] = g[1] * k.R[c][1] + g[2] * k.R[c][2];
     tau[c] = m[0] * k.R[c][0] + m[1] * k.R[c][1] + m[2] * k.R[c][2];
   }
-  double lever[3];
+  // the shear couple, shared as bond_forces does: (lever -+ c x lever)/2
+  double lever[3], c4[3], skew[3];
   cross3(fs, r, lever);
+  mid_frame_skew(k, c4);
+  cross3(c4, lever, skew);
   for (int c = 0; c < 3; c++) {
     const double f = g[0] * r[c] * inv_len + fs[c];
     fa[c] = -f;
     fb[c] = f;
-    ta[c] = 0.5 * lever[c] - tau[c];
-    tb[c] = 0.5 * lever[c] + tau[c];
+    ta[c] = 0.5 * (lever[c] - skew[c]) - tau[c];
+    tb[c] = 0.5 * (lever[c] + skew[c]) + tau[c];
   }
 }
 

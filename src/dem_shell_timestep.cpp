@@ -71,6 +71,29 @@ double gershgorin_timestep(LAMMPS *lmp, const EvaluationOrder &order, const doub
 
 /* ---------------------------------------------------------------------- */
 
+double bond_stiffening(LAMMPS *lmp, const EvaluationOrder &order, const double *rows, int nhistory)
+{
+  double **x = lmp->atom->x, **quat = lmp->atom->quat;
+  int **bondlist = lmp->neighbor->bondlist;
+  double local = 1.0, largest = 1.0;
+  for (int p = 0; p < order.size(); p++) {
+    const auto &[n, a, b] = order.bonds[p];
+    if (bondlist[n][2] <= 0) continue;
+    const double *ref = rows + static_cast<size_t>(p) * nhistory;
+    if (!(ref[REF_D0] > 0.0)) continue;
+    const double r[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    BondRotation rot;    // the rotation alone: arc = 2 ratio / (1 + w), as bond_kinematics
+    bond_rotation(ref + REF_PA, ref + REF_PB, quat[a], quat[b], rot);
+    const double length = norm3(r) / ref[REF_D0];
+    const double change = std::max(length, 1.0 / length) * 2.0 * rot.inv * rot.ratio;
+    local = std::max(local, change * change);
+  }
+  MPI_Allreduce(&local, &largest, 1, MPI_DOUBLE, MPI_MAX, lmp->world);
+  return largest;
+}
+
+/* ---------------------------------------------------------------------- */
+
 double reproducible_dot(MPI_Comm world, const double *a, const double *b, long n)
 {
   double local_max = 0.0, largest = 0.0;

@@ -30,6 +30,14 @@ class StiffnessOperator;
 double gershgorin_timestep(LAMMPS_NS::LAMMPS *, const EvaluationOrder &order, const double *rows,
                            int nhistory, const Section *sections, bool poisson);
 
+/* the bonds' stiffening over all ranks: the largest over acting bonds of
+   max(|r|/d0, d0/|r|)^2 arc^2 (arc = (|theta|/2)/sin(|theta|/2)), by which a bond's
+   lever and length (shear lever, crushed fibres' tangent) and its rotation (the rotation
+   vector's inverse Jacobian) have raised its stiffness since it was made; 1 at the
+   reference. fix dem/shell/timestep estimates again when it has grown. */
+double bond_stiffening(LAMMPS_NS::LAMMPS *, const EvaluationOrder &order, const double *rows,
+                       int nhistory);
+
 /* sum over all ranks of a[k] b[k] (n local terms), the same bit for bit whatever the
    terms' distribution over the ranks and their order: each term is rounded to a multiple
    of 2^-64 of the largest term (two 64-bit integer parts) and the integers are summed */

@@ -27,14 +27,21 @@ enum { CRITICAL, GERSHGORIN, TIMESTEP, ITERATIONS, CONTACTS, ESTIMATES, SECONDS,
 
 // per atom: the warm start's vector (6 values), then the one the last estimate started from
 constexpr int NRITZ = 6, NSTORED = 2 * NRITZ;
+// estimate again when the bonds' stiffening has grown by 10 % (the highest frequency by
+// up to about 5 %), looked at every 10 steps: a pass over the bonds' kinematics, a few
+// per cent of a step's cost each time
+constexpr double DEFAULT_STIFFENING = 1.1;
+constexpr int DEFAULT_CHECK = 10;
 }
 
 /* ----------------------------------------------------------------------
    fix ID group dem/shell/timestep FRACTION [every N] [warm yes|no]
+                                   [stiffening F|no] [check N]
 ------------------------------------------------------------------------- */
 
 FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
-    Fix(_lmp, narg, arg), fraction(0.0), every(0), warm_start(true), ritz(nullptr),
+    Fix(_lmp, narg, arg), fraction(0.0), every(0), stiffen(DEFAULT_STIFFENING),
+    check(DEFAULT_CHECK), warm_start(true), ritz(nullptr),
     nmax_ritz(0), bond(nullptr), critical(0.0), gershgorin(0.0), dt_set(0.0), seconds(0.0),
     iterations(0), contacts(0), estimates(0)
 {
@@ -72,8 +79,33 @@ FixDEMShellTimestep::FixDEMShellTimestep(LAMMPS *_lmp, int narg, char **arg) :
         error->all(FLERR, "fix dem/shell/timestep: warm must be 'yes' or 'no', not '{}'",
                    arg[iarg + 1]);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "stiffening") == 0) {
+      if (iarg + 1 >= narg)
+        utils::missing_cmd_args(FLERR, "fix dem/shell/timestep stiffening", error);
+      if (strcmp(arg[iarg + 1], "no") == 0) {
+        stiffen = 0.0;
+      } else {
+        stiffen = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+        if (!(stiffen > 1.0) || !std::isfinite(stiffen))
+          error->all(FLERR,
+                     "fix dem/shell/timestep: stiffening F = {} must be finite and > 1 (estimate "
+                     "again when the bonds' stiffening has grown by F), or 'no'",
+                     arg[iarg + 1]);
+      }
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "check") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix dem/shell/timestep check", error);
+      check = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (check < 1)
+        error->all(FLERR,
+                   "fix dem/shell/timestep: check N = {} must be >= 1 (look at the bonds' "
+                   "stiffening every N steps)",
+                   arg[iarg + 1]);
+      iarg += 2;
     } else {
-      error->all(FLERR, "Unknown fix dem/shell/timestep keyword '{}': expected 'every' or 'warm'",
+      error->all(FLERR,
+                 "Unknown fix dem/shell/timestep keyword '{}': expected 'every', 'warm', "
+                 "'stiffening' or 'check'",
                  arg[iarg]);
     }
   }
@@ -113,7 +145,8 @@ FixDEMShellTimestep::~FixDEMShellTimestep()
 int FixDEMShellTimestep::setmask()
 {
   // setup_pre_force: the estimate before the setup forces; end_of_step: every N steps,
-  // and when more atoms touch a wall than the estimate counted
+  // when more atoms touch a wall than the estimate counted, and when the bonds have
+  // stiffened
   return PRE_FORCE | END_OF_STEP;
 }
 
@@ -154,6 +187,9 @@ void FixDEMShellTimestep::end_of_step()
   // the walls' contact counts are global: every rank decides alike
   for (const auto &[wall, counted] : bond->last_estimate().walls)
     due = due || wall->contact_count() > counted;
+  // the stiffening is global: every rank decides alike
+  if (!due && stiffen > 0.0 && update->ntimestep % check == 0)
+    due = bond->stiffening() > stiffen * bond->last_estimate().stiffening;
   if (due) estimate_and_set();
 }
 

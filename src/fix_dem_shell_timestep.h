@@ -45,6 +45,9 @@ class FixDEMShellTimestep : public Fix {
  private:
   double fraction;    // time step = fraction x estimate
   int every;          // re-estimate every this many steps; 0: at setup only
+  double stiffen;     // ... and when the bonds' stiffening has grown by this factor since
+                      // the estimate (0: not)
+  int check;          // looked at every this many steps
   bool warm_start;    // Lanczos from the last estimate's top Ritz vector (lanczos_largest);
                       // by default with every > 0
   /* per atom, that vector (zero before the first estimate), and the one the last

@@ -257,6 +257,10 @@ STATES = {
                                                    0.55, [], (1.0, 1.002)),
     # bent to 0.25 rad per link: the bonds' stress stiffness, left out, is 0.5 % of it
     "bent": ("", False, "bend", [], (0.99, 1.002)),
+    # folded by 2.5 rad per link at full length, so thin that the moments (and their stress
+    # stiffness) are negligible: the mid frame turns with (wa + wb)/2 + (wb - wa) x c/2,
+    # c = tan(|theta|/4) n, which (wa + wb)/2 alone underestimates by 1/cos(|theta|/4)
+    "folded": ("", False, "fold", [], (1.0, 1.002)),
     # the contact's bound 2 k t t^T on both atoms lies above its exact block
     "pair contact": ("", False, None, pair_contact("dem/shell/contact"), (1.0, 1.02)),
     "pair contact, bpm/spring": ("", False, None, pair_contact("bpm/spring"), (1.0, 1.02)),
@@ -268,7 +272,13 @@ STATES = {
 }
 
 
+#: the folded state's rotation per link (rad; bonds overturn beyond 4 pi / 3)
+FOLD_PER_LINK = 2.5
+
+
 def _estimate_model(deform):
+    if deform == "fold":
+        return small_plate(nx=6, ny=5, thickness=0.05e-3)
     if deform != "tube":
         model = small_plate(nx=6, ny=5)
         model.edge_strips = deform == "edge strips"
@@ -299,6 +309,15 @@ def test_estimate_is_the_largest_eigenvalue_of_the_real_stiffness(tmp_path, lamm
         radius = 4e-3
         for i in range(n):
             angle = x[i, 0] / radius
+            x[i, 0], x[i, 2] = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
+            q[i] = quat_mul(axis_angle_quat([0.0, -1.0, 0.0], angle), q[i].copy())
+        lmp.command("run 0 post no")
+    elif deform == "fold":
+        # a polygon of chords d0 about y: every link keeps its length and has no shear
+        spacing = float(np.diff(np.unique(np.round(x[:n, 0], 12)))[0])
+        radius = spacing / (2.0 * math.sin(0.5 * FOLD_PER_LINK))
+        for i in range(n):
+            angle = FOLD_PER_LINK * round(x[i, 0] / spacing)
             x[i, 0], x[i, 2] = radius * math.sin(angle), radius * (1.0 - math.cos(angle))
             q[i] = quat_mul(axis_angle_quat([0.0, -1.0, 0.0], angle), q[i].copy())
         lmp.command("run 0 post no")
@@ -376,7 +395,18 @@ FIX_CASES = {
     "every without a value": ("fix ts all dem/shell/timestep 0.8 every", None,
                               "fix dem/shell/timestep every"),
     "unknown keyword": ("fix ts all dem/shell/timestep 0.8 evry 10", None,
-                        "Unknown fix dem/shell/timestep keyword 'evry': expected 'every' or 'warm'"),
+                        "Unknown fix dem/shell/timestep keyword 'evry': expected 'every', 'warm', "
+                        "'stiffening' or 'check'"),
+    "stiffening of one": ("fix ts all dem/shell/timestep 0.8 stiffening 1.0", None,
+                          "fix dem/shell/timestep: stiffening F = 1.0 must be finite and > 1 "
+                          "(estimate again when the bonds' stiffening has grown by F), or 'no'"),
+    "stiffening not a number": ("fix ts all dem/shell/timestep 0.8 stiffening yes", None,
+                                "Expected floating point parameter instead of 'yes'"),
+    "stiffening without a value": ("fix ts all dem/shell/timestep 0.8 stiffening", None,
+                                   "fix dem/shell/timestep stiffening"),
+    "check of zero": ("fix ts all dem/shell/timestep 0.8 check 0", None,
+                      "fix dem/shell/timestep: check N = 0 must be >= 1 (look at the bonds' "
+                      "stiffening every N steps)"),
     "warm neither yes nor no": ("fix ts all dem/shell/timestep 0.8 warm maybe", None,
                                 "fix dem/shell/timestep: warm must be 'yes' or 'no', not 'maybe'"),
     "two fixes": ("fix ts all dem/shell/timestep 0.8\nfix ts2 all dem/shell/timestep 0.5", None,
@@ -490,6 +520,27 @@ def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_p
     assert rows["Dt"].min() < 0.92 * rows["Dt"][0]         # the step followed the estimate down
     assert abs(residual) < 0.02
     figure(residual, "relative", "energy residual of a tube crushed at 0.98 of its estimate")
+
+
+def test_the_bonds_stiffening_brings_the_estimate_forward(tmp_path):
+    """The coarse tube's crush with the estimate made at the setup only (every 0): as the
+    top ring is squashed, its links shorten and turn, and the bonds' stiffening
+    (max over bonds of max(|r|/d0, d0/|r|)^2 arc^2) grows; each time it has grown by 10 %
+    (the default), looked at every 10 steps, the fix estimates again, at the same steps
+    on any number of ranks. With 'stiffening no' the setup's estimate is the only one."""
+    def run(folder, extra, ranks=1):
+        deck = crushing_tube(folder, 1500, fraction=0.85, every=0)
+        deck.write_text(re.sub(r"^(fix\s+timestep .* every 0)$", r"\1" + extra, deck.read_text(),
+                               flags=re.M))
+        return parse_thermo(run_lammps(deck, np=ranks, cwd=folder).stdout)[-1]
+    following = run(tmp_path / "following", "")
+    fixed = run(tmp_path / "fixed", " stiffening no")
+    assert fixed["f_timestep[6]"][-1] == 1 and np.all(fixed["Dt"] == fixed["Dt"][0])
+    assert following["f_timestep[6]"][-1] > 1
+    assert not np.all(following["Dt"] == following["Dt"][0])
+    two_ranks = run(tmp_path / "two_ranks", "", ranks=2)
+    assert np.array_equal(two_ranks["Dt"], following["Dt"])
+    assert np.array_equal(two_ranks["f_timestep[6]"], following["f_timestep[6]"])
 
 
 def _estimates(deck: Path, *, warm: bool = True, ranks: int = 1) -> dict:

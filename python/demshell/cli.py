@@ -128,7 +128,7 @@ def _build_parser() -> argparse.ArgumentParser:
                             "critical step, aircraft half the Gershgorin bound (the paper's is 1e-5)")
     bench.add_argument("--timestep-fraction", type=float, metavar="F",
                        help="F times LAMMPS' estimate of the critical step (fix dem/shell/timestep); "
-                            "default cylinder 0.85, square-tube 0.6")
+                            "default 0.85 (cylinder, square-tube)")
     bench.add_argument("--gershgorin-step", action="store_true",
                        help="cylinder: the fixed step of half the Gershgorin bound (the default before "
                             "the mesh study)")

@@ -40,7 +40,7 @@ from .scenes import (REESTIMATE_EVERY, THERMO_COLUMNS, CaseFiles, CrushLaw, _che
                      write_impact_case)
 
 #: the (across, along) cell sizes of the uniform convergence series (m), README's
-#: Square-tube crash box: run with a trigger, self-contact and 0.6 of the estimated step
+#: Square-tube crash box: run with a trigger, self-contact and 0.85 of the estimated step
 CONVERGENCE_MESHES = ((2e-3, 2e-3), (1e-3, 1e-3), (0.7e-3, 0.7e-3), (0.5e-3, 0.5e-3))
 
 __all__ = ["CONVERGENCE_MESHES", "MEAN_FLOW_STRAIN", "SquareFolds", "SquareTubeImpact", "face_profiles", "run_square_tube",
@@ -93,7 +93,8 @@ class SquareTubeImpact(CrushLaw):
     """
 
     # the defaults are the converged series' (README, Square-tube crash box): 1 mm cells,
-    # the twist plastic, self-contact, the trigger, 0.6 of the estimated critical step
+    # the twist plastic, self-contact, the trigger, 0.85 of the estimated critical step
+    # (0.6 until session 17, when the estimate missed the folded corners' stiffness)
     twist: str = "plastic"
     self_contact: bool = True
     width: float = 20e-3
@@ -110,7 +111,7 @@ class SquareTubeImpact(CrushLaw):
     wall_mass: float = 1.4
     wall_speed: float = 10.0
     timestep: float | None = None
-    timestep_fraction: float | None = 0.6    # of LAMMPS' estimate (None: the fixed step)
+    timestep_fraction: float | None = 0.85    # of LAMMPS' estimate (None: the fixed step)
     reestimate_every: int = REESTIMATE_EVERY  # ... estimated again every this many steps
     duration: float = 20e-3            # upper bound; the run stops when the wall does
     snapshot_interval: float = 0.25e-3
