@@ -27,10 +27,11 @@ enum { CRITICAL, GERSHGORIN, TIMESTEP, ITERATIONS, CONTACTS, ESTIMATES, SECONDS,
 
 // per atom: the warm start's vector (6 values), then the one the last estimate started from
 constexpr int NRITZ = 6, NSTORED = 2 * NRITZ;
-// estimate again when the bonds' stiffening has grown by 10 % (the highest frequency by
-// up to about 5 %), looked at every 10 steps: a pass over the bonds' kinematics, a few
-// per cent of a step's cost each time
-constexpr double DEFAULT_STIFFENING = 1.1;
+// estimate again when the bonds' stiffening has grown by 20 %, about half (in ratio) of
+// the rise of the largest eigenvalue that a FRACTION of 0.85-0.9 leaves room for
+// (1/0.85^2 = 1.38, 1/0.9^2 = 1.23); looked at every 10 steps: a pass over the bonds'
+// rotations, a few per cent of a step's cost each time
+constexpr double DEFAULT_STIFFENING = 1.2;
 constexpr int DEFAULT_CHECK = 10;
 }
 

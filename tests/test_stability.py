@@ -525,7 +525,7 @@ def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_p
 def test_the_bonds_stiffening_brings_the_estimate_forward(tmp_path):
     """The coarse tube's crush with the estimate made at the setup only (every 0): as the
     top ring is squashed, its links shorten and turn, and the bonds' stiffening
-    (max over bonds of max(|r|/d0, d0/|r|)^2 arc^2) grows; each time it has grown by 10 %
+    (max over bonds of max(|r|/d0, d0/|r|)^2 arc^2) grows; each time it has grown by 20 %
     (the default), looked at every 10 steps, the fix estimates again, at the same steps
     on any number of ranks. With 'stiffening no' the setup's estimate is the only one."""
     def run(folder, extra, ranks=1):
