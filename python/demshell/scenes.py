@@ -252,9 +252,10 @@ def _initial_timestep(case, deck: Path, dt_crit: float) -> tuple[float, float, s
     if case.timestep_fraction is None:
         return TIMESTEP_SAFETY * dt_crit, dt_crit, f"{TIMESTEP_SAFETY} x the Gershgorin bound"
     found = timestep_estimate(deck)
-    every = f", estimated again every {case.reestimate_every} steps" if case.reestimate_every else ""
+    every = f" every {case.reestimate_every} steps," if case.reestimate_every else ""
     return found.timestep, found.critical, (f"{case.timestep_fraction} x LAMMPS' estimate "
-                                            f"(fix dem/shell/timestep){every}")
+                                            f"(fix dem/shell/timestep), estimated again{every} "
+                                            "at new wall contacts and when the bonds stiffen")
 
 
 @dataclass(frozen=True)
