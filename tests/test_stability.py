@@ -501,10 +501,12 @@ def test_a_crushing_tube_runs_at_0_98_of_its_estimate_made_every_100_steps(tmp_p
     """The coarse short tube crushed by its wall to a stop: the critical step falls by
     about 12 % as the top ring is squashed; following it (every 100 steps, and when more
     atoms touch the wall) the run holds its energy balance at 0.98 of the estimate. With
-    the Poisson fix's chord weights, where the squashed ring stiffens that much (with the
-    tangent weights, the default, the step falls by 1.9 % only: 9.857e-8 to 9.670e-8 s)."""
+    the Poisson fix's chord weights and mean transverse strains (the defaults when this was
+    written), where the squashed ring stiffens that much (with the defaults now, tangent
+    weights and symmetric transverse strains, the step falls by 1.8 % only: 9.857e-8 to
+    9.675e-8 s)."""
     case = CylinderImpact(n_around=13, n_along=23, length=100e-3 * 22 / 67, timestep_fraction=0.98,
-                          reestimate_every=100, poisson_weights="chord")
+                          reestimate_every=100, poisson_weights="chord", poisson_transverse="mean")
     files = write_cylinder_case(case, tmp_path)
     text = _without_output(files.deck.read_text())
     text = re.sub(r"^fix\s+wall (.*)$", r"\g<0>", text, flags=re.M)
