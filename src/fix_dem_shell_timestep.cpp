@@ -30,7 +30,7 @@ constexpr int NRITZ = 6, NSTORED = 2 * NRITZ;
 // estimate again when the bonds' stiffening has grown by 20 %, about half (in ratio) of
 // the rise of the largest eigenvalue that a FRACTION of 0.85-0.9 leaves room for
 // (1/0.85^2 = 1.38, 1/0.9^2 = 1.23); looked at every 10 steps: a pass over the bonds'
-// rotations, a few per cent of a step's cost each time
+// rotations, no forces, about 1 % of a crush's run
 constexpr double DEFAULT_STIFFENING = 1.2;
 constexpr int DEFAULT_CHECK = 10;
 }
